@@ -1,0 +1,12 @@
+#pragma once
+// Each area of natlab registers its subcommands on the root CLI11 app.
+// A command's callback throws natlab::Error on bad input; main() prints it and exits 1.
+#include <CLI/CLI.hpp>
+
+namespace natlab::cli {
+
+void add_dataset_commands(CLI::App& app);   // dataset build, dataset info
+void add_demo_command(CLI::App& app);       // demo
+void add_analysis_commands(CLI::App& app);  // analyze, stats
+
+}  // namespace natlab::cli

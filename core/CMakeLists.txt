@@ -1,0 +1,9 @@
+add_library(natlab_core
+  npy.cpp
+  npz.cpp
+  paths.cpp
+)
+add_library(natlab::core ALIAS natlab_core)
+target_include_directories(natlab_core PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
+target_link_libraries(natlab_core PUBLIC nlohmann_json::nlohmann_json PRIVATE PkgConfig::LIBZIP)
+natlab_warnings(natlab_core)

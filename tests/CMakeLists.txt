@@ -1,0 +1,30 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# natlab_add_test(NAME LIBS lib... SOURCES file...): one GoogleTest executable per area.
+# Tests find fixtures in tests/data; cases that need ../shared/data skip when it is absent.
+function(natlab_add_test name)
+  cmake_parse_arguments(ARG "" "" "LIBS;SOURCES" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    NATLAB_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data"
+    NATLAB_BINARY="$<TARGET_FILE:natlab>")
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  natlab_warnings(${name})
+  add_dependencies(${name} natlab)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+file(GLOB STIMULI_TESTS CONFIGURE_DEPENDS stimuli/*.cpp)
+natlab_add_test(test_stimuli LIBS natlab::stimuli SOURCES ${STIMULI_TESTS})
+
+file(GLOB GENERATOR_TESTS CONFIGURE_DEPENDS generator/*.cpp)
+if(GENERATOR_TESTS)
+  natlab_add_test(test_generator LIBS natlab::generator SOURCES ${GENERATOR_TESTS})
+endif()
+
+file(GLOB ANALYSIS_TESTS CONFIGURE_DEPENDS analysis/*.cpp)
+if(ANALYSIS_TESTS)
+  natlab_add_test(test_analysis LIBS natlab::analysis SOURCES ${ANALYSIS_TESTS})
+endif()
