@@ -11,7 +11,8 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 # Warnings as errors in our own code; third-party headers come in as SYSTEM includes.
 function(natlab_warnings target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror)
+  # -Wrestrict is off: GCC 12 reports false positives inside std::string (GCC bug 105329).
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror -Wno-restrict)
 endfunction()
 
 find_package(PkgConfig REQUIRED)

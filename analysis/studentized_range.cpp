@@ -1,0 +1,141 @@
+#include "analysis/studentized_range.hpp"
+
+#include <algorithm>
+#include <boost/math/distributions/chi_squared.hpp>
+#include <boost/math/distributions/normal.hpp>
+#include <boost/math/quadrature/gauss_kronrod.hpp>
+#include <boost/math/tools/roots.hpp>
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+#include "core/error.hpp"
+
+namespace natlab::analysis {
+namespace {
+
+using boost::math::quadrature::gauss_kronrod;
+
+constexpr double tolerance = 1e-12;  // relative tolerance of each adaptive integral
+constexpr unsigned max_depth = 20;
+
+// Standard normal cdf and upper tail via erfc, so both are accurate deep in their tails.
+inline double Phi(double z) { return 0.5 * std::erfc(-z * M_SQRT1_2); }
+inline double Qn(double z) { return 0.5 * std::erfc(z * M_SQRT1_2); }
+inline double phi(double z) { return 0.3989422804014326779 * std::exp(-0.5 * z * z); }
+
+// P(z < X < z + w) for X ~ N(0, 1), taking the difference of the two smaller tails.
+inline double normal_interval(double z, double w) {
+  if (z >= 0) return Qn(z) - Qn(z + w);
+  if (z + w <= 0) return Phi(z + w) - Phi(z);
+  return 1.0 - Phi(z) - Qn(z + w);
+}
+
+// Range of k standard normals, sigma known (df = infinity). With z the smallest of the k:
+//   P(R <= w)  = k * Int phi(z) [Phi(z+w) - Phi(z)]^(k-1) dz
+//   P(R > w)   = k * Int phi(z) { Q(z)^(k-1) - [Q(z) - Q(z+w)]^(k-1) } dz,
+// the second written as Q^(k-1) * -expm1((k-1) log1p(-Q(z+w)/Q(z))) so that no 1 - p is formed.
+// The mass sits around z = -w/2; beyond w/2 + 10 either side every integrand is below 1e-22.
+double range_known_sigma(double w, int k, bool upper) {
+  if (!(w > 0)) return upper ? 1.0 : 0.0;
+  if (std::isinf(w)) return upper ? 0.0 : 1.0;
+  const double m = k - 1;
+  auto lower_f = [&](double z) {
+    double b = normal_interval(z, w);
+    return b > 0 ? phi(z) * std::pow(b, m) : 0.0;
+  };
+  auto upper_f = [&](double z) {
+    double a = Qn(z);
+    if (a <= 0) return 0.0;
+    double c = Qn(z + w);
+    double frac = std::min(c / a, 1.0);
+    double inner = frac >= 1.0 ? 1.0 : -std::expm1(m * std::log1p(-frac));
+    return phi(z) * std::pow(a, m) * inner;
+  };
+  const double centre = -0.5 * w;
+  const double half = 0.5 * w + 10.0;
+  double sum = 0;
+  if (upper) {
+    sum = gauss_kronrod<double, 21>::integrate(upper_f, centre - half, centre, max_depth, tolerance) +
+          gauss_kronrod<double, 21>::integrate(upper_f, centre, centre + half, max_depth, tolerance);
+  } else {
+    sum = gauss_kronrod<double, 21>::integrate(lower_f, centre - half, centre, max_depth, tolerance) +
+          gauss_kronrod<double, 21>::integrate(lower_f, centre, centre + half, max_depth, tolerance);
+  }
+  return std::clamp(k * sum, 0.0, 1.0);
+}
+
+// Finite df: average the known-sigma probability over s = sqrt(chi^2_df / df), whose density is
+// f(s) = 2 df s * dchisq(df s^2, df). The range of s covers all but 1e-22 of its mass each side.
+double range_studentized(double q, int k, double df, bool upper) {
+  if (std::isinf(df)) return range_known_sigma(q, k, upper);
+  if (!(q > 0)) return upper ? 1.0 : 0.0;
+  if (std::isinf(q)) return upper ? 0.0 : 1.0;
+  const boost::math::chi_squared_distribution<double> chi2(df);
+  const double tail = 1e-22;
+  const double s_lo = std::sqrt(boost::math::quantile(chi2, tail) / df);
+  const double s_hi = std::sqrt(boost::math::quantile(boost::math::complement(chi2, tail)) / df);
+  const double s_mode = df > 1 ? std::sqrt((df - 1) / df) : 0.5 * (s_lo + s_hi);
+  auto f = [&](double s) {
+    if (s <= 0) return 0.0;
+    double density = 2.0 * df * s * boost::math::pdf(chi2, df * s * s);
+    return density == 0 ? 0.0 : density * range_known_sigma(q * s, k, upper);
+  };
+  // Split at the mode and, for the upper tail, also low down where the tail integrand peaks.
+  double sum = gauss_kronrod<double, 15>::integrate(f, s_lo, s_mode, max_depth, tolerance) +
+               gauss_kronrod<double, 15>::integrate(f, s_mode, s_hi, max_depth, tolerance);
+  return std::clamp(sum, 0.0, 1.0);
+}
+
+void check_probability(double p) {
+  if (!(p >= 0 && p <= 1)) throw Error("studentized range: probability must be in [0, 1], got " + std::to_string(p));
+}
+
+// q with cdf (or upper tail) equal to p, by TOMS 748 on a bracket grown from [0, 1].
+double solve(const StudentizedRange& d, double p, bool upper) {
+  check_probability(p);
+  const double target_zero = upper ? 1.0 : 0.0;  // the probability at q = 0
+  if (p == target_zero) return 0.0;
+  if (p == 1.0 - target_zero) return std::numeric_limits<double>::infinity();
+  auto g = [&](double q) {
+    return upper ? p - cdf_upper(d, q) : cdf(d, q) - p;  // increasing in q
+  };
+  double lo = 0.0, hi = 1.0, g_lo = -p, g_hi = g(hi);
+  if (upper) g_lo = p - 1.0;
+  while (g_hi < 0) {
+    lo = hi;
+    g_lo = g_hi;
+    hi *= 2;
+    if (hi > 1e6) throw Error("studentized range: quantile does not converge");
+    g_hi = g(hi);
+  }
+  if (g_hi == 0) return hi;
+  std::uintmax_t iterations = 100;
+  auto r = boost::math::tools::toms748_solve(g, lo, hi, g_lo, g_hi, boost::math::tools::eps_tolerance<double>(44),
+                                             iterations);
+  return 0.5 * (r.first + r.second);
+}
+
+}  // namespace
+
+StudentizedRange::StudentizedRange(int k, double df) : k_(k), df_(df) {
+  if (k < 2) throw Error("studentized range: need at least 2 means, got " + std::to_string(k));
+  if (!(df >= 1)) throw Error("studentized range: degrees of freedom must be >= 1 or inf, got " + std::to_string(df));
+}
+
+double cdf(const StudentizedRange& d, double q) { return range_studentized(q, d.k(), d.df(), false); }
+double cdf_upper(const StudentizedRange& d, double q) { return range_studentized(q, d.k(), d.df(), true); }
+double quantile(const StudentizedRange& d, double p) { return solve(d, p, false); }
+double quantile_upper(const StudentizedRange& d, double p) { return solve(d, p, true); }
+
+double ptukey(double q, int k, double df, bool lower_tail) {
+  StudentizedRange d(k, df);
+  return lower_tail ? cdf(d, q) : cdf_upper(d, q);
+}
+
+double qtukey(double p, int k, double df, bool lower_tail) {
+  StudentizedRange d(k, df);
+  return lower_tail ? quantile(d, p) : quantile_upper(d, p);
+}
+
+}  // namespace natlab::analysis

@@ -1,0 +1,80 @@
+// natlab dataset build | info
+#include <iostream>
+
+#include "app/commands.hpp"
+#include "app/progress.hpp"
+#include "core/error.hpp"
+#include "core/paths.hpp"
+#include "generator/dataset_builder.hpp"
+
+namespace natlab::cli {
+namespace {
+
+// A built-in joint map name or a path to a joint map file.
+JointMap resolve_joint_map(const std::string& name_or_path) {
+  for (const auto& m : builtin_joint_maps())
+    if (m.name == name_or_path) return m;
+  return load_joint_map(name_or_path);
+}
+
+}  // namespace
+
+void add_dataset_commands(CLI::App& app) {
+  auto* dataset = app.add_subcommand("dataset", "Build and inspect training datasets of motion clips");
+  dataset->require_subcommand(1);
+
+  struct BuildArgs {
+    std::vector<std::string> inputs;
+    std::string out, joint_map, label = "auto", label_regex;
+    double test_fraction = 0.1;
+    std::uint64_t seed = 1;
+    int window = 240, hop = 120;
+    unsigned threads = 0;
+    bool store = false;
+  };
+  auto args = std::make_shared<BuildArgs>();
+  auto* build = dataset->add_subcommand(
+      "build",
+      "Turn BVH takes into a dataset: import (any rig, via a joint map), retarget to the 21-joint standard skeleton "
+      "in metres, resample to 60 fps, cut 240-frame windows with hop 120, encode (D = 66), label, split 10 % per "
+      "class for testing, and store normalisation statistics. Writes one .npz readable by numpy.");
+  build->add_option("inputs", args->inputs, "BVH files or folders (searched recursively)")->required();
+  build->add_option("--out,-o", args->out, "output dataset file (.npz)")->required();
+  build->add_option("--joint-map", args->joint_map,
+                    "built-in map (bandai-namco, cmu) or a joint map .toml file; default: detect a built-in map");
+  build->add_option("--label", args->label, "label rule: auto, bandai-json, filename, regex, folder")
+      ->check(CLI::IsMember({"auto", "bandai-json", "filename", "regex", "folder"}));
+  build->add_option("--label-regex", args->label_regex, "with --label regex: pattern whose first group is the label");
+  build->add_option("--test-fraction", args->test_fraction, "fraction of each class set aside for testing")->check(CLI::Range(0.0, 0.99));
+  build->add_option("--seed", args->seed, "seed of the test split");
+  build->add_option("--window", args->window, "clip length in frames")->check(CLI::PositiveNumber);
+  build->add_option("--hop", args->hop, "frames between window starts")->check(CLI::PositiveNumber);
+  build->add_option("--threads", args->threads, "import threads (default: all cores)");
+  build->add_flag("--store", args->store, "write the .npz uncompressed (faster, larger)");
+  build->callback([args] {
+    DatasetBuildOptions options;
+    options.window = {args->window, args->hop};
+    options.label = {args->label, args->label_regex};
+    if (args->label == "regex" && args->label_regex.empty()) throw Error("--label regex needs --label-regex PATTERN");
+    options.test_fraction = args->test_fraction;
+    options.seed = args->seed;
+    options.threads = args->threads;
+    if (!args->joint_map.empty()) options.import.joint_map = resolve_joint_map(args->joint_map);
+    ProgressBar bar("importing takes", static_cast<long>(collect_bvh_files(args->inputs).size()));
+    options.progress = [&bar](int done, int) { bar.update(done); };
+    Dataset ds = build_dataset(args->inputs, options);
+    bar.finish();
+    save_dataset(args->out, ds, !args->store);
+    std::cout << "wrote " << args->out << "\n\n" << describe_dataset(ds);
+  });
+
+  auto info_path = std::make_shared<std::string>();
+  auto* info = dataset->add_subcommand("info", "Print clips per class and split, durations and channel statistics");
+  info->add_option("file", *info_path, "dataset file (default: the shipped Bandai Namco dataset)");
+  info->callback([info_path] {
+    std::string path = info_path->empty() ? paths::default_dataset() : *info_path;
+    std::cout << path << "\n" << describe_dataset(load_dataset(path));
+  });
+}
+
+}  // namespace natlab::cli
