@@ -6,6 +6,7 @@
 namespace natlab::cli {
 
 void add_dataset_commands(CLI::App& app);   // dataset build, dataset info
+void add_model_commands(CLI::App& app);     // train, sample, encode, interpolate, evaluate
 void add_demo_command(CLI::App& app);       // demo
 void add_analysis_commands(CLI::App& app);  // analyze, stats
 

@@ -30,7 +30,7 @@ void add_dataset_commands(CLI::App& app) {
     std::uint64_t seed = 1;
     int window = 240, hop = 120;
     unsigned threads = 0;
-    bool store = false;
+    bool store = false, quantize = false;
   };
   auto args = std::make_shared<BuildArgs>();
   auto* build = dataset->add_subcommand(
@@ -50,6 +50,8 @@ void add_dataset_commands(CLI::App& app) {
   build->add_option("--window", args->window, "clip length in frames")->check(CLI::PositiveNumber);
   build->add_option("--hop", args->hop, "frames between window starts")->check(CLI::PositiveNumber);
   build->add_option("--threads", args->threads, "import threads (default: all cores)");
+  build->add_flag("--quantize", args->quantize,
+                  "round values to a binary grid (0.24 mm) so the compressed file is half the size");
   build->add_flag("--store", args->store, "write the .npz uncompressed (faster, larger)");
   build->callback([args] {
     DatasetBuildOptions options;
@@ -59,6 +61,7 @@ void add_dataset_commands(CLI::App& app) {
     options.test_fraction = args->test_fraction;
     options.seed = args->seed;
     options.threads = args->threads;
+    options.quantize = args->quantize;
     if (!args->joint_map.empty()) options.import.joint_map = resolve_joint_map(args->joint_map);
     ProgressBar bar("importing takes", static_cast<long>(collect_bvh_files(args->inputs).size()));
     options.progress = [&bar](int done, int) { bar.update(done); };

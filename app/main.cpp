@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   natlab::cli::add_dataset_commands(app);
+  natlab::cli::add_model_commands(app);
   natlab::cli::add_analysis_commands(app);
   natlab::cli::add_demo_command(app);
 

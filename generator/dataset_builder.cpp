@@ -83,6 +83,16 @@ void seeded_shuffle(std::vector<int>& v, std::mt19937_64& rng) {
   }
 }
 
+// Rounds each value to a multiple of a power of two: the low mantissa bits become zero and
+// deflate shrinks the file, while every value is still an exact float32.
+void quantize_clips(Dataset& ds) {
+  const double position_step = std::ldexp(1.0, -12), velocity_step = std::ldexp(1.0, -20);
+  for (std::size_t i = 0; i < ds.clips.size(); ++i) {
+    double step = static_cast<int>(i % static_cast<std::size_t>(ds.dims)) < 63 ? position_step : velocity_step;
+    ds.clips[i] = static_cast<float>(std::round(ds.clips[i] / step) * step);
+  }
+}
+
 }  // namespace
 
 std::vector<std::string> collect_bvh_files(const std::vector<std::string>& inputs) {
@@ -201,6 +211,7 @@ Dataset build_dataset(const std::vector<std::string>& inputs, const DatasetBuild
     }
   }
   if (ds.size() == 0) throw Error("no clips: every take was empty");
+  if (options.quantize) quantize_clips(ds);
   ds.is_test = stratified_split(ds.labels, options.test_fraction, options.seed);
   compute_normalisation(ds);
   ds.build = {{"natlab_version", build_info::version},
@@ -211,7 +222,8 @@ Dataset build_dataset(const std::vector<std::string>& inputs, const DatasetBuild
               {"window", options.window.length},
               {"hop", options.window.hop},
               {"test_fraction", options.test_fraction},
-              {"split_seed", options.seed}};
+              {"split_seed", options.seed},
+              {"quantized", options.quantize}};
   return ds;
 }
 

@@ -33,6 +33,9 @@ struct DatasetBuildOptions {
   double test_fraction = 0.1;
   std::uint64_t seed = 1;
   unsigned threads = 0;  // 0: all cores
+  // Round stored values to a binary grid (positions 2^-12 m ≈ 0.24 mm, velocities 2^-20 per
+  // frame) so a compressed file is about half the size; decoded clips stay within 0.5 mm.
+  bool quantize = false;
   std::function<void(int done, int total)> progress;
 };
 

@@ -7,6 +7,7 @@ add_library(natlab_stimuli
   representation.cpp
   windowing.cpp
   import.cpp
+  motion_io.cpp
 )
 add_library(natlab::stimuli ALIAS natlab_stimuli)
 find_package(tomlplusplus REQUIRED)
