@@ -1,5 +1,6 @@
 #include "stimuli/bvh.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -238,7 +239,10 @@ BvhClip parse_bvh(std::string_view text, const std::string& source) {
   lex.skip_to_next_line();
   std::size_t pos = lex.pos();
   long line_no = lex.line() - 1;
-  clip.values.reserve(static_cast<std::size_t>(clip.frames) * static_cast<std::size_t>(clip.channels_per_frame));
+  // Reserve no more than the rest of the file can hold (each value takes at least 2 bytes),
+  // so a wrong 'Frames:' count fails with a message instead of a huge allocation.
+  clip.values.reserve(std::min(static_cast<std::size_t>(clip.frames) * static_cast<std::size_t>(clip.channels_per_frame),
+                               (text.size() - pos) / 2 + 1));
   int frame = 0;
   std::string_view line;
   while (next_line(text, pos, line)) {
