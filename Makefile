@@ -2,6 +2,7 @@
 # (Debian 12, as root), build into build/ (Release) and then run.
 BUILD ?= build
 JOBS  ?= $(shell nproc)
+MAKEFLAGS += --no-print-directory
 
 .PHONY: all setup configure build demo test bench fuzz clean
 
