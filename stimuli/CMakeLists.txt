@@ -8,8 +8,20 @@ add_library(natlab_stimuli
   windowing.cpp
   import.cpp
   motion_io.cpp
+  render.cpp
+  gl_context.cpp
+  render_video.cpp
+  video.cpp
+  figure.cpp
 )
 add_library(natlab::stimuli ALIAS natlab_stimuli)
 find_package(tomlplusplus REQUIRED)
-target_link_libraries(natlab_stimuli PUBLIC natlab::core PRIVATE tomlplusplus::tomlplusplus)
+find_package(Threads REQUIRED)
+# Rendering: OpenGL through libglvnd (GL entry points resolved with eglGetProcAddress at run
+# time, so only EGL is linked), video through FFmpeg, figures and PNG files through cairo.
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libswscale libavutil)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+target_link_libraries(natlab_stimuli PUBLIC natlab::core
+  PRIVATE tomlplusplus::tomlplusplus OpenGL::EGL PkgConfig::FFMPEG PkgConfig::CAIRO Threads::Threads)
 natlab_warnings(natlab_stimuli)

@@ -1,0 +1,95 @@
+#pragma once
+// The one stick-figure renderer of natlab (issue 4): bones as screen-space quads of constant
+// pixel width with round caps and joints, an optional head marker, floor line and ground shadow.
+//
+// The renderer does not own a GL context. It draws into whatever OpenGL 3.3 core (or GLES 3.0)
+// context is current on the calling thread, into the bound framebuffer and the given viewport, so
+// the study app draws on screen exactly what `natlab render` writes to video (HeadlessGlContext,
+// stimuli/gl_context.hpp). Anti-aliasing comes from the framebuffer's multisampling.
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "stimuli/motion.hpp"
+#include "stimuli/skeleton.hpp"
+#include "stimuli/vec3.hpp"
+
+namespace natlab {
+
+// Resolves a GL entry point by name (eglGetProcAddress, SDL_GL_GetProcAddress, …).
+using GlProcLoader = void* (*)(const char* name);
+
+struct Rgb {
+  float r = 1, g = 1, b = 1;  // 0..1
+  bool operator==(const Rgb&) const = default;
+};
+// "#rrggbb" → Rgb; throws natlab::Error otherwise.
+Rgb parse_colour(const std::string& hex);
+
+enum class Projection { perspective, orthographic };
+enum class CameraFollow { root, fixed };
+
+// A camera orbiting a target point. Azimuth is measured about +Y from +Z towards +X (0: the
+// camera stands on +Z looking towards −Z, i.e. facing a figure that faces +Z); elevation is
+// above the horizon. The target is the root's floor position at `target_height` every frame
+// (follow = root) or, with follow = fixed, the mean of the root's floor positions over the clip.
+struct CameraOptions {
+  double azimuth_deg = 30;
+  double elevation_deg = 10;
+  Projection projection = Projection::perspective;
+  double distance = 5.0;       // metres from the target (perspective)
+  double fov_deg = 30;         // vertical field of view (perspective)
+  double ortho_height = 2.4;   // metres visible vertically (orthographic)
+  double target_height = 0.9;  // metres above the floor
+  CameraFollow follow = CameraFollow::root;
+};
+
+struct RenderStyle {
+  int width = 1280, height = 720;  // pixels of the video / offscreen image
+  int samples = 8;                 // MSAA samples of the offscreen framebuffer
+  Rgb background{0, 0, 0};
+  Rgb figure{1, 1, 1};
+  double bone_width_px = 8;       // full width of every bone; joints are discs of this diameter
+  bool head_marker = true;        // a disc on the Head joint
+  double head_diameter_px = 28;
+  bool floor_line = false;        // a line along the floor (y = 0) through the target
+  Rgb floor_colour{0.5f, 0.5f, 0.5f};
+  double floor_width_px = 2;
+  bool shadow = false;            // the figure flattened onto the floor, drawn first
+  Rgb shadow_colour{0.25f, 0.25f, 0.25f};
+
+  void validate() const;  // throws natlab::Error on impossible values
+};
+
+// Column-major 4×4 view-projection matrix for one frame, plus what produced it.
+struct CameraFrame {
+  std::array<float, 16> view_proj{};
+  Vec3 eye, target;
+  // World point → pixel (x right, y down, origin top-left) in a width × height image.
+  std::array<double, 2> to_pixel(const Vec3& world, int width, int height) const;
+};
+CameraFrame camera_frame(const CameraOptions& camera, const Motion& motion, int frame, double aspect);
+
+class StickFigureRenderer {
+ public:
+  // Needs a current GL context; compiles its shaders there. Throws natlab::Error.
+  explicit StickFigureRenderer(GlProcLoader loader, const Skeleton& skeleton = standard_skeleton());
+  ~StickFigureRenderer();
+  StickFigureRenderer(StickFigureRenderer&&) noexcept;
+  StickFigureRenderer& operator=(StickFigureRenderer&&) noexcept;
+  StickFigureRenderer(const StickFigureRenderer&) = delete;
+  StickFigureRenderer& operator=(const StickFigureRenderer&) = delete;
+
+  // Clears the viewport to the background and draws frame `frame` of `motion` into the bound
+  // framebuffer. The viewport is (0, 0, viewport_width, viewport_height); the style's
+  // width/height are not used here, so a window of any size can show the figure.
+  void draw(const Motion& motion, int frame, const CameraOptions& camera, const RenderStyle& style,
+            int viewport_width, int viewport_height);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace natlab

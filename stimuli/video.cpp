@@ -1,0 +1,219 @@
+#include "stimuli/video.hpp"
+
+extern "C" {
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+#include <libavutil/opt.h>
+#include <libavutil/pixdesc.h>
+#include <libswscale/swscale.h>
+}
+
+#include <cstdio>
+#include <filesystem>
+
+#include "core/error.hpp"
+
+namespace natlab {
+
+namespace {
+
+std::string av_error(int code) {
+  char buf[AV_ERROR_MAX_STRING_SIZE] = {};
+  av_strerror(code, buf, sizeof buf);
+  return buf;
+}
+
+// Move-only owners of the FFmpeg handles; each deleter is noexcept and null-safe.
+struct FormatOutputDeleter {
+  void operator()(AVFormatContext* f) const noexcept {
+    if (!f) return;
+    if (f->pb && !(f->oformat->flags & AVFMT_NOFILE)) avio_closep(&f->pb);
+    avformat_free_context(f);
+  }
+};
+struct FormatInputDeleter {
+  void operator()(AVFormatContext* f) const noexcept { avformat_close_input(&f); }
+};
+struct CodecDeleter {
+  void operator()(AVCodecContext* c) const noexcept { avcodec_free_context(&c); }
+};
+struct FrameDeleter {
+  void operator()(AVFrame* f) const noexcept { av_frame_free(&f); }
+};
+struct PacketDeleter {
+  void operator()(AVPacket* p) const noexcept { av_packet_free(&p); }
+};
+struct SwsDeleter {
+  void operator()(SwsContext* s) const noexcept { sws_freeContext(s); }
+};
+struct DictOwner {
+  AVDictionary* d = nullptr;
+  ~DictOwner() { av_dict_free(&d); }
+};
+
+using OutputFormat = std::unique_ptr<AVFormatContext, FormatOutputDeleter>;
+using InputFormat = std::unique_ptr<AVFormatContext, FormatInputDeleter>;
+using Codec = std::unique_ptr<AVCodecContext, CodecDeleter>;
+using Frame = std::unique_ptr<AVFrame, FrameDeleter>;
+using Packet = std::unique_ptr<AVPacket, PacketDeleter>;
+using Sws = std::unique_ptr<SwsContext, SwsDeleter>;
+
+}  // namespace
+
+void VideoOptions::validate() const {
+  if (fps < 1 || fps > 1000) throw Error("video fps must be 1..1000");
+  if (crf < 0 || crf > 51) throw Error("crf must be 0..51");
+  static const char* presets[] = {"ultrafast", "superfast", "veryfast", "faster", "fast",
+                                  "medium", "slow", "slower", "veryslow", "placebo"};
+  bool ok = false;
+  for (const char* p : presets) ok = ok || preset == p;
+  if (!ok) throw Error("unknown x264 preset '" + preset + "'");
+  if (threads < 0) throw Error("encoder threads must be >= 0");
+}
+
+struct VideoWriter::Impl {
+  std::string path;
+  int width, height;
+  OutputFormat format;
+  Codec codec;
+  AVStream* stream = nullptr;
+  Frame frame;
+  Packet packet;
+  Sws sws;
+  long frames = 0;
+  bool finished = false;
+
+  Impl(const std::string& p, int w, int h, const VideoOptions& o) : path(p), width(w), height(h) {
+    o.validate();
+    if (w <= 0 || h <= 0 || w % 2 || h % 2) throw Error("video size must be even and positive, not " + std::to_string(w) + "x" + std::to_string(h));
+    AVFormatContext* f = nullptr;
+    int rc = avformat_alloc_output_context2(&f, nullptr, "mp4", path.c_str());
+    if (rc < 0 || !f) throw Error("cannot create " + path + ": " + av_error(rc));
+    format.reset(f);
+    const AVCodec* enc = avcodec_find_encoder_by_name("libx264");
+    if (!enc) throw Error("cannot find the encoder 'libx264' (FFmpeg built without x264)");
+    codec.reset(avcodec_alloc_context3(enc));
+    if (!codec) throw Error("cannot allocate the encoder");
+    codec->width = w;
+    codec->height = h;
+    codec->pix_fmt = AV_PIX_FMT_YUV420P;
+    codec->time_base = AVRational{1, o.fps};
+    codec->framerate = AVRational{o.fps, 1};
+    codec->gop_size = o.fps * 2;
+    codec->thread_count = o.threads;
+    codec->color_range = AVCOL_RANGE_MPEG;
+    codec->colorspace = AVCOL_SPC_BT709;
+    codec->color_primaries = AVCOL_PRI_BT709;
+    codec->color_trc = AVCOL_TRC_BT709;
+    if (format->oformat->flags & AVFMT_GLOBALHEADER) codec->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+    DictOwner opts;
+    av_dict_set(&opts.d, "preset", o.preset.c_str(), 0);
+    av_dict_set(&opts.d, "crf", std::to_string(o.crf).c_str(), 0);
+    rc = avcodec_open2(codec.get(), enc, &opts.d);
+    if (rc < 0) throw Error("cannot open encoder 'libx264': " + av_error(rc));
+    stream = avformat_new_stream(format.get(), nullptr);
+    if (!stream) throw Error("cannot add a video stream to " + path);
+    stream->time_base = codec->time_base;
+    stream->avg_frame_rate = codec->framerate;
+    stream->r_frame_rate = codec->framerate;
+    rc = avcodec_parameters_from_context(stream->codecpar, codec.get());
+    if (rc < 0) throw Error("cannot set the stream parameters: " + av_error(rc));
+    rc = avio_open(&format->pb, path.c_str(), AVIO_FLAG_WRITE);
+    if (rc < 0) throw Error("cannot open " + path + " for writing: " + av_error(rc));
+    DictOwner mux;
+    av_dict_set(&mux.d, "movflags", "+faststart", 0);
+    rc = avformat_write_header(format.get(), &mux.d);
+    if (rc < 0) throw Error("cannot write the header of " + path + ": " + av_error(rc));
+    frame.reset(av_frame_alloc());
+    packet.reset(av_packet_alloc());
+    if (!frame || !packet) throw Error("out of memory for video frames");
+    frame->format = AV_PIX_FMT_YUV420P;
+    frame->width = w;
+    frame->height = h;
+    rc = av_frame_get_buffer(frame.get(), 0);
+    if (rc < 0) throw Error("cannot allocate a video frame: " + av_error(rc));
+    sws.reset(sws_getContext(w, h, AV_PIX_FMT_RGBA, w, h, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr, nullptr));
+    if (!sws) throw Error("cannot create the RGBA to yuv420p converter");
+    // RGB full range in, BT.709 limited range out.
+    sws_setColorspaceDetails(sws.get(), sws_getCoefficients(SWS_CS_DEFAULT), 1, sws_getCoefficients(SWS_CS_ITU709), 0,
+                             0, 1 << 16, 1 << 16);
+  }
+
+  ~Impl() {
+    if (!finished) {
+      format.reset();
+      std::error_code ec;
+      std::filesystem::remove(path, ec);
+    }
+  }
+
+  void drain(AVFrame* f) {
+    int rc = avcodec_send_frame(codec.get(), f);
+    if (rc < 0) throw Error("cannot encode a frame of " + path + ": " + av_error(rc));
+    for (;;) {
+      rc = avcodec_receive_packet(codec.get(), packet.get());
+      if (rc == AVERROR(EAGAIN) || rc == AVERROR_EOF) return;
+      if (rc < 0) throw Error("cannot encode " + path + ": " + av_error(rc));
+      av_packet_rescale_ts(packet.get(), codec->time_base, stream->time_base);
+      packet->stream_index = stream->index;
+      rc = av_interleaved_write_frame(format.get(), packet.get());
+      if (rc < 0) throw Error("cannot write " + path + ": " + av_error(rc));
+    }
+  }
+
+  void write(const std::uint8_t* rgba, int stride) {
+    if (finished) throw Error("video " + path + " is already finished");
+    int rc = av_frame_make_writable(frame.get());
+    if (rc < 0) throw Error("video frame not writable: " + av_error(rc));
+    const std::uint8_t* src[1] = {rgba};
+    int strides[1] = {stride ? stride : width * 4};
+    sws_scale(sws.get(), src, strides, 0, height, frame->data, frame->linesize);
+    frame->pts = frames++;
+    drain(frame.get());
+  }
+
+  void finish() {
+    if (finished) return;
+    drain(nullptr);
+    int rc = av_write_trailer(format.get());
+    if (rc < 0) throw Error("cannot finish " + path + ": " + av_error(rc));
+    finished = true;
+    format.reset();
+  }
+};
+
+VideoWriter::VideoWriter(const std::string& path, int width, int height, const VideoOptions& options)
+    : impl_(std::make_unique<Impl>(path, width, height, options)) {}
+VideoWriter::~VideoWriter() = default;
+void VideoWriter::write_rgba(const std::uint8_t* rgba, int stride) { impl_->write(rgba, stride); }
+void VideoWriter::finish() { impl_->finish(); }
+long VideoWriter::frames_written() const { return impl_->frames; }
+
+VideoInfo probe_video(const std::string& path) {
+  AVFormatContext* raw = nullptr;
+  int rc = avformat_open_input(&raw, path.c_str(), nullptr, nullptr);
+  if (rc < 0) throw Error("cannot open video " + path + ": " + av_error(rc));
+  InputFormat in(raw);
+  rc = avformat_find_stream_info(in.get(), nullptr);
+  if (rc < 0) throw Error("cannot read the streams of " + path + ": " + av_error(rc));
+  int vs = av_find_best_stream(in.get(), AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0);
+  if (vs < 0) throw Error(path + " has no video stream");
+  AVStream* s = in->streams[vs];
+  VideoInfo info;
+  info.container = in->iformat->name;
+  info.codec = avcodec_get_name(s->codecpar->codec_id);
+  const char* pf = av_get_pix_fmt_name(static_cast<AVPixelFormat>(s->codecpar->format));
+  info.pixel_format = pf ? pf : "";
+  info.width = s->codecpar->width;
+  info.height = s->codecpar->height;
+  info.fps = s->avg_frame_rate.den ? av_q2d(s->avg_frame_rate) : 0;
+  if (in->duration > 0) info.duration = static_cast<double>(in->duration) / AV_TIME_BASE;
+  Packet pkt(av_packet_alloc());
+  while (av_read_frame(in.get(), pkt.get()) >= 0) {
+    if (pkt->stream_index == vs) ++info.frames;
+    av_packet_unref(pkt.get());
+  }
+  return info;
+}
+
+}  // namespace natlab

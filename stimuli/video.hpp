@@ -1,0 +1,50 @@
+#pragma once
+// H.264 MP4 video through FFmpeg's libavcodec/libavformat/libswscale (not the ffmpeg program):
+// yuv420p, constant frame rate, exactly one video frame per frame written, +faststart so players
+// can start before the whole file has arrived.
+#include <cstdint>
+#include <memory>
+#include <string>
+
+namespace natlab {
+
+struct VideoOptions {
+  int fps = 60;
+  int crf = 18;                   // x264 constant rate factor, 0 (lossless) .. 51
+  std::string preset = "medium";  // x264 preset: ultrafast … veryslow
+  int threads = 0;                // encoder threads; 0: FFmpeg chooses
+  void validate() const;          // throws natlab::Error
+};
+
+class VideoWriter {
+ public:
+  // Opens `path` and the libx264 encoder. Width and height must be even. Throws natlab::Error.
+  VideoWriter(const std::string& path, int width, int height, const VideoOptions& options = {});
+  ~VideoWriter();  // without finish(), the file is incomplete and removed
+  VideoWriter(const VideoWriter&) = delete;
+  VideoWriter& operator=(const VideoWriter&) = delete;
+
+  // One frame of RGBA8 pixels, rows top to bottom, `stride` bytes apart (0: width × 4).
+  void write_rgba(const std::uint8_t* rgba, int stride = 0);
+  // Flushes the encoder and writes the trailer (the moov atom moves to the front).
+  void finish();
+  long frames_written() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// What a video file holds, read back with libavformat (frames counted packet by packet).
+struct VideoInfo {
+  std::string codec;         // e.g. "h264"
+  std::string pixel_format;  // e.g. "yuv420p"
+  std::string container;     // e.g. "mov,mp4,m4a,3gp,3g2,mj2"
+  int width = 0, height = 0;
+  double fps = 0;            // the stream's average frame rate
+  long frames = 0;           // video packets
+  double duration = 0;       // seconds
+};
+VideoInfo probe_video(const std::string& path);
+
+}  // namespace natlab
