@@ -28,6 +28,7 @@ configure_file(core/build_info.hpp.in ${PROJECT_BINARY_DIR}/generated/core/build
 add_subdirectory(core)       # errors, .npy/.npz files, small shared helpers
 add_subdirectory(stimuli)    # BVH import, skeletons, representation, rendering, video
 add_subdirectory(generator)  # datasets, the VAE, stimulus sets
+add_subdirectory(experiment) # the SDL2 study app
 add_subdirectory(analysis)   # statistics and reports (stands alone)
 add_subdirectory(app)        # the natlab executable
 

@@ -28,3 +28,8 @@ file(GLOB ANALYSIS_TESTS CONFIGURE_DEPENDS analysis/*.cpp)
 if(ANALYSIS_TESTS)
   natlab_add_test(test_analysis LIBS natlab::analysis SOURCES ${ANALYSIS_TESTS})
 endif()
+
+file(GLOB EXPERIMENT_TESTS CONFIGURE_DEPENDS experiment/*.cpp)
+if(EXPERIMENT_TESTS)
+  natlab_add_test(test_experiment LIBS natlab::experiment SOURCES ${EXPERIMENT_TESTS})
+endif()
