@@ -1,3 +1,21 @@
-# Placeholder until the analysis library lands (issue 6).
-add_library(natlab_analysis INTERFACE)
+# natlab::analysis — statistics (ANOVA, Tukey's HSD on our own studentized range distribution,
+# repeated measures, rank tests) and the report (JSON, CSV, Markdown/HTML, cairo figure).
+# Stands alone: links only natlab::core, Boost.Math (headers), cairo and nlohmann_json.
+find_package(Boost 1.71 REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+
+add_library(natlab_analysis STATIC
+  figure.cpp
+  format.cpp
+  ratings.cpp
+  report.cpp
+  statistics.cpp
+  studentized_range.cpp
+  study.cpp
+)
 add_library(natlab::analysis ALIAS natlab_analysis)
+target_include_directories(natlab_analysis PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(natlab_analysis
+  PUBLIC natlab::core nlohmann_json::nlohmann_json
+  PRIVATE Boost::headers PkgConfig::CAIRO)
+natlab_warnings(natlab_analysis)

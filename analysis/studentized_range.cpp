@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <boost/math/distributions/chi_squared.hpp>
 #include <boost/math/distributions/normal.hpp>
+#include <boost/math/quadrature/gauss.hpp>
 #include <boost/math/quadrature/gauss_kronrod.hpp>
 #include <boost/math/tools/roots.hpp>
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "core/error.hpp"
 
@@ -16,16 +18,66 @@ namespace {
 
 using boost::math::quadrature::gauss_kronrod;
 
-constexpr double tolerance = 1e-12;  // relative tolerance of each adaptive integral
-constexpr unsigned max_depth = 20;
+// Global adaptive Gauss-Kronrod (QUADPACK's QAG strategy) over Boost.Math's 21-point rule: keep
+// bisecting the piece with the largest error estimate until the summed estimate is below
+// rel_tol * |integral|. Unlike recursive bisection, pieces that contribute nothing stop early.
+template <class F>
+double integrate(F&& f, const double* breaks, std::size_t nbreaks, double rel_tol, int max_pieces = 400) {
+  struct Piece {
+    double a, b, value, error;
+  };
+  std::vector<Piece> pieces;
+  pieces.reserve(static_cast<std::size_t>(max_pieces) + nbreaks);
+  auto rule = [&](double a, double b) {
+    double err = 0;
+    double v = gauss_kronrod<double, 21>::integrate(f, a, b, 0, 0.0, &err);
+    return Piece{a, b, v, err};
+  };
+  double total = 0, total_err = 0;
+  for (std::size_t i = 0; i + 1 < nbreaks; ++i) {
+    if (!(breaks[i + 1] > breaks[i])) continue;
+    pieces.push_back(rule(breaks[i], breaks[i + 1]));
+    total += pieces.back().value;
+    total_err += pieces.back().error;
+  }
+  while (static_cast<int>(pieces.size()) < max_pieces && total_err > rel_tol * std::abs(total)) {
+    auto worst = std::max_element(pieces.begin(), pieces.end(),
+                                  [](const Piece& x, const Piece& y) { return x.error < y.error; });
+    Piece p = *worst;
+    double mid = 0.5 * (p.a + p.b);
+    if (!(mid > p.a && mid < p.b)) break;  // cannot split further in double precision
+    Piece left = rule(p.a, mid), right = rule(mid, p.b);
+    *worst = left;
+    pieces.push_back(right);
+    total = 0;
+    total_err = 0;
+    for (const Piece& x : pieces) {
+      total += x.value;
+      total_err += x.error;
+    }
+  }
+  return total;
+}
+
+constexpr double inner_tolerance = 1e-10;
+constexpr double outer_tolerance = 1e-10;
 
 // Standard normal cdf and upper tail via erfc, so both are accurate deep in their tails.
 inline double Phi(double z) { return 0.5 * std::erfc(-z * M_SQRT1_2); }
 inline double Qn(double z) { return 0.5 * std::erfc(z * M_SQRT1_2); }
 inline double phi(double z) { return 0.3989422804014326779 * std::exp(-0.5 * z * z); }
 
-// P(z < X < z + w) for X ~ N(0, 1), taking the difference of the two smaller tails.
+// P(z < X < z + w) for X ~ N(0, 1). Narrow intervals would lose digits as a difference of two
+// close cdf values, so there phi(m) * Int_{-w/2}^{w/2} exp(-m t - t^2/2) dt (m the midpoint) is
+// taken by 10-point Gauss-Legendre; otherwise the difference of the two smaller tails.
 inline double normal_interval(double z, double w) {
+  const double m = z + 0.5 * w;
+  if (w < 1.0 && std::abs(m) * w < 4.0) {
+    static const boost::math::quadrature::gauss<double, 10> gl;
+    double h = 0.5 * w;
+    double v = gl.integrate([&](double t) { return std::exp(-m * t - 0.5 * t * t); }, -h, h);
+    return phi(m) * v;
+  }
   if (z >= 0) return Qn(z) - Qn(z + w);
   if (z + w <= 0) return Phi(z + w) - Phi(z);
   return 1.0 - Phi(z) - Qn(z + w);
@@ -35,32 +87,33 @@ inline double normal_interval(double z, double w) {
 //   P(R <= w)  = k * Int phi(z) [Phi(z+w) - Phi(z)]^(k-1) dz
 //   P(R > w)   = k * Int phi(z) { Q(z)^(k-1) - [Q(z) - Q(z+w)]^(k-1) } dz,
 // the second written as Q^(k-1) * -expm1((k-1) log1p(-Q(z+w)/Q(z))) so that no 1 - p is formed.
-// The mass sits around z = -w/2; beyond w/2 + 10 either side every integrand is below 1e-22.
+// The mass sits around z = -w/2; beyond w/2 + 9 either side every integrand is below 1e-18 of it.
 double range_known_sigma(double w, int k, bool upper) {
   if (!(w > 0)) return upper ? 1.0 : 0.0;
   if (std::isinf(w)) return upper ? 0.0 : 1.0;
   const double m = k - 1;
-  auto lower_f = [&](double z) {
-    double b = normal_interval(z, w);
-    return b > 0 ? phi(z) * std::pow(b, m) : 0.0;
-  };
-  auto upper_f = [&](double z) {
-    double a = Qn(z);
-    if (a <= 0) return 0.0;
-    double c = Qn(z + w);
-    double frac = std::min(c / a, 1.0);
-    double inner = frac >= 1.0 ? 1.0 : -std::expm1(m * std::log1p(-frac));
-    return phi(z) * std::pow(a, m) * inner;
-  };
   const double centre = -0.5 * w;
-  const double half = 0.5 * w + 10.0;
+  const double half = 0.5 * w + 9.0;
+  const double spread = 3.0 / std::sqrt(static_cast<double>(k));  // width of the peak at small w
+  const double breaks[] = {centre - half, centre - spread, centre, centre + spread, centre + half};
   double sum = 0;
   if (upper) {
-    sum = gauss_kronrod<double, 21>::integrate(upper_f, centre - half, centre, max_depth, tolerance) +
-          gauss_kronrod<double, 21>::integrate(upper_f, centre, centre + half, max_depth, tolerance);
+    sum = integrate(
+        [&](double z) {
+          double a = Qn(z);
+          if (a <= 0) return 0.0;
+          double frac = std::min(Qn(z + w) / a, 1.0);
+          double inner = frac >= 1.0 ? 1.0 : -std::expm1(m * std::log1p(-frac));
+          return phi(z) * std::pow(a, m) * inner;
+        },
+        breaks, 5, inner_tolerance);
   } else {
-    sum = gauss_kronrod<double, 21>::integrate(lower_f, centre - half, centre, max_depth, tolerance) +
-          gauss_kronrod<double, 21>::integrate(lower_f, centre, centre + half, max_depth, tolerance);
+    sum = integrate(
+        [&](double z) {
+          double b = normal_interval(z, w);
+          return b > 0 ? phi(z) * std::pow(b, m) : 0.0;
+        },
+        breaks, 5, inner_tolerance);
   }
   return std::clamp(k * sum, 0.0, 1.0);
 }
@@ -76,15 +129,14 @@ double range_studentized(double q, int k, double df, bool upper) {
   const double s_lo = std::sqrt(boost::math::quantile(chi2, tail) / df);
   const double s_hi = std::sqrt(boost::math::quantile(boost::math::complement(chi2, tail)) / df);
   const double s_mode = df > 1 ? std::sqrt((df - 1) / df) : 0.5 * (s_lo + s_hi);
+  const double sd = 1.0 / std::sqrt(2.0 * df);
+  const double breaks[] = {s_lo, std::max(s_lo, s_mode - 2 * sd), s_mode, std::min(s_hi, s_mode + 2 * sd), s_hi};
   auto f = [&](double s) {
     if (s <= 0) return 0.0;
     double density = 2.0 * df * s * boost::math::pdf(chi2, df * s * s);
     return density == 0 ? 0.0 : density * range_known_sigma(q * s, k, upper);
   };
-  // Split at the mode and, for the upper tail, also low down where the tail integrand peaks.
-  double sum = gauss_kronrod<double, 15>::integrate(f, s_lo, s_mode, max_depth, tolerance) +
-               gauss_kronrod<double, 15>::integrate(f, s_mode, s_hi, max_depth, tolerance);
-  return std::clamp(sum, 0.0, 1.0);
+  return std::clamp(integrate(f, breaks, 5, outer_tolerance), 0.0, 1.0);
 }
 
 void check_probability(double p) {

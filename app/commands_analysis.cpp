@@ -1,6 +1,147 @@
-// Placeholder until the analysis commands land (issue 6).
+// natlab analyze: the statistics and report of a naturalness study; natlab stats: the studentized
+// range distribution (R's ptukey/qtukey) on the command line.
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+#include "analysis/format.hpp"
+#include "analysis/ratings.hpp"
+#include "analysis/report.hpp"
+#include "analysis/studentized_range.hpp"
+#include "analysis/study.hpp"
 #include "app/commands.hpp"
+#include "core/error.hpp"
 
 namespace natlab::cli {
-void add_analysis_commands(CLI::App&) {}
+namespace {
+
+namespace an = natlab::analysis;
+
+struct AnalyzeOptions {
+  std::vector<std::string> inputs;
+  std::string out;
+  std::string by = "category";
+  std::string unit = "rating";
+  std::vector<std::string> levels;
+  double conf_level = 0.95;
+};
+
+double parse_number(const std::string& s, const std::string& what) {
+  if (s == "inf" || s == "Inf" || s == "infinity") return std::numeric_limits<double>::infinity();
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(s, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != s.size() || s.empty()) throw Error(what + " '" + s + "' is not a number");
+  return v;
+}
+
+int parse_k(const std::string& s) {
+  double k = parse_number(s, "K");
+  if (k != std::floor(k) || k < 2 || k > 1e6) throw Error("K '" + s + "' must be a whole number of means >= 2");
+  return static_cast<int>(k);
+}
+
+std::string print_value(double v) {
+  if (std::isinf(v)) return "Inf";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+void run_analyze(const AnalyzeOptions& o) {
+  an::ReadOptions ro;
+  ro.by = o.by;
+  const an::RatingTable table = an::read_ratings(o.inputs, ro);
+  an::StudyConfig config;
+  config.by = o.by;
+  config.unit = an::parse_unit(o.unit);
+  config.levels = o.levels;
+  config.conf_level = o.conf_level;
+  const an::StudyResults r = an::analyze_study(table, config);
+  an::write_report(r, o.out);
+
+  const auto& a = r.anova;
+  std::cout << r.n_ratings << " ratings, " << r.n_participants << " participants, " << r.levels.size() << " levels of " << o.by
+            << (r.n_missing ? ", " + std::to_string(r.n_missing) + " n/a" : "") << "\n";
+  for (const auto& d : r.descriptives)
+    std::cout << "  " << d.unit.level << ": n = " << d.unit.n << ", M = " << an::format_fixed(d.unit.mean, 2)
+              << ", SE = " << an::format_fixed(d.unit.se, 3) << "\n";
+  std::cout << "ANOVA (" << an::to_string(config.unit) << "): F(" << an::format_number(a.df_between, 6) << ", "
+            << an::format_number(a.df_within, 6) << ") = " << an::format_fixed(a.f, 3) << ", p = " << an::format_p(a.p) << "\n";
+  for (const auto& p : r.tukey.pairs)
+    std::cout << "  Tukey " << r.levels[p.a] << "-" << r.levels[p.b] << ": diff = " << an::format_fixed(p.diff, 3)
+              << ", p adj = " << an::format_p(p.p_adj) << " " << an::stars(p.p_adj) << "\n";
+  for (const auto& n : r.notes) std::cout << "note: " << n << "\n";
+  std::cout << "wrote " << o.out << "/results.json, *.csv, report.md, report.html, figure.svg, figure.png\n";
+}
+
+}  // namespace
+
+void add_analysis_commands(CLI::App& app) {
+  auto opts = std::make_shared<AnalyzeOptions>();
+  CLI::App* analyze = app.add_subcommand(
+      "analyze",
+      "Analyse a naturalness study: descriptives, one-way ANOVA, Tukey's HSD, repeated-measures ANOVA "
+      "(Greenhouse-Geisser), Kruskal-Wallis and Friedman tests; writes results.json, CSV tables, "
+      "report.md, report.html and the figure (SVG, PNG).");
+  analyze->footer(
+      "Input: the study app's DATADIR/sub-ID/beh/sub-ID_task-naturalness_beh.tsv files, folders of them, or any\n"
+      "TSV/CSV (.csv is comma-separated) with the columns participant, stimulus, category (or the --by column)\n"
+      "and rating, in any order; extra columns are ignored. A rating of n/a (or NA) is no response: it is left\n"
+      "out and counted. Folders are searched recursively; *_events.tsv and files without those columns are\n"
+      "skipped there, with a note. See docs/analysis.md for the results.json schema and the methods.");
+  analyze->add_option("data", opts->inputs, "TSV/CSV files or folders of them")->required();
+  analyze->add_option("--out,-o", opts->out, "output folder (created if needed)")->required();
+  analyze->add_option("--by", opts->by, "grouping column")->capture_default_str();
+  analyze->add_option("--unit", opts->unit,
+                      "unit of observation: rating (each rating), participant (a participant's mean per level) or "
+                      "stimulus (a stimulus's mean over participants)")
+      ->check(CLI::IsMember({"rating", "participant", "stimulus"}))
+      ->capture_default_str();
+  analyze->add_option("--levels", opts->levels, "order of the levels in tables and figure, e.g. Orig,Gen,Bln (default: sorted)")
+      ->delimiter(',');
+  analyze->add_option("--conf-level", opts->conf_level, "confidence level of Tukey's intervals")
+      ->check(CLI::Range(0.5, 0.9999))
+      ->capture_default_str();
+  analyze->callback([opts] { run_analyze(*opts); });
+
+  CLI::App* stats = app.add_subcommand("stats", "Distributions used by the analysis, for use outside a study");
+  stats->require_subcommand(1);
+  struct TukeyArgs {
+    std::string x, k, df;
+    bool upper = false;
+  };
+  auto pt = std::make_shared<TukeyArgs>();
+  CLI::App* ptukey = stats->add_subcommand(
+      "ptukey", "P(Q <= q) of the studentized range distribution for K means and DF degrees of freedom, as R's ptukey");
+  ptukey->add_option("Q", pt->x, "quantile q >= 0")->required();
+  ptukey->add_option("K", pt->k, "number of means (>= 2)")->required();
+  ptukey->add_option("DF", pt->df, "degrees of freedom (>= 1, or inf)")->required();
+  ptukey->add_flag("--upper", pt->upper, "print the upper tail P(Q > q), accurate far out (not 1 - lower)");
+  ptukey->callback([pt] {
+    double q = parse_number(pt->x, "Q");
+    if (!(q >= 0) && !std::isinf(q)) throw Error("Q '" + pt->x + "' must be >= 0");
+    double v = an::ptukey(q, parse_k(pt->k), parse_number(pt->df, "DF"), !pt->upper);
+    std::cout << (v == 0 && q > 0 && pt->upper ? std::string("< 1e-300") : print_value(v)) << "\n";
+  });
+  auto qt = std::make_shared<TukeyArgs>();
+  CLI::App* qtukey = stats->add_subcommand(
+      "qtukey", "Quantile of the studentized range distribution for K means and DF degrees of freedom, as R's qtukey");
+  qtukey->add_option("P", qt->x, "probability in [0, 1]")->required();
+  qtukey->add_option("K", qt->k, "number of means (>= 2)")->required();
+  qtukey->add_option("DF", qt->df, "degrees of freedom (>= 1, or inf)")->required();
+  qtukey->add_flag("--upper", qt->upper, "P is an upper-tail probability P(Q > q)");
+  qtukey->callback([qt] {
+    double v = an::qtukey(parse_number(qt->x, "P"), parse_k(qt->k), parse_number(qt->df, "DF"), !qt->upper);
+    std::cout << print_value(v) << "\n";
+  });
+}
+
 }  // namespace natlab::cli

@@ -1,0 +1,185 @@
+#include "analysis/ratings.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "core/error.hpp"
+
+namespace natlab::analysis {
+namespace fs = std::filesystem;
+namespace {
+
+// Splits one line; CSV fields may be double-quoted ("" inside for a quote). Strips a final \r.
+std::vector<std::string> split_line(std::string_view line, char sep) {
+  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  std::vector<std::string> out;
+  std::string field;
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        field += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        field += c;
+      }
+    } else if (c == '"' && field.empty()) {
+      quoted = true;
+    } else if (c == sep) {
+      out.push_back(std::move(field));
+      field.clear();
+    } else {
+      field += c;
+    }
+  }
+  out.push_back(std::move(field));
+  for (auto& f : out) {
+    auto b = f.find_first_not_of(" \t");
+    auto e = f.find_last_not_of(" \t");
+    f = b == std::string::npos ? std::string() : f.substr(b, e - b + 1);
+  }
+  return out;
+}
+
+bool is_missing(const std::string& s) { return s == "n/a" || s == "NA"; }
+
+struct Columns {
+  std::array<long, 4> index{-1, -1, -1, -1};  // participant, stimulus, group, rating
+  std::string missing;                        // names of the absent ones, "" when complete
+};
+
+Columns find_columns(const std::vector<std::string>& header, const ReadOptions& options) {
+  const std::array<std::string, 4> names{"participant", "stimulus", options.by, "rating"};
+  Columns c;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    auto it = std::find(header.begin(), header.end(), names[i]);
+    if (it == header.end()) {
+      c.missing += (c.missing.empty() ? "'" : ", '") + names[i] + "'";
+    } else {
+      c.index[i] = it - header.begin();
+    }
+  }
+  return c;
+}
+
+std::string first_line(const std::string& text) {
+  auto nl = text.find('\n');
+  std::string s = text.substr(0, nl);
+  if (s.size() >= 3 && s.compare(0, 3, "\xEF\xBB\xBF") == 0) s.erase(0, 3);  // UTF-8 BOM
+  return s;
+}
+
+char separator_for(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext == ".csv" ? ',' : '\t';
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw Error("cannot open '" + p.string() + "'");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void append(RatingTable& to, RatingTable&& from) {
+  to.rows.insert(to.rows.end(), std::make_move_iterator(from.rows.begin()), std::make_move_iterator(from.rows.end()));
+  to.files.insert(to.files.end(), from.files.begin(), from.files.end());
+  to.missing += from.missing;
+}
+
+}  // namespace
+
+RatingTable parse_ratings(const std::string& text, const std::string& name, char sep, const ReadOptions& options) {
+  RatingTable table;
+  table.files.push_back(name);
+  std::istringstream in(text);
+  std::string line;
+  if (!std::getline(in, line)) throw error_at(name, 1, "empty file, expected a header line");
+  if (line.size() >= 3 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);
+  const auto header = split_line(line, sep);
+  const Columns cols = find_columns(header, options);
+  if (!cols.missing.empty()) throw error_at(name, 1, "missing column " + cols.missing);
+  long lineno = 1;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const auto f = split_line(line, sep);
+    if (f.size() != header.size())
+      throw error_at(name, lineno, "expected " + std::to_string(header.size()) + " fields, got " + std::to_string(f.size()));
+    const std::string& r = f[cols.index[3]];
+    if (is_missing(r)) {
+      ++table.missing;
+      continue;
+    }
+    const char* begin = r.c_str();
+    char* end = nullptr;
+    errno = 0;
+    double v = std::strtod(begin, &end);
+    if (r.empty() || end != begin + r.size() || errno == ERANGE || !std::isfinite(v))
+      throw error_at(name, lineno, "rating '" + r + "' is not a number (use n/a for no response)");
+    Rating row{f[cols.index[0]], f[cols.index[1]], f[cols.index[2]], v};
+    if (row.participant.empty() || row.group.empty() || row.stimulus.empty())
+      throw error_at(name, lineno, "empty participant, stimulus or " + options.by);
+    table.rows.push_back(std::move(row));
+  }
+  return table;
+}
+
+RatingTable read_ratings(const std::vector<std::string>& paths, const ReadOptions& options) {
+  if (paths.empty()) throw Error("no input files");
+  RatingTable table;
+  std::set<fs::path> seen;
+  auto take = [&](const fs::path& p, bool from_scan) {
+    std::error_code ec;
+    fs::path canonical = fs::weakly_canonical(p, ec);
+    if (!seen.insert(ec ? p : canonical).second) return;
+    std::string text = read_file(p);
+    const char sep = separator_for(p);
+    if (from_scan) {
+      const Columns cols = find_columns(split_line(first_line(text), sep), options);
+      if (!cols.missing.empty()) {
+        table.skipped.push_back({p.string(), "no column " + cols.missing});
+        return;
+      }
+    }
+    append(table, parse_ratings(text, p.string(), sep, options));
+  };
+  for (const auto& arg : paths) {
+    const fs::path p(arg);
+    std::error_code ec;
+    if (fs::is_directory(p, ec)) {
+      std::vector<fs::path> found;
+      for (const auto& e : fs::recursive_directory_iterator(p, fs::directory_options::follow_directory_symlink)) {
+        if (!e.is_regular_file()) continue;
+        std::string fname = e.path().filename().string();
+        std::string ext = e.path().extension().string();
+        std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+        if (ext != ".tsv" && ext != ".csv") continue;
+        if (fname.size() >= 11 && fname.compare(fname.size() - 11, 11, "_events.tsv") == 0) continue;
+        found.push_back(e.path());
+      }
+      std::sort(found.begin(), found.end());
+      for (const auto& f : found) take(f, true);
+    } else if (fs::exists(p, ec)) {
+      take(p, false);
+    } else {
+      throw Error("cannot open '" + arg + "': no such file or folder");
+    }
+  }
+  if (table.rows.empty()) throw Error("no ratings found in the input");
+  return table;
+}
+
+}  // namespace natlab::analysis

@@ -1,0 +1,443 @@
+#include "analysis/report.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "analysis/figure.hpp"
+#include "analysis/format.hpp"
+#include "core/build_info.hpp"
+#include "core/error.hpp"
+
+namespace natlab::analysis {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+json num(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+
+json describe_json(const Descriptives& d) {
+  return {{"n", d.n}, {"mean", num(d.mean)}, {"sd", num(d.sd)}, {"se", num(d.se)}, {"median", num(d.median)},
+          {"min", num(d.min)}, {"max", num(d.max)}};
+}
+
+json test_json(const RankTest& t) { return {{"statistic", num(t.statistic)}, {"df", t.df}, {"p", num(t.p)}, {"p_text", format_p(t.p)}}; }
+
+std::string pair_name(const StudyResults& r, const TukeyPair& p) { return r.levels[p.a] + "\u2013" + r.levels[p.b]; }
+
+void write_text(const fs::path& path, const std::string& text, std::vector<std::string>& written) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw Error("cannot write '" + path.string() + "'");
+  out << text;
+  out.close();
+  if (!out) throw Error("cannot write '" + path.string() + "'");
+  written.push_back(path.string());
+}
+
+// CSV cells: full precision for numbers, quotes where needed.
+std::string cell(double x) {
+  if (std::isnan(x)) return "NA";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.10g", x);
+  return buf;
+}
+std::string pcell(double p) { return std::isnan(p) ? "NA" : (p < 1e-16 ? "<1e-16" : cell(p)); }
+std::string quote(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+std::string csv(const std::vector<std::vector<std::string>>& rows) {
+  std::string out;
+  for (const auto& row : rows) {
+    for (std::size_t i = 0; i < row.size(); ++i) out += (i ? "," : "") + quote(row[i]);
+    out += "\n";
+  }
+  return out;
+}
+
+std::string html_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    switch (c) {
+      case '&': o += "&amp;"; break;
+      case '<': o += "&lt;"; break;
+      case '>': o += "&gt;"; break;
+      case '"': o += "&quot;"; break;
+      default: o += c;
+    }
+  }
+  return o;
+}
+// Escapes and turns *x* into <i>x</i>.
+std::string html_inline(const std::string& s) {
+  std::string e = html_escape(s), o;
+  bool open = false;
+  for (char c : e) {
+    if (c == '*') {
+      o += open ? "</i>" : "<i>";
+      open = !open;
+    } else {
+      o += c;
+    }
+  }
+  if (open) o += "</i>";
+  return o;
+}
+std::string md_cell(const std::string& s) {
+  std::string o;
+  for (char c : s) o += c == '|' ? std::string("\\|") : std::string(1, c);
+  return o;
+}
+
+const char* unit_phrase(Unit u) {
+  switch (u) {
+    case Unit::rating: return "single ratings";
+    case Unit::participant: return "participant means";
+    case Unit::stimulus: return "stimulus means";
+  }
+  return "";
+}
+
+// In report text, *x* is italic; a '*' with no letter or digit on either side, or in a run of
+// two or more, is a literal asterisk (significance marks).
+bool literal_star(const std::string& t, std::size_t i) {
+  auto alnum = [&](std::size_t j) { return std::isalnum(static_cast<unsigned char>(t[j])) != 0; };
+  const bool prev_star = i > 0 && t[i - 1] == '*', next_star = i + 1 < t.size() && t[i + 1] == '*';
+  if (prev_star || next_star) return true;
+  return !(i > 0 && alnum(i - 1)) && !(i + 1 < t.size() && alnum(i + 1));
+}
+
+}  // namespace
+
+json to_json(const StudyResults& r) {
+  json j;
+  j["format"] = results_format;
+  j["version"] = results_version;
+  j["natlab_version"] = build_info::version;
+  j["config"] = {{"by", r.config.by}, {"unit", to_string(r.config.unit)}, {"levels", r.levels}, {"conf_level", r.config.conf_level}};
+  json skipped = json::array();
+  for (const auto& s : r.skipped) skipped.push_back({{"file", s.file}, {"reason", s.reason}});
+  j["input"] = {{"files", r.files},           {"skipped", skipped},
+                {"n_ratings", r.n_ratings},   {"n_missing", r.n_missing},
+                {"n_participants", r.n_participants}, {"n_stimuli", r.n_stimuli}};
+  json desc = json::array();
+  for (const auto& d : r.descriptives) {
+    json e = describe_json(d.unit);
+    e["level"] = d.unit.level;
+    e["ratings"] = describe_json(d.ratings);
+    json dist = json::array();
+    for (const auto& [v, c] : d.counts) dist.push_back({{"rating", v}, {"count", c}});
+    e["distribution"] = dist;
+    desc.push_back(e);
+  }
+  j["descriptives"] = desc;
+  const auto& a = r.anova;
+  j["anova"] = {{"unit", to_string(r.config.unit)},
+                {"between", {{"ss", a.ss_between}, {"df", a.df_between}, {"ms", a.ms_between}, {"f", num(a.f)}, {"p", num(a.p)}, {"p_text", format_p(a.p)}}},
+                {"within", {{"ss", a.ss_within}, {"df", a.df_within}, {"ms", a.ms_within}}},
+                {"total", {{"ss", a.ss_total}, {"df", a.df_total}}},
+                {"eta_squared", num(a.eta_squared)},
+                {"omega_squared", num(a.omega_squared)}};
+  json pairs = json::array();
+  for (const auto& p : r.tukey.pairs)
+    pairs.push_back({{"a", r.levels[p.a]}, {"b", r.levels[p.b]}, {"diff", p.diff}, {"lwr", num(p.lwr)}, {"upr", num(p.upr)},
+                     {"p_adj", num(p.p_adj)}, {"p_text", format_p(p.p_adj)}, {"se", num(p.se)}, {"q", num(p.q)}});
+  j["tukey"] = {{"conf_level", r.tukey.conf_level}, {"q_crit", num(r.tukey.q_crit)}, {"pairs", pairs}};
+  if (r.repeated) {
+    const auto& m = *r.repeated;
+    j["repeated_measures"] = {
+        {"n_participants", m.n_subjects},
+        {"excluded_participants", r.excluded_participants},
+        {"condition", {{"ss", m.ss_conditions}, {"df", m.df_conditions}, {"ms", m.ms_conditions}, {"f", num(m.f)}, {"p", num(m.p)}, {"p_text", format_p(m.p)}}},
+        {"subjects", {{"ss", m.ss_subjects}, {"df", m.df_subjects}}},
+        {"error", {{"ss", m.ss_error}, {"df", m.df_error}, {"ms", m.ms_error}}},
+        {"greenhouse_geisser", {{"epsilon", num(m.gg_epsilon)}, {"p", num(m.p_gg)}, {"p_text", format_p(m.p_gg)}}},
+        {"huynh_feldt", {{"epsilon", num(m.hf_epsilon)}, {"p", num(m.p_hf)}, {"p_text", format_p(m.p_hf)}}},
+        {"partial_eta_squared", num(m.partial_eta_squared)}};
+  } else {
+    j["repeated_measures"] = nullptr;
+  }
+  json kw = test_json(r.kruskal_wallis);
+  kw["unit"] = to_string(r.config.unit);
+  j["kruskal_wallis"] = kw;
+  if (r.friedman) {
+    json fr = test_json(*r.friedman);
+    fr["n_participants"] = r.repeated ? r.repeated->n_subjects : 0;
+    j["friedman"] = fr;
+  } else {
+    j["friedman"] = nullptr;
+  }
+  j["notes"] = r.notes;
+  return j;
+}
+
+std::vector<ReportBlock> report_document(const StudyResults& r) {
+  using K = ReportBlock::Kind;
+  std::vector<ReportBlock> doc;
+  auto heading = [&](std::string t) { doc.push_back({K::heading, std::move(t), {}, {}}); };
+  auto para = [&](std::string t) { doc.push_back({K::paragraph, std::move(t), {}, {}}); };
+  auto table = [&](ReportTable t) { doc.push_back({K::table, {}, {}, std::move(t)}); };
+  const auto& a = r.anova;
+  const std::string by = r.config.by;
+
+  heading("Naturalness ratings by " + by);
+  para(std::to_string(r.n_ratings) + " ratings from " + std::to_string(r.n_participants) + " participant(s) and " +
+       std::to_string(r.n_stimuli) + " stimuli in " + std::to_string(r.files.size()) + " file(s)" +
+       (r.n_missing ? "; " + std::to_string(r.n_missing) + " trial(s) without a response (n/a) left out" : "") +
+       ". Unit of analysis: " + unit_phrase(r.config.unit) + ".");
+
+  heading("Descriptive statistics");
+  {
+    ReportTable t;
+    t.header = {by, "*n*", "*M*", "*SD*", "*SE*", "*Mdn*"};
+    t.align = "lrrrrr";
+    std::vector<double> values;
+    for (const auto& d : r.descriptives)
+      for (const auto& [v, c] : d.counts)
+        if (std::find(values.begin(), values.end(), v) == values.end()) values.push_back(v);
+    std::sort(values.begin(), values.end());
+    const bool show_dist = values.size() <= 11;
+    if (show_dist)
+      for (double v : values) {
+        t.header.push_back(format_number(v, 6));
+        t.align += 'r';
+      }
+    for (const auto& d : r.descriptives) {
+      std::vector<std::string> row{d.unit.level, std::to_string(d.unit.n), format_fixed(d.unit.mean, 2),
+                                   format_fixed(d.unit.sd, 2), format_fixed(d.unit.se, 2), format_fixed(d.unit.median, 2)};
+      if (show_dist)
+        for (double v : values) {
+          long c = 0;
+          for (const auto& [x, n] : d.counts)
+            if (x == v) c = n;
+          row.push_back(std::to_string(c));
+        }
+      t.rows.push_back(row);
+    }
+    table(t);
+    if (show_dist) para("Columns after *Mdn*: how many ratings of each value each level received.");
+  }
+
+  heading("One-way ANOVA");
+  para("A one-way ANOVA on " + std::string(unit_phrase(r.config.unit)) + " " +
+       (a.p < 0.05 ? "showed a significant" : "showed no significant") + " effect of " + by + ", *F*(" +
+       format_number(a.df_between, 6) + ", " + format_number(a.df_within, 6) + ") = " + format_fixed(a.f, 2) + ", *" +
+       apa_p(a.p).substr(0, 1) + "*" + apa_p(a.p).substr(1) + ", \u03B7\u00B2 = " + apa_unit(a.eta_squared) +
+       ", \u03C9\u00B2 = " + apa_unit(a.omega_squared) + ".");
+  table({{"Source", "*SS*", "*df*", "*MS*", "*F*", "*p*"},
+         {{by, format_fixed(a.ss_between, 3), format_number(a.df_between, 6), format_fixed(a.ms_between, 3), format_fixed(a.f, 3), format_p(a.p)},
+          {"Residuals", format_fixed(a.ss_within, 3), format_number(a.df_within, 6), format_fixed(a.ms_within, 3), "", ""},
+          {"Total", format_fixed(a.ss_total, 3), format_number(a.df_total, 6), "", "", ""}},
+         "lrrrrr"});
+
+  heading("Tukey's HSD");
+  {
+    bool unequal = false;
+    for (const auto& d : r.descriptives) unequal = unequal || d.unit.n != r.descriptives.front().unit.n;
+    std::string sig;
+    for (const auto& p : r.tukey.pairs)
+      if (p.p_adj < 0.05)
+        sig += (sig.empty() ? "" : "; ") + r.levels[p.a] + " vs " + r.levels[p.b] + ", *p*" + apa_p(p.p_adj).substr(1);
+    para("Pairwise comparisons with Tukey's honestly significant difference" +
+         std::string(unequal ? " (Tukey\u2013Kramer form for unequal group sizes)" : "") + ", " +
+         format_number(100 * r.tukey.conf_level, 4) + " % family-wise confidence intervals. " +
+         (sig.empty() ? "No pair differed significantly." : "Significant differences: " + sig + "."));
+    ReportTable t{{"Comparison", "Difference", format_number(100 * r.tukey.conf_level, 4) + " % CI", "*p* adj", ""}, {}, "lrrrl"};
+    for (const auto& p : r.tukey.pairs)
+      t.rows.push_back({pair_name(r, p), format_fixed(p.diff, 3), "[" + format_fixed(p.lwr, 3) + ", " + format_fixed(p.upr, 3) + "]",
+                        format_p(p.p_adj), stars(p.p_adj)});
+    table(t);
+  }
+
+  heading("Repeated-measures view");
+  if (r.repeated) {
+    const auto& m = *r.repeated;
+    para("Repeated-measures ANOVA on the " + format_number(m.n_subjects, 6) + " participants' mean rating per " + by +
+         ": *F*(" + format_number(m.df_conditions, 6) + ", " + format_number(m.df_error, 6) + ") = " + format_fixed(m.f, 2) +
+         ", *p*" + apa_p(m.p).substr(1) + ", partial \u03B7\u00B2 = " + apa_unit(m.partial_eta_squared) +
+         "; with the Greenhouse\u2013Geisser correction (\u03B5 = " + apa_unit(m.gg_epsilon) + ") *p*" + apa_p(m.p_gg).substr(1) + ".");
+    table({{"Source", "*SS*", "*df*", "*MS*", "*F*", "*p*", "*p* (G\u2013G)", "*p* (H\u2013F)"},
+           {{by, format_fixed(m.ss_conditions, 3), format_number(m.df_conditions, 6), format_fixed(m.ms_conditions, 3),
+             format_fixed(m.f, 3), format_p(m.p), format_p(m.p_gg), format_p(m.p_hf)},
+            {"Participants", format_fixed(m.ss_subjects, 3), format_number(m.df_subjects, 6), "", "", "", "", ""},
+            {"Error", format_fixed(m.ss_error, 3), format_number(m.df_error, 6), format_fixed(m.ms_error, 3), "", "", "", ""}},
+           "lrrrrrrr"});
+    para("Greenhouse\u2013Geisser \u03B5 = " + format_fixed(m.gg_epsilon, 4) + ", Huynh\u2013Feldt \u03B5 = " + format_fixed(m.hf_epsilon, 4) + ".");
+  } else {
+    para("Not computed: fewer than 2 participants rated every level.");
+  }
+
+  heading("Non-parametric tests");
+  {
+    const auto& kw = r.kruskal_wallis;
+    std::string text = "Kruskal\u2013Wallis test on " + std::string(unit_phrase(r.config.unit)) + ": *H*(" + format_number(kw.df, 6) +
+                       ") = " + format_fixed(kw.statistic, 2) + ", *p*" + apa_p(kw.p).substr(1) + ".";
+    if (r.friedman)
+      text += " Friedman test on participant means: \u03C7\u00B2(" + format_number(r.friedman->df, 6) + ") = " +
+              format_fixed(r.friedman->statistic, 2) + ", *p*" + apa_p(r.friedman->p).substr(1) + ".";
+    para(text);
+  }
+
+  heading("Figure");
+  doc.push_back({K::image, "Mean rating per " + by, "figure.svg", {}});
+  para("Mean rating per " + by + " (" + unit_phrase(r.config.unit) + ") with standard-error bars; brackets mark the pairs "
+       "that Tukey's HSD finds different (* *p* < .05, ** *p* < .01, *** *p* < .001).");
+  if (!r.notes.empty()) {
+    heading("Notes");
+    for (const auto& n : r.notes) para(n);
+  }
+  return doc;
+}
+
+std::string render_markdown(const std::vector<ReportBlock>& doc) {
+  std::ostringstream o;
+  bool first = true;
+  for (const auto& b : doc) {
+    switch (b.kind) {
+      case ReportBlock::Kind::heading:
+        o << (first ? "# " : "\n## ") << b.text << "\n\n";
+        break;
+      case ReportBlock::Kind::paragraph: {
+        std::string t;  // a lone "**" or "***" would turn bold: escape asterisks that stand alone
+        for (std::size_t i = 0; i < b.text.size(); ++i) {
+          bool run = b.text[i] == '*' && literal_star(b.text, i);
+          t += run ? std::string("\\*") : std::string(1, b.text[i]);
+        }
+        o << t << "\n\n";
+        break;
+      }
+      case ReportBlock::Kind::table: {
+        const auto& t = b.table;
+        o << "|";
+        for (const auto& h : t.header) o << " " << md_cell(h) << " |";
+        o << "\n|";
+        for (std::size_t i = 0; i < t.header.size(); ++i) o << (i < t.align.size() && t.align[i] == 'r' ? "---:|" : ":---|");
+        o << "\n";
+        for (const auto& row : t.rows) {
+          o << "|";
+          for (const auto& c : row) {
+            std::string e;
+            for (char ch : md_cell(c)) e += ch == '*' ? std::string("\\*") : std::string(1, ch);
+            o << " " << e << " |";
+          }
+          o << "\n";
+        }
+        o << "\n";
+        break;
+      }
+      case ReportBlock::Kind::image:
+        o << "![" << b.text << "](" << b.src << ")\n\n";
+        break;
+    }
+    first = false;
+  }
+  return o.str();
+}
+
+std::string render_html(const std::vector<ReportBlock>& doc) {
+  std::ostringstream o;
+  o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>natlab analysis</title>\n<style>\n"
+       "body{font-family:'DejaVu Serif',Georgia,serif;max-width:52em;margin:2em auto;padding:0 1em;color:#000}\n"
+       "table{border-collapse:collapse;margin:1em 0}th,td{padding:.25em .8em}\n"
+       "thead th{border-top:2px solid #000;border-bottom:1px solid #000}tbody tr:last-child td{border-bottom:2px solid #000}\n"
+       "td.r,th.r{text-align:right}td.l,th.l{text-align:left}img{max-width:100%}\n</style>\n</head>\n<body>\n";
+  bool first = true;
+  for (const auto& b : doc) {
+    switch (b.kind) {
+      case ReportBlock::Kind::heading:
+        o << (first ? "<h1>" : "<h2>") << html_inline(b.text) << (first ? "</h1>\n" : "</h2>\n");
+        break;
+      case ReportBlock::Kind::paragraph: {
+        // Keep runs of asterisks (significance marks) literal; single *x* pairs are italics.
+        std::string t = b.text, marked;
+        for (std::size_t i = 0; i < t.size(); ++i) {
+          bool run = t[i] == '*' && literal_star(t, i);
+          marked += run ? '\x01' : t[i];
+        }
+        std::string h = html_inline(marked);
+        for (auto& c : h)
+          if (c == '\x01') c = '*';
+        o << "<p>" << h << "</p>\n";
+        break;
+      }
+      case ReportBlock::Kind::table: {
+        const auto& t = b.table;
+        auto cls = [&](std::size_t i) { return i < t.align.size() && t.align[i] == 'r' ? "r" : "l"; };
+        o << "<table>\n<thead><tr>";
+        for (std::size_t i = 0; i < t.header.size(); ++i) o << "<th class=\"" << cls(i) << "\">" << html_inline(t.header[i]) << "</th>";
+        o << "</tr></thead>\n<tbody>\n";
+        for (const auto& row : t.rows) {
+          o << "<tr>";
+          for (std::size_t i = 0; i < row.size(); ++i) o << "<td class=\"" << cls(i) << "\">" << html_escape(row[i]) << "</td>";
+          o << "</tr>\n";
+        }
+        o << "</tbody>\n</table>\n";
+        break;
+      }
+      case ReportBlock::Kind::image:
+        o << "<figure><img src=\"" << html_escape(b.src) << "\" alt=\"" << html_escape(b.text) << "\"></figure>\n";
+        break;
+    }
+    first = false;
+  }
+  o << "</body>\n</html>\n";
+  return o.str();
+}
+
+std::vector<std::string> write_report(const StudyResults& r, const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw Error("cannot create '" + dir.string() + "': " + ec.message());
+  std::vector<std::string> written;
+  write_text(dir / "results.json", to_json(r).dump(2) + "\n", written);
+
+  std::vector<std::vector<std::string>> d{{r.config.by, "n", "mean", "sd", "se", "median", "min", "max", "n_ratings", "rating_mean"}};
+  for (const auto& x : r.descriptives)
+    d.push_back({x.unit.level, std::to_string(x.unit.n), cell(x.unit.mean), cell(x.unit.sd), cell(x.unit.se), cell(x.unit.median),
+                 cell(x.unit.min), cell(x.unit.max), std::to_string(x.ratings.n), cell(x.ratings.mean)});
+  write_text(dir / "descriptives.csv", csv(d), written);
+
+  const auto& a = r.anova;
+  write_text(dir / "anova.csv",
+             csv({{"term", "df", "ss", "ms", "f", "p"},
+                  {r.config.by, cell(a.df_between), cell(a.ss_between), cell(a.ms_between), cell(a.f), pcell(a.p)},
+                  {"Residuals", cell(a.df_within), cell(a.ss_within), cell(a.ms_within), "", ""}}),
+             written);
+
+  std::vector<std::vector<std::string>> t{{"a", "b", "diff", "lwr", "upr", "p_adj"}};
+  for (const auto& p : r.tukey.pairs)
+    t.push_back({r.levels[p.a], r.levels[p.b], cell(p.diff), cell(p.lwr), cell(p.upr), pcell(p.p_adj)});
+  write_text(dir / "tukey.csv", csv(t), written);
+
+  std::vector<std::vector<std::string>> m{{"term", "df", "ss", "ms", "f", "p", "gg_epsilon", "p_gg", "hf_epsilon", "p_hf"}};
+  if (r.repeated) {
+    const auto& x = *r.repeated;
+    m.push_back({r.config.by, cell(x.df_conditions), cell(x.ss_conditions), cell(x.ms_conditions), cell(x.f), pcell(x.p),
+                 cell(x.gg_epsilon), pcell(x.p_gg), cell(x.hf_epsilon), pcell(x.p_hf)});
+    m.push_back({"participant", cell(x.df_subjects), cell(x.ss_subjects), "", "", "", "", "", "", ""});
+    m.push_back({"Residuals", cell(x.df_error), cell(x.ss_error), cell(x.ms_error), "", "", "", "", "", ""});
+  }
+  write_text(dir / "repeated_measures.csv", csv(m), written);
+
+  std::vector<std::vector<std::string>> np{{"test", "on", "statistic", "df", "p"}};
+  np.push_back({"kruskal_wallis", to_string(r.config.unit), cell(r.kruskal_wallis.statistic), cell(r.kruskal_wallis.df), pcell(r.kruskal_wallis.p)});
+  if (r.friedman) np.push_back({"friedman", "participant_means", cell(r.friedman->statistic), cell(r.friedman->df), pcell(r.friedman->p)});
+  write_text(dir / "nonparametric.csv", csv(np), written);
+
+  const auto doc = report_document(r);
+  write_text(dir / "report.md", render_markdown(doc), written);
+  write_text(dir / "report.html", render_html(doc), written);
+  const FigureSpec f = figure_spec(r);
+  write_figure_svg(f, (dir / "figure.svg").string());
+  written.push_back((dir / "figure.svg").string());
+  write_figure_png(f, (dir / "figure.png").string());
+  written.push_back((dir / "figure.png").string());
+  return written;
+}
+
+}  // namespace natlab::analysis

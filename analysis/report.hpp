@@ -1,0 +1,39 @@
+#pragma once
+// The files of an analysis, all from one StudyResults:
+//   results.json (format "natlab-analysis-results", version 1; schema in docs/analysis.md),
+//   descriptives.csv, anova.csv, tukey.csv, repeated_measures.csv, nonparametric.csv,
+//   report.md and report.html (tables as a paper writes them), figure.svg and figure.png.
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "analysis/study.hpp"
+
+namespace natlab::analysis {
+
+inline constexpr const char* results_format = "natlab-analysis-results";
+inline constexpr int results_version = 1;
+
+nlohmann::json to_json(const StudyResults& r);
+
+// A small document model rendered both as Markdown and as HTML. In text, *x* is italic.
+struct ReportTable {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  std::string align;  // 'l' or 'r' per column
+};
+struct ReportBlock {
+  enum class Kind { heading, paragraph, table, image } kind;
+  std::string text;  // heading or paragraph text, image alt text
+  std::string src;   // image source
+  ReportTable table;
+};
+std::vector<ReportBlock> report_document(const StudyResults& r);
+std::string render_markdown(const std::vector<ReportBlock>& doc);
+std::string render_html(const std::vector<ReportBlock>& doc);
+
+// Writes every file into `dir` (created if needed); returns the paths written. Throws natlab::Error.
+std::vector<std::string> write_report(const StudyResults& r, const std::filesystem::path& dir);
+
+}  // namespace natlab::analysis

@@ -1,0 +1,136 @@
+#include "analysis/study.hpp"
+
+#include <algorithm>
+#include <map>
+#include <set>
+
+#include "core/error.hpp"
+
+namespace natlab::analysis {
+
+const char* to_string(Unit u) {
+  switch (u) {
+    case Unit::rating: return "rating";
+    case Unit::participant: return "participant";
+    case Unit::stimulus: return "stimulus";
+  }
+  return "?";
+}
+
+Unit parse_unit(const std::string& s) {
+  if (s == "rating") return Unit::rating;
+  if (s == "participant") return Unit::participant;
+  if (s == "stimulus") return Unit::stimulus;
+  throw Error("unknown unit '" + s + "' (expected rating, participant or stimulus)");
+}
+
+namespace {
+
+// Level order like R's factor(): sorted in the C locale.
+std::vector<std::string> level_order(const RatingTable& t, const StudyConfig& c) {
+  std::set<std::string> present;
+  for (const auto& r : t.rows) present.insert(r.group);
+  if (c.levels.empty()) return {present.begin(), present.end()};
+  for (const auto& l : c.levels)
+    if (!present.count(l)) throw Error("level '" + l + "' of '" + c.by + "' does not occur in the data");
+  for (const auto& l : present)
+    if (std::find(c.levels.begin(), c.levels.end(), l) == c.levels.end())
+      throw Error("level '" + l + "' of '" + c.by + "' is not in the given level list");
+  return c.levels;
+}
+
+// Means of `value` per key within each level: map level -> key -> (sum, count).
+using Cells = std::vector<std::map<std::string, std::pair<double, long>>>;
+
+Cells cell_sums(const RatingTable& t, const std::map<std::string, std::size_t>& index,
+                std::string Rating::*key) {
+  Cells cells(index.size());
+  for (const auto& r : t.rows) {
+    auto& cell = cells[index.at(r.group)][r.*key];
+    cell.first += r.value;
+    ++cell.second;
+  }
+  return cells;
+}
+
+}  // namespace
+
+StudyResults analyze_study(const RatingTable& table, const StudyConfig& config) {
+  StudyResults res;
+  res.config = config;
+  res.files = table.files;
+  res.skipped = table.skipped;
+  res.n_ratings = static_cast<long>(table.rows.size());
+  res.n_missing = table.missing;
+  res.levels = level_order(table, config);
+  if (res.levels.size() < 2) throw Error("need at least 2 levels of '" + config.by + "', found " + std::to_string(res.levels.size()));
+  std::map<std::string, std::size_t> index;
+  for (std::size_t i = 0; i < res.levels.size(); ++i) index[res.levels[i]] = i;
+  {
+    std::set<std::string> p, s;
+    for (const auto& r : table.rows) {
+      p.insert(r.participant);
+      s.insert(r.stimulus);
+    }
+    res.n_participants = p.size();
+    res.n_stimuli = s.size();
+  }
+
+  Groups raw(res.levels.size());
+  for (const auto& r : table.rows) raw[index[r.group]].push_back(r.value);
+  Groups units;
+  if (config.unit == Unit::rating) {
+    units = raw;
+  } else {
+    const Cells cells = cell_sums(table, index, config.unit == Unit::participant ? &Rating::participant : &Rating::stimulus);
+    for (const auto& level : cells) {
+      units.emplace_back();
+      for (const auto& [key, sc] : level) units.back().push_back(sc.first / sc.second);
+    }
+  }
+  for (std::size_t i = 0; i < res.levels.size(); ++i) {
+    LevelSummary s;
+    s.unit = describe(res.levels[i], units[i]);
+    s.ratings = describe(res.levels[i], raw[i]);
+    for (const auto& [v, c] : distribution(raw[i])) s.counts.emplace_back(v, c);
+    res.descriptives.push_back(std::move(s));
+  }
+  res.anova = one_way_anova(units);
+  res.tukey = tukey_hsd(units, res.anova, config.conf_level);
+  res.kruskal_wallis = kruskal_wallis(units);
+
+  // Participant x level means for the within-subject view.
+  const Cells by_participant = cell_sums(table, index, &Rating::participant);
+  std::set<std::string> everyone;
+  for (const auto& level : by_participant)
+    for (const auto& [p, sc] : level) everyone.insert(p);
+  SubjectTable y;
+  for (const auto& p : everyone) {
+    std::vector<double> row;
+    for (const auto& level : by_participant) {
+      auto it = level.find(p);
+      if (it == level.end()) break;
+      row.push_back(it->second.first / it->second.second);
+    }
+    if (row.size() == res.levels.size()) {
+      y.push_back(std::move(row));
+    } else {
+      res.excluded_participants.push_back(p);
+    }
+  }
+  if (!res.excluded_participants.empty())
+    res.notes.push_back(std::to_string(res.excluded_participants.size()) +
+                        " participant(s) without ratings in every level are left out of the repeated-measures ANOVA and the Friedman test");
+  if (y.size() >= 2) {
+    res.repeated = repeated_measures_anova(y);
+    res.friedman = friedman(y);
+  } else {
+    res.notes.push_back("fewer than 2 participants rated every level: no repeated-measures ANOVA or Friedman test");
+  }
+  if (res.n_missing > 0)
+    res.notes.push_back(std::to_string(res.n_missing) + " rating(s) were n/a (no response) and are left out");
+  for (const auto& s : res.skipped) res.notes.push_back("skipped " + s.file + ": " + s.reason);
+  return res;
+}
+
+}  // namespace natlab::analysis

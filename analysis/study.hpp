@@ -1,0 +1,55 @@
+#pragma once
+// The whole analysis of a naturalness study: an explicit config in, one immutable result out.
+// Groups are the levels of StudyConfig::by (category: Gen, Orig, Bln); the unit of observation
+// is a single rating, a participant's mean per level, or a stimulus's mean over participants.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "analysis/anova.hpp"
+#include "analysis/descriptives.hpp"
+#include "analysis/nonparametric.hpp"
+#include "analysis/ratings.hpp"
+#include "analysis/repeated_measures.hpp"
+
+namespace natlab::analysis {
+
+enum class Unit { rating, participant, stimulus };
+const char* to_string(Unit u);
+Unit parse_unit(const std::string& s);  // throws natlab::Error
+
+struct StudyConfig {
+  std::string by = "category";
+  Unit unit = Unit::rating;
+  std::vector<std::string> levels;  // order of the levels; empty: sorted as R sorts factor levels
+  double conf_level = 0.95;
+};
+
+struct LevelSummary {
+  Descriptives unit;                            // of the unit observations (used by the ANOVA)
+  Descriptives ratings;                         // of the raw ratings
+  std::vector<std::pair<double, long>> counts;  // rating distribution
+};
+
+struct StudyResults {
+  StudyConfig config;
+  std::vector<std::string> files;
+  std::vector<SkippedFile> skipped;
+  long n_ratings = 0, n_missing = 0;
+  std::size_t n_participants = 0, n_stimuli = 0;
+  std::vector<std::string> levels;
+  std::vector<LevelSummary> descriptives;
+  OneWayAnova anova;
+  TukeyHsd tukey;
+  RankTest kruskal_wallis;
+  // On participant x level means; absent with fewer than 2 complete participants.
+  std::optional<RepeatedMeasuresAnova> repeated;
+  std::optional<RankTest> friedman;
+  std::vector<std::string> excluded_participants;  // lacking some level, left out of the above
+  std::vector<std::string> notes;
+};
+
+// Throws natlab::Error (an unknown level, fewer than 2 levels, too few observations).
+StudyResults analyze_study(const RatingTable& table, const StudyConfig& config);
+
+}  // namespace natlab::analysis
