@@ -1,0 +1,118 @@
+// natlab run: the study app.
+#include <unistd.h>
+
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "app/commands.hpp"
+#include "core/error.hpp"
+#include "experiment/stimulus_list.hpp"
+#include "experiment/study_app.hpp"
+#include "generator/protocol.hpp"
+
+namespace natlab::cli {
+namespace {
+
+struct RunArgs {
+  std::string protocol, stimuli, participant, data = "data-study", size = "1280x720", screenshots;
+  bool windowed = false, resume = false, new_session = false, fast = false;
+  int display = 0, stop_after = -1;
+  std::int64_t simulate = -1;
+};
+
+void parse_size(const std::string& s, int& w, int& h) {
+  if (std::sscanf(s.c_str(), "%dx%d", &w, &h) != 2 || w < 64 || h < 64)
+    throw Error("--size must be WIDTHxHEIGHT (e.g. 1920x1080), not '" + s + "'");
+}
+
+bool ask_yes_no(const std::string& question) {
+  std::cout << question << " [y/N] " << std::flush;
+  std::string answer;
+  std::getline(std::cin, answer);
+  return !answer.empty() && (answer[0] == 'y' || answer[0] == 'Y');
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app) {
+  auto a = std::make_shared<RunArgs>();
+  auto* run = app.add_subcommand(
+      "run",
+      "Run a naturalness study session: a full-screen window shows instructions, practice, the trials "
+      "(each stimulus drawn live, played, then rated 1–5 with number keys or the mouse), breaks and an end screen. "
+      "Every rating is on disk before the next trial starts; an interrupted session resumes where it stopped.");
+  run->add_option("protocol", a->protocol, "study protocol (.toml), e.g. protocols/naturalness.toml")->required()->check(CLI::ExistingFile);
+  run->add_option("--stimuli", a->stimuli, "stimulus set folder made by `natlab stimuli build`")->required();
+  run->add_option("--participant", a->participant, "participant label (letters and digits), e.g. 01")->required();
+  run->add_option("--data", a->data, "data folder (BIDS-style: DATA/sub-ID/beh/...)");
+  run->add_flag("--windowed", a->windowed, "a window instead of full screen");
+  run->add_option("--size", a->size, "window size with --windowed, WIDTHxHEIGHT");
+  run->add_option("--display", a->display, "monitor to use (0 = primary)");
+  run->add_flag("--resume", a->resume, "continue the participant's unfinished session without asking");
+  run->add_flag("--new-session", a->new_session, "start a new session even if one is unfinished (nothing is overwritten)");
+  run->add_option("--simulate", a->simulate, "replace the participant by a scripted responder seeded with SEED");
+  run->add_flag("--fast", a->fast, "with --simulate: no waiting, every frame drawn once as fast as possible");
+  run->add_option("--stop-after", a->stop_after, "with --simulate: end the session after N ratings (to try resuming)");
+  run->add_option("--screenshots", a->screenshots, "save the first frame of every kind of screen as PNG into this folder");
+  run->callback([a] {
+    if (a->fast && a->simulate < 0) throw Error("--fast needs --simulate SEED");
+    if (a->resume && a->new_session) throw Error("--resume and --new-session exclude each other");
+    experiment::StudySetup setup;
+    setup.protocol = experiment::load_session_protocol(a->protocol);
+    Protocol stimulus_protocol = load_protocol(a->protocol);
+    {
+      std::ifstream in(a->protocol);
+      setup.protocol_text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    setup.protocol_path = a->protocol;
+    setup.camera = stimulus_protocol.render.camera;
+    setup.style = stimulus_protocol.render.style;
+    setup.stimuli_dir = a->stimuli;
+    setup.stimuli = experiment::load_stimulus_set(a->stimuli);
+    setup.datadir = a->data;
+    setup.participant = a->participant;
+    setup.display.windowed = a->windowed;
+    setup.display.display = a->display;
+    parse_size(a->size, setup.display.width, setup.display.height);
+    setup.simulate.enabled = a->simulate >= 0;
+    setup.simulate.seed = static_cast<std::uint64_t>(std::max<std::int64_t>(0, a->simulate));
+    setup.simulate.fast = a->fast;
+    setup.simulate.stop_after = a->stop_after;
+    setup.screenshots_dir = a->screenshots;
+
+    // An unfinished session: resume it (asked, or --resume), or start a new one (--new-session).
+    {
+      auto paths = experiment::participant_paths(a->data, a->participant);
+      experiment::RatingsFile ratings(paths.ratings);
+      auto unfinished = experiment::find_unfinished_session(paths, ratings);
+      if (unfinished && !a->new_session) {
+        std::string what = "participant " + a->participant + " has an unfinished session " + std::to_string(unfinished->session) +
+                           " (" + std::to_string(unfinished->rated) + " of " + std::to_string(unfinished->total) + " trials rated)";
+        if (a->resume) setup.resume = true;
+        else if (isatty(STDIN_FILENO)) setup.resume = ask_yes_no(what + ". Resume it?");
+        else throw Error(what + ": run again with --resume to continue it, or --new-session to start another");
+        if (!setup.resume) std::cout << "starting a new session; session " << unfinished->session << " stays as it is\n";
+      } else if (a->resume && !unfinished) {
+        throw Error("participant " + a->participant + " has no unfinished session to resume");
+      }
+    }
+
+    // A file-size limit (ulimit -f) must surface as a write error, not kill the session.
+    std::signal(SIGXFSZ, SIG_IGN);
+    experiment::StudyResult r = experiment::run_study(setup);
+    const auto& t = r.timing;
+    std::cout << "session " << r.session << " of participant " << a->participant << (r.resumed ? " (resumed)" : "") << ": "
+              << r.status << ", " << r.rated_total << " of " << r.trials << " trials rated (" << r.rated_now << " now)\n"
+              << "data: " << r.ratings_path << "\n";
+    std::printf("timing: %s, frame period %.2f ms, %ld stimulus frames, %ld dropped, longest interval %.1f ms, "
+                "render median %.2f ms, 99th percentile %.2f ms\n",
+                t.vsync ? "vsync" : "not vsync-locked (paced by the clock)", t.frame_period_ms, t.stimulus_flips, t.dropped,
+                t.max_interval_ms, t.median_render_ms, t.p99_render_ms);
+    if (r.status == "write-error") throw Error("the session stopped because data could not be written: " + r.message);
+    if (r.status == "aborted") throw CLI::RuntimeError(3);
+  });
+}
+
+}  // namespace natlab::cli

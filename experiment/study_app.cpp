@@ -1,0 +1,701 @@
+#include "experiment/study_app.hpp"
+
+#include <SDL.h>
+#include <GL/glcorearb.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <random>
+#include <set>
+#include <thread>
+
+#include "core/build_info.hpp"
+#include "core/error.hpp"
+#include "experiment/overlay.hpp"
+#include "stimuli/gl_context.hpp"
+
+namespace natlab::experiment {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// ---- SDL window and GL context (RAII) -------------------------------------------------
+
+struct SdlVideo {
+  SdlVideo() {
+    if (SDL_InitSubSystem(SDL_INIT_VIDEO) != 0) throw Error(std::string("cannot start SDL video: ") + SDL_GetError());
+  }
+  ~SdlVideo() { SDL_QuitSubSystem(SDL_INIT_VIDEO); }
+};
+
+struct Window {
+  SDL_Window* window = nullptr;
+  SDL_GLContext context = nullptr;
+  int width = 0, height = 0;
+  bool vsync = false;
+  double refresh_hz = 0;
+
+  Window(const DisplayOptions& d, int samples) {
+    for (int attempt = 0; attempt < 2 && !window; ++attempt) {
+      SDL_GL_SetAttribute(SDL_GL_CONTEXT_PROFILE_MASK, SDL_GL_CONTEXT_PROFILE_CORE);
+      SDL_GL_SetAttribute(SDL_GL_CONTEXT_MAJOR_VERSION, 3);
+      SDL_GL_SetAttribute(SDL_GL_CONTEXT_MINOR_VERSION, 3);
+      SDL_GL_SetAttribute(SDL_GL_DOUBLEBUFFER, 1);
+      // Multisampling for the same anti-aliasing as the videos; retried without if refused.
+      SDL_GL_SetAttribute(SDL_GL_MULTISAMPLEBUFFERS, attempt == 0 && samples > 0 ? 1 : 0);
+      SDL_GL_SetAttribute(SDL_GL_MULTISAMPLESAMPLES, attempt == 0 ? samples : 0);
+      int displays = SDL_GetNumVideoDisplays();
+      int index = std::clamp(d.display, 0, std::max(0, displays - 1));
+      Uint32 flags = SDL_WINDOW_OPENGL | SDL_WINDOW_SHOWN;
+      if (!d.windowed) flags |= SDL_WINDOW_FULLSCREEN_DESKTOP;
+      window = SDL_CreateWindow("natlab", SDL_WINDOWPOS_CENTERED_DISPLAY(index), SDL_WINDOWPOS_CENTERED_DISPLAY(index), d.width,
+                                d.height, flags);
+      if (window) {
+        context = SDL_GL_CreateContext(window);
+        if (!context) {
+          SDL_DestroyWindow(window);
+          window = nullptr;
+        }
+      }
+    }
+    if (!window) throw Error(std::string("cannot open an OpenGL 3.3 window: ") + SDL_GetError());
+    SDL_GL_GetDrawableSize(window, &width, &height);
+    vsync = SDL_GL_SetSwapInterval(1) == 0;
+    SDL_DisplayMode mode;
+    if (SDL_GetWindowDisplayMode(window, &mode) == 0) refresh_hz = mode.refresh_rate;
+    // Without a known refresh rate a swap interval means nothing: pace by the clock.
+    if (refresh_hz <= 0) vsync = false;
+    if (!d.windowed) SDL_ShowCursor(SDL_ENABLE);
+  }
+  ~Window() {
+    if (context) SDL_GL_DeleteContext(context);
+    if (window) SDL_DestroyWindow(window);
+  }
+  Window(const Window&) = delete;
+  Window& operator=(const Window&) = delete;
+};
+
+void* gl_loader(const char* name) { return SDL_GL_GetProcAddress(name); }
+
+std::string wall_time_now() {
+  std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  localtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
+  return buf;
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  std::size_t k = static_cast<std::size_t>(std::clamp(p * static_cast<double>(v.size() - 1) + 0.5, 0.0, static_cast<double>(v.size() - 1)));
+  return v[k];
+}
+
+// ---- input ------------------------------------------------------------------------------
+
+struct Input {
+  enum Kind { none, key, click, quit } kind = none;
+  SDL_Keycode keycode = 0;
+  std::string name;
+  int x = 0, y = 0;
+  int digit = -1;  // 0–9 for number keys (top row or keypad)
+};
+
+int digit_of(SDL_Keycode k) {
+  if (k >= SDLK_0 && k <= SDLK_9) return static_cast<int>(k - SDLK_0);
+  if (k >= SDLK_KP_1 && k <= SDLK_KP_9) return static_cast<int>(k - SDLK_KP_1) + 1;
+  if (k == SDLK_KP_0) return 0;
+  return -1;
+}
+
+std::string key_name(SDL_Keycode k) {
+  if (k >= SDLK_KP_1 && k <= SDLK_KP_9) return "KP_" + std::to_string(k - SDLK_KP_1 + 1);
+  if (k == SDLK_KP_0) return "KP_0";
+  std::string n = SDL_GetKeyName(k);
+  return n.empty() ? "key" + std::to_string(k) : n;
+}
+
+// ---- the rating scale's geometry, shared by drawing, clicking and the simulated responder --
+
+struct ScaleLayout {
+  float box = 0, gap = 0, left = 0, top = 0;
+  int points = 5;
+  float box_x(int k) const { return left + static_cast<float>(k - 1) * (box + gap); }  // k = 1..points
+  int hit(int x, int y) const {
+    for (int k = 1; k <= points; ++k)
+      if (x >= box_x(k) && x < box_x(k) + box && y >= top && y < top + box) return k;
+    return 0;
+  }
+};
+
+ScaleLayout scale_layout(int width, int height, int points) {
+  ScaleLayout l;
+  l.points = points;
+  l.box = std::floor(std::min(static_cast<float>(width) / (points * 1.8f), static_cast<float>(height) / 7.0f));
+  l.gap = std::floor(l.box * 0.6f);
+  float total = points * l.box + (points - 1) * l.gap;
+  l.left = std::floor((static_cast<float>(width) - total) / 2);
+  l.top = std::floor(static_cast<float>(height) * 0.42f);
+  return l;
+}
+
+// ---- the scripted participant -------------------------------------------------------------
+
+// Answers like a participant would, through the same SDL event queue as a real one: number
+// keys or clicks on the drawn scale, SPACE on text pages, the odd early key press. Ratings
+// follow the thesis's pattern (Orig and Bln around 3.5, Gen lower) so demo reports show an
+// effect; they are for exercising the software, not data.
+class SimulatedParticipant {
+ public:
+  SimulatedParticipant(const SimulationOptions& o) : options_(o), rng_(o.seed) {}
+
+  void on_text_page(double now) { schedule(now + delay(0.3, 0.8), key_event(SDLK_SPACE)); }
+  void on_confirm_escape(double now) { schedule(now + delay(0.2, 0.5), key_event(SDLK_y)); }
+  void on_stimulus(double now, double duration) {
+    if (uniform() < 0.1) schedule(now + duration * uniform(), key_event(SDLK_3));  // too early: ignored
+  }
+  void on_scale(double now, const std::string& category, const ScaleLayout& layout, bool confirm) {
+    double mean = category == "Gen" ? 2.4 : category == "Bln" ? 3.3 : category == "Orig" ? 3.7 : 3.0;
+    std::normal_distribution<double> noise(0.0, 0.9);
+    int rating = std::clamp(static_cast<int>(std::lround(mean + noise(rng_))), 1, layout.points);
+    double t = now + delay(0.4, 1.6);
+    if (uniform() < 0.3) {
+      SDL_Event e{};
+      e.type = SDL_MOUSEBUTTONDOWN;
+      e.button.button = SDL_BUTTON_LEFT;
+      e.button.x = static_cast<int>(layout.box_x(rating) + layout.box / 2);
+      e.button.y = static_cast<int>(layout.top + layout.box / 2);
+      schedule(t, e);
+    } else {
+      schedule(t, key_event(uniform() < 0.5 ? static_cast<SDL_Keycode>(SDLK_0 + rating) : static_cast<SDL_Keycode>(SDLK_KP_1 + rating - 1)));
+    }
+    if (confirm) schedule(t + delay(0.2, 0.4), key_event(SDLK_RETURN));
+  }
+  // Pushes the events that are due.
+  void pump(double now) {
+    while (!queue_.empty() && queue_.begin()->first <= now) {
+      SDL_Event e = queue_.begin()->second;
+      queue_.erase(queue_.begin());
+      SDL_PushEvent(&e);
+    }
+  }
+
+ private:
+  double uniform() { return std::uniform_real_distribution<double>(0, 1)(rng_); }
+  double delay(double lo, double hi) {
+    double d = lo + (hi - lo) * uniform();
+    return options_.fast ? 0.02 : d;
+  }
+  static SDL_Event key_event(SDL_Keycode k) {
+    SDL_Event e{};
+    e.type = SDL_KEYDOWN;
+    e.key.keysym.sym = k;
+    e.key.repeat = 0;
+    return e;
+  }
+  void schedule(double t, const SDL_Event& e) { queue_.emplace(t + 1e-9 * static_cast<double>(queue_.size()), e); }
+
+  SimulationOptions options_;
+  std::mt19937_64 rng_;
+  std::multimap<double, SDL_Event> queue_;
+};
+
+// ---- the session ------------------------------------------------------------------------
+
+struct SessionEnded {
+  std::string status;
+};
+
+class Session {
+ public:
+  explicit Session(const StudySetup& s) : setup_(s) {}
+
+  StudyResult run();
+
+ private:
+  // Presentation: draw → swap → time stamp. Returns the session-clock time of the new frame.
+  double flip(const char* screen, int trial);
+  double now() const;
+  Input poll();
+  void handle_quit_request(int trial);
+  void screenshot(const std::string& kind);
+
+  void text_page(const std::string& text, const char* screen, int trial);
+  void blank(double seconds, bool fixation, int trial);
+  struct Playback {
+    double onset = 0;
+    int frames_shown = 0, dropped = 0, early_keys = 0;
+    double max_interval_ms = 0;
+  };
+  Playback play(const StudyStimulus& stimulus, int trial);
+  struct Response {
+    int rating = 0;
+    std::string device, key;
+    double scale_onset = 0, time = 0;
+  };
+  Response rate(const StudyStimulus& stimulus, int trial);
+  void draw_scale(const std::optional<int>& selected, bool confirm);
+  void show_error(const std::string& message);
+
+  const StudySetup& setup_;
+  std::unique_ptr<Window> window_;
+  void (*finish_)() = nullptr;  // glFinish
+  std::unique_ptr<StickFigureRenderer> renderer_;
+  std::unique_ptr<Overlay> overlay_;
+  std::unique_ptr<EventLog> events_;
+  std::unique_ptr<SimulatedParticipant> participant_;
+  RenderStyle style_;
+  Rgba text_colour_;
+  Clock::time_point start_;
+  double period_ = 1.0 / 60;
+  long flips_ = 0;
+  double last_flip_ = 0;
+  double next_deadline_ = 0;
+  Clock::time_point frame_start_;
+  std::vector<double> render_ms_;
+  TimingSummary timing_;
+  std::set<std::string> screenshots_taken_;
+  bool in_stimulus_ = false;
+  Playback* playback_ = nullptr;
+};
+
+double Session::now() const {
+  if (setup_.simulate.fast) return static_cast<double>(flips_) * period_;
+  return std::chrono::duration<double>(Clock::now() - start_).count();
+}
+
+double Session::flip(const char* screen, int trial) {
+  if (screenshots_taken_.insert(screen).second && !setup_.screenshots_dir.empty()) screenshot(screen);
+  SDL_GL_SwapWindow(window_->window);
+  // Wait for the swap to complete, so the time stamp is when the frame is on screen
+  // (and render times include the GPU's work), as Psychtoolbox does.
+  finish_();
+  double t;
+  if (setup_.simulate.fast) {
+    ++flips_;
+    t = now();
+  } else {
+    if (!timing_.vsync) {
+      // No vsync: hold each frame until its refresh time on a high-resolution clock.
+      next_deadline_ = std::max(next_deadline_ + period_, now());
+      double wait = next_deadline_ - now();
+      if (wait > 0) std::this_thread::sleep_for(std::chrono::duration<double>(wait));
+    }
+    ++flips_;
+    t = now();
+  }
+  double render = std::chrono::duration<double, std::milli>(Clock::now() - frame_start_).count();
+  double interval_ms = (t - last_flip_) * 1000.0;
+  if (in_stimulus_ && playback_) {
+    render_ms_.push_back(render);
+    if (playback_->frames_shown > 0) {
+      playback_->max_interval_ms = std::max(playback_->max_interval_ms, interval_ms);
+      if (interval_ms > 1.5 * period_ * 1000.0) ++playback_->dropped;
+    }
+  }
+  char detail[96];
+  std::snprintf(detail, sizeof detail, "screen=%s interval_ms=%.3f render_ms=%.3f", screen, interval_ms, render);
+  events_->write(t, "flip", trial, detail);
+  last_flip_ = t;
+  frame_start_ = Clock::now();
+  return t;
+}
+
+void Session::screenshot(const std::string& kind) {
+  std::filesystem::create_directories(setup_.screenshots_dir);
+  write_png(setup_.screenshots_dir + "/" + kind + ".png", overlay_->read_screen(window_->width, window_->height));
+}
+
+Input Session::poll() {
+  if (participant_) participant_->pump(now());
+  SDL_Event e;
+  while (SDL_PollEvent(&e)) {
+    Input in;
+    if (e.type == SDL_QUIT) {
+      in.kind = Input::quit;
+    } else if (e.type == SDL_KEYDOWN && !e.key.repeat) {
+      in.kind = Input::key;
+      in.keycode = e.key.keysym.sym;
+      in.name = key_name(in.keycode);
+      in.digit = digit_of(in.keycode);
+      if (in.keycode == SDLK_ESCAPE) in.kind = Input::quit;
+    } else if (e.type == SDL_MOUSEBUTTONDOWN && e.button.button == SDL_BUTTON_LEFT) {
+      in.kind = Input::click;
+      // Window coordinates → drawable pixels (they differ on high-DPI screens).
+      int ww = 1, wh = 1;
+      SDL_GetWindowSize(window_->window, &ww, &wh);
+      in.x = e.button.x * window_->width / std::max(1, ww);
+      in.y = e.button.y * window_->height / std::max(1, wh);
+      in.name = "click";
+    } else {
+      continue;
+    }
+    events_->write(now(), in.kind == Input::click ? "mouse" : in.kind == Input::quit ? "quit" : "key", 0,
+                   in.kind == Input::click ? std::to_string(in.x) + "," + std::to_string(in.y) : in.name);
+    return in;
+  }
+  return {};
+}
+
+// Escape or closing the window: ask, and end the session if the answer is yes.
+void Session::handle_quit_request(int trial) {
+  events_->write(now(), "screen", trial, "confirm-quit");
+  if (participant_) participant_->on_confirm_escape(now());
+  bool was_stimulus = in_stimulus_;
+  in_stimulus_ = false;
+  while (true) {
+    overlay_->begin(window_->width, window_->height);
+    overlay_->clear(style_.background);
+    float h = static_cast<float>(window_->height);
+    overlay_->text("End the session now?\nEvery rating so far is saved.\n\nY = end the session        N = continue",
+                   static_cast<float>(window_->width) / 2, h * 0.35f, static_cast<int>(h / 26), text_colour_);
+    flip("confirm-quit", trial);
+    Input in = poll();
+    if (in.kind == Input::key && in.keycode == SDLK_y) throw SessionEnded{"aborted"};
+    if (in.kind == Input::key && (in.keycode == SDLK_n || in.keycode == SDLK_SPACE)) break;
+  }
+  in_stimulus_ = was_stimulus;
+}
+
+void Session::text_page(const std::string& text, const char* screen, int trial) {
+  events_->write(now(), "screen", trial, screen);
+  if (participant_) participant_->on_text_page(now());
+  while (true) {
+    overlay_->begin(window_->width, window_->height);
+    overlay_->clear(style_.background);
+    float h = static_cast<float>(window_->height);
+    overlay_->text(text, static_cast<float>(window_->width) / 2, h * 0.25f, static_cast<int>(h / 28), text_colour_);
+    flip(screen, trial);
+    Input in = poll();
+    if (in.kind == Input::quit) handle_quit_request(trial);
+    if (in.kind == Input::key && (in.keycode == SDLK_SPACE || in.keycode == SDLK_RETURN || in.keycode == SDLK_KP_ENTER)) return;
+  }
+}
+
+void Session::blank(double seconds, bool fixation, int trial) {
+  if (seconds <= 0) return;
+  double end = now() + seconds;
+  const char* screen = fixation ? "fixation" : "blank";
+  while (now() < end) {
+    overlay_->begin(window_->width, window_->height);
+    overlay_->clear(style_.background);
+    if (fixation) {
+      float s = static_cast<float>(window_->height) / 24, t = std::max(2.0f, s / 8);
+      float cx = static_cast<float>(window_->width) / 2, cy = static_cast<float>(window_->height) / 2;
+      overlay_->rect(cx - s / 2, cy - t / 2, s, t, text_colour_);
+      overlay_->rect(cx - t / 2, cy - s / 2, t, s, text_colour_);
+    }
+    flip(screen, trial);
+    Input in = poll();
+    if (in.kind == Input::quit) handle_quit_request(trial);
+  }
+}
+
+Session::Playback Session::play(const StudyStimulus& stimulus, int trial) {
+  Playback p;
+  playback_ = &p;
+  in_stimulus_ = true;
+  const Motion& m = stimulus.motion;
+  double duration = m.frames / m.fps;
+  events_->write(now(), "screen", trial, "stimulus " + stimulus.id);
+  for (int play = 0; play < setup_.protocol.plays_per_trial; ++play) {
+    double onset = -1;
+    if (participant_) participant_->on_stimulus(now(), duration);
+    int frame = 0;
+    while (true) {
+      renderer_->draw(m, frame, setup_.camera, style_, window_->width, window_->height);
+      double t = flip("stimulus", trial);
+      ++p.frames_shown;
+      if (onset < 0) {
+        onset = t;  // this frame's swap is the stimulus onset of this play
+        if (play == 0) p.onset = t;
+      }
+      Input in = poll();
+      if (in.kind == Input::quit) handle_quit_request(trial);
+      if (in.kind == Input::key && in.digit >= 0) ++p.early_keys;
+      // Which motion frame the next refresh shows: the one nearest its presentation time.
+      // (60 Hz shows each frame once, 120 Hz twice, other rates the nearest frame.)
+      frame = static_cast<int>(std::lround((t + period_ - onset) * m.fps));
+      if (frame >= m.frames) break;
+    }
+  }
+  in_stimulus_ = false;
+  playback_ = nullptr;
+  return p;
+}
+
+void Session::draw_scale(const std::optional<int>& selected, bool confirm) {
+  const RatingScale& sc = setup_.protocol.scale;
+  float w = static_cast<float>(window_->width), h = static_cast<float>(window_->height);
+  ScaleLayout l = scale_layout(window_->width, window_->height, sc.points);
+  overlay_->begin(window_->width, window_->height);
+  overlay_->clear(style_.background);
+  overlay_->text(sc.question, w / 2, h * 0.22f, static_cast<int>(h / 24), text_colour_);
+  float line = std::max(2.0f, l.box / 24);
+  Rgb bg = style_.background;
+  for (int k = 1; k <= sc.points; ++k) {
+    float x = l.box_x(k);
+    bool on = selected && *selected == k;
+    if (on) overlay_->rect(x, l.top, l.box, l.box, text_colour_);
+    else overlay_->outline(x, l.top, l.box, l.box, line, text_colour_);
+    overlay_->text(std::to_string(k), x + l.box / 2, l.top + l.box * 0.2f, static_cast<int>(l.box * 0.5f),
+                   on ? Rgba{bg.r, bg.g, bg.b, 1} : text_colour_);
+  }
+  int label_px = static_cast<int>(h / 36);
+  overlay_->text(sc.low_label, l.box_x(1) + l.box / 2, l.top + l.box * 1.25f, label_px, text_colour_);
+  overlay_->text(sc.high_label, l.box_x(sc.points) + l.box / 2, l.top + l.box * 1.25f, label_px, text_colour_);
+  Rgba dim{text_colour_.r, text_colour_.g, text_colour_.b, 0.6f};
+  std::string hint = confirm && selected ? "Press Enter to confirm, or choose again"
+                                         : "Press a number key (1–" + std::to_string(sc.points) + ") or click a box";
+  overlay_->text(hint, w / 2, h * 0.78f, static_cast<int>(h / 40), dim);
+}
+
+Session::Response Session::rate(const StudyStimulus& stimulus, int trial) {
+  const RatingScale& sc = setup_.protocol.scale;
+  ScaleLayout layout = scale_layout(window_->width, window_->height, sc.points);
+  bool confirm = setup_.protocol.confirm_response;
+  std::optional<int> selected;
+  Response r;
+  events_->write(now(), "screen", trial, "rating");
+  draw_scale(selected, confirm);
+  r.scale_onset = flip("rating", trial);
+  if (participant_) participant_->on_scale(r.scale_onset, stimulus.category, layout, confirm);
+  while (true) {
+    Input in = poll();
+    if (in.kind == Input::quit) handle_quit_request(trial);
+    int choice = 0;
+    if (in.kind == Input::key && in.digit >= 1 && in.digit <= sc.points) choice = in.digit;
+    if (in.kind == Input::click) choice = layout.hit(in.x, in.y);
+    if (choice > 0) {
+      r.rating = choice;
+      r.device = in.kind == Input::click ? "mouse" : "key";
+      r.key = in.name;
+      r.time = now();
+      if (!confirm) return r;
+      if (selected && *selected == choice && in.kind == Input::click) return r;  // second click confirms
+      selected = choice;
+    }
+    if (confirm && selected && in.kind == Input::key && (in.keycode == SDLK_RETURN || in.keycode == SDLK_KP_ENTER)) {
+      r.time = now();
+      return r;
+    }
+    draw_scale(selected, confirm);
+    flip("rating", trial);
+  }
+}
+
+void Session::show_error(const std::string& message) {
+  if (participant_) participant_->on_text_page(now());
+  text_page("The session has stopped: natlab could not save the data.\n\n" + message +
+                "\n\nEvery rating before this trial is saved.\nPlease call the experimenter. (SPACE closes this window.)",
+            "error", 0);
+}
+
+StudyResult Session::run() {
+  StudyResult result;
+  ParticipantPaths paths = participant_paths(setup_.datadir, setup_.participant);
+  result.ratings_path = paths.ratings;
+  // Check the output before anything is shown: a study that cannot save must not start.
+  RatingsFile ratings(paths.ratings);
+  if (!std::filesystem::exists(paths.sidecar)) {
+    nlohmann::json sidecar;
+    for (const auto& [name, desc] : rating_columns()) sidecar[name] = {{"Description", desc}};
+    sidecar["rating"]["Levels"] = nlohmann::json::object();
+    for (int k = 1; k <= setup_.protocol.scale.points; ++k)
+      sidecar["rating"]["Levels"][std::to_string(k)] =
+          k == 1 ? setup_.protocol.scale.low_label : k == setup_.protocol.scale.points ? setup_.protocol.scale.high_label : std::to_string(k);
+    sidecar["response_time_ms"]["Units"] = "ms";
+    write_json_atomically(paths.sidecar, sidecar);
+  }
+
+  std::vector<StimulusEntry> entries;
+  for (const auto& s : setup_.stimuli) entries.push_back({s.id, s.category});
+  SessionPlan plan;
+  std::optional<UnfinishedSession> unfinished = find_unfinished_session(paths, ratings);
+  if (setup_.resume) {
+    if (!unfinished) throw Error("participant " + setup_.participant + " has no unfinished session to resume");
+    plan = plan_resumed_session(paths, ratings, unfinished->session, entries);
+  } else {
+    plan = plan_new_session(setup_.protocol, entries, setup_.participant, next_session_number(paths, ratings));
+  }
+  result.session = plan.session;
+  result.resumed = plan.resumed;
+  result.trials = static_cast<int>(plan.trials.size());
+
+  std::map<std::string, const StudyStimulus*> by_id;
+  for (const auto& s : setup_.stimuli) by_id[s.id] = &s;
+
+  SdlVideo video;
+  window_ = std::make_unique<Window>(setup_.display, setup_.style.samples);
+  finish_ = reinterpret_cast<void (*)()>(gl_loader("glFinish"));
+  if (!finish_) throw Error("OpenGL entry point glFinish is missing");
+  renderer_ = std::make_unique<StickFigureRenderer>(gl_loader);
+  overlay_ = std::make_unique<Overlay>(gl_loader, default_font_path());
+  // On screen the figure is the video's image scaled to the window's height.
+  style_ = setup_.style;
+  double scale = static_cast<double>(window_->height) / setup_.style.height;
+  style_.bone_width_px *= scale;
+  style_.head_diameter_px *= scale;
+  style_.floor_width_px *= scale;
+  text_colour_ = {style_.figure.r, style_.figure.g, style_.figure.b, 1};
+  timing_.vsync = window_->vsync && !setup_.simulate.fast;
+  timing_.refresh_hz = window_->refresh_hz;
+  period_ = timing_.vsync ? 1.0 / window_->refresh_hz : 1.0 / 60.0;
+  timing_.frame_period_ms = period_ * 1000;
+  if (setup_.simulate.enabled) participant_ = std::make_unique<SimulatedParticipant>(setup_.simulate);
+
+  events_ = std::make_unique<EventLog>(paths.events(plan.session));
+  nlohmann::json session_json = {
+      {"format", "natlab-session"},
+      {"version", 1},
+      {"participant", setup_.participant},
+      {"session", plan.session},
+      {"status", "running"},
+      {"natlab_version", build_info::version},
+      {"started", wall_time_now()},
+      {"protocol_path", setup_.protocol_path},
+      {"protocol", setup_.protocol_text},
+      {"stimuli_dir", setup_.stimuli_dir},
+      {"stimuli", nlohmann::json::array()},
+      {"schedule", schedule_json(plan)},
+      {"display",
+       {{"width", window_->width}, {"height", window_->height}, {"refresh_hz", window_->refresh_hz},
+        {"vsync", timing_.vsync}, {"paced_by", timing_.vsync ? "vsync" : setup_.simulate.fast ? "none (--fast)" : "clock"},
+        {"video_driver", SDL_GetCurrentVideoDriver() ? SDL_GetCurrentVideoDriver() : ""}}},
+      {"simulated", setup_.simulate.enabled},
+      {"resumes", nlohmann::json::array()}};
+  for (const auto& s : setup_.stimuli) session_json["stimuli"].push_back({{"id", s.id}, {"category", s.category}});
+  if (plan.resumed) {
+    nlohmann::json old = read_json(paths.session_json(plan.session));
+    session_json["started"] = old.value("started", "");
+    session_json["resumes"] = old.value("resumes", nlohmann::json::array());
+    session_json["resumes"].push_back({{"at", wall_time_now()}, {"completed", plan.completed}});
+    session_json["protocol"] = old.value("protocol", setup_.protocol_text);
+  }
+  write_json_atomically(paths.session_json(plan.session), session_json);
+  events_->write(0, "session", 0, plan.resumed ? "resumed at trial " + std::to_string(plan.completed + 1) : "started");
+  if (ratings.repaired_torn_line()) events_->write(0, "repair", 0, "cut an unfinished last row off the ratings table");
+
+  start_ = Clock::now();
+  frame_start_ = start_;
+  result.status = "complete";
+  try {
+    if (plan.resumed) {
+      text_page("Welcome back.\n\nThe session continues where it stopped (" + std::to_string(plan.completed) + " of " +
+                    std::to_string(plan.trials.size()) + " done).\n\nPress SPACE to continue.",
+                "instructions", 0);
+    } else {
+      for (const auto& page : setup_.protocol.instructions) text_page(page, "instructions", 0);
+      for (const auto& p : plan.practice) {
+        blank(setup_.protocol.inter_trial_interval_ms / 1000.0, false, 0);
+        blank(setup_.protocol.fixation_ms / 1000.0, true, 0);
+        const StudyStimulus& s = *by_id.at(p.stimulus_id);
+        play(s, 0);
+        Response r = rate(s, 0);
+        events_->write(now(), "practice-rating", 0, s.id + " " + std::to_string(r.rating));
+      }
+      if (!plan.practice.empty()) text_page("The practice is over; the study begins now.\n\nPress SPACE to start.", "instructions", 0);
+      events_->flush();
+    }
+    for (std::size_t i = static_cast<std::size_t>(plan.completed); i < plan.trials.size(); ++i) {
+      const PlannedTrial& pt = plan.trials[i];
+      int number = pt.trial.number;
+      blank(setup_.protocol.inter_trial_interval_ms / 1000.0, false, number);
+      blank(setup_.protocol.fixation_ms / 1000.0, true, number);
+      const StudyStimulus& s = *by_id.at(pt.stimulus_id);
+      Playback pb = play(s, number);
+      Response r = rate(s, number);
+      RatingRow row;
+      row.participant = setup_.participant;
+      row.session = plan.session;
+      row.trial = number;
+      row.block = pt.trial.block;
+      row.stimulus = s.id;
+      row.category = s.category;
+      row.repetition = pt.trial.repetition;
+      row.rating = r.rating;
+      row.response_time_ms = (r.time - r.scale_onset) * 1000.0;
+      row.response_device = r.device;
+      row.response_key = r.key;
+      row.early_keys = pb.early_keys;
+      row.stimulus_onset_s = pb.onset;
+      row.scale_onset_s = r.scale_onset;
+      row.response_s = r.time;
+      row.wall_time = wall_time_now();
+      row.frames_shown = pb.frames_shown;
+      row.frames_dropped = pb.dropped;
+      row.max_frame_interval_ms = pb.max_interval_ms;
+      row.vsync = timing_.vsync;
+      try {
+        ratings.append(row);  // on disk (fsync) before the next trial starts
+        events_->write(now(), "rating", number, s.id + " " + std::to_string(r.rating));
+        events_->flush();
+      } catch (const Error& e) {
+        result.status = "write-error";
+        result.message = e.what();
+        show_error(e.what());
+        break;
+      }
+      ++result.rated_now;
+      timing_.dropped += pb.dropped;
+      timing_.max_interval_ms = std::max(timing_.max_interval_ms, pb.max_interval_ms);
+      if (setup_.simulate.stop_after >= 0 && result.rated_now >= setup_.simulate.stop_after) throw SessionEnded{"aborted"};
+      bool is_break = plan.break_every > 0 && number % plan.break_every == 0 && i + 1 < plan.trials.size();
+      if (is_break)
+        text_page("Time for a short break.\n\n" + std::to_string(number) + " of " + std::to_string(plan.trials.size()) +
+                      " done.\n\nPress SPACE when you are ready to go on.",
+                  "break", number);
+    }
+    if (result.status == "complete")
+      text_page("Thank you!\n\nThe session is complete.\n\nPress SPACE to close.", "end", 0);
+  } catch (const SessionEnded& e) {
+    result.status = e.status;
+  }
+
+  timing_.stimulus_flips = static_cast<long>(render_ms_.size());
+  timing_.median_render_ms = percentile(render_ms_, 0.5);
+  timing_.p99_render_ms = percentile(render_ms_, 0.99);
+  result.timing = timing_;
+  result.rated_total = ratings.rows_for_session(plan.session);
+  if (result.status == "complete" && result.rated_total < result.trials) result.status = "aborted";
+
+  session_json["status"] = result.status;
+  session_json["ended"] = wall_time_now();
+  session_json["timing"] = {{"vsync", timing_.vsync},
+                            {"frame_period_ms", timing_.frame_period_ms},
+                            {"stimulus_flips", timing_.stimulus_flips},
+                            {"dropped", timing_.dropped},
+                            {"max_interval_ms", timing_.max_interval_ms},
+                            {"median_render_ms", timing_.median_render_ms},
+                            {"p99_render_ms", timing_.p99_render_ms}};
+  session_json["rated"] = result.rated_total;
+  try {
+    events_->write(now(), "session", 0, result.status);
+    events_->flush();
+    write_json_atomically(paths.session_json(plan.session), session_json);
+  } catch (const Error& e) {
+    if (result.status != "write-error") {
+      result.status = "write-error";
+      result.message = e.what();
+    }
+  }
+  return result;
+}
+
+}  // namespace
+
+StudyResult run_study(const StudySetup& setup) {
+  if (setup.stimuli.empty()) throw Error("the study has no stimuli");
+  Session session(setup);
+  return session.run();
+}
+
+}  // namespace natlab::experiment
