@@ -7,7 +7,9 @@ namespace natlab::cli {
 
 void add_dataset_commands(CLI::App& app);   // dataset build, dataset info
 void add_model_commands(CLI::App& app);     // train, sample, encode, interpolate, evaluate
+void add_run_command(CLI::App& app);        // run (the study app)
 void add_demo_command(CLI::App& app);       // demo
 void add_analysis_commands(CLI::App& app);  // analyze, stats
+void add_stimuli_commands(CLI::App& app);   // stimuli build, render, figure
 
 }  // namespace natlab::cli
