@@ -10,6 +10,7 @@ extern "C" {
 
 #include <cstdio>
 #include <filesystem>
+#include <mutex>
 
 #include "core/error.hpp"
 
@@ -58,6 +59,13 @@ using Frame = std::unique_ptr<AVFrame, FrameDeleter>;
 using Packet = std::unique_ptr<AVPacket, PacketDeleter>;
 using Sws = std::unique_ptr<SwsContext, SwsDeleter>;
 
+// Libraries never print: FFmpeg's and x264's log lines are silenced; failures come back as
+// return codes and become natlab::Error.
+void quiet_ffmpeg() {
+  static std::once_flag once;
+  std::call_once(once, [] { av_log_set_level(AV_LOG_QUIET); });
+}
+
 }  // namespace
 
 void VideoOptions::validate() const {
@@ -85,6 +93,7 @@ struct VideoWriter::Impl {
 
   Impl(const std::string& p, int w, int h, const VideoOptions& o) : path(p), width(w), height(h) {
     o.validate();
+    quiet_ffmpeg();
     if (w <= 0 || h <= 0 || w % 2 || h % 2) throw Error("video size must be even and positive, not " + std::to_string(w) + "x" + std::to_string(h));
     AVFormatContext* f = nullptr;
     int rc = avformat_alloc_output_context2(&f, nullptr, "mp4", path.c_str());
@@ -190,6 +199,7 @@ void VideoWriter::finish() { impl_->finish(); }
 long VideoWriter::frames_written() const { return impl_->frames; }
 
 VideoInfo probe_video(const std::string& path) {
+  quiet_ffmpeg();
   AVFormatContext* raw = nullptr;
   int rc = avformat_open_input(&raw, path.c_str(), nullptr, nullptr);
   if (rc < 0) throw Error("cannot open video " + path + ": " + av_error(rc));

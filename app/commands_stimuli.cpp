@@ -1,0 +1,200 @@
+// natlab stimuli build | render | figure
+#include <algorithm>
+#include <atomic>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "app/commands.hpp"
+#include "app/progress.hpp"
+#include "core/error.hpp"
+#include "core/paths.hpp"
+#include "generator/model.hpp"
+#include "generator/protocol.hpp"
+#include "generator/stimulus_set.hpp"
+#include "stimuli/figure.hpp"
+#include "stimuli/gl_context.hpp"
+#include "stimuli/motion_io.hpp"
+#include "stimuli/render_video.hpp"
+
+namespace natlab::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<fs::path> motion_files(const std::string& dir) {
+  if (!fs::is_directory(dir)) throw Error("not a folder: " + dir);
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_regular_file() && e.path().extension() == ".npy") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  if (files.empty()) throw Error("no motion .npy files in " + dir);
+  return files;
+}
+
+std::vector<double> parse_times(const std::string& text) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      std::size_t used = 0;
+      out.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw Error("--times: '" + item + "' is not a number of seconds");
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+void add_stimuli_commands(CLI::App& app) {
+  // ---- natlab stimuli build ----
+  auto* stimuli = app.add_subcommand("stimuli", "Build the stimulus sets of a study (Gen, Orig, Bln)");
+  stimuli->require_subcommand(1);
+  struct BuildArgs {
+    std::string protocol, out;
+    std::uint64_t seed = 0;
+    bool seed_given = false;
+  };
+  auto b = std::make_shared<BuildArgs>();
+  auto* build = stimuli->add_subcommand(
+      "build",
+      "Build a protocol's stimulus set: Gen (model samples), Orig (test-split clips), Bln (50/50 blends of Orig pairs). "
+      "Writes one motion .npy per stimulus (T x 21 x 3, metres, Y up, 60 fps) and manifest.json, and prints the "
+      "per-category medians of the naturalness cues.");
+  build->add_option("protocol", b->protocol, "protocol file (.toml), e.g. protocols/naturalness.toml")->required();
+  build->add_option("--out,-o", b->out, "output folder")->required();
+  auto* seed_opt = build->add_option("--seed", b->seed, "seed (default: the protocol's stimuli.seed)");
+  build->callback([b, seed_opt] {
+    Protocol protocol = load_protocol(b->protocol);
+    const StimulusProtocol& sp = protocol.stimuli;
+    std::uint64_t seed = seed_opt->count() ? b->seed : sp.seed;
+    std::string dataset_path = sp.dataset.empty() ? paths::default_dataset() : protocol.resolve(sp.dataset);
+    Dataset ds = load_dataset(dataset_path);
+    std::optional<Model> model;
+    std::string model_path = sp.model.empty() ? paths::default_model() : protocol.resolve(sp.model);
+    if (sp.gen > 0) {
+      if (!fs::exists(model_path))
+        throw Error("no model at " + model_path + " for the " + std::to_string(sp.gen) +
+                    " Gen stimuli: train one with `natlab train`, or set [stimuli.gen] count = 0");
+      model = Model::load(model_path);
+    }
+    StimulusSources src{&ds, dataset_path, model ? &*model : nullptr, model_path};
+    StimulusSet set = build_stimulus_set(protocol, src, seed);
+    write_stimulus_set(set, b->out);
+    std::error_code ec;
+    fs::copy_file(b->protocol, fs::path(b->out) / "protocol.toml", fs::copy_options::overwrite_existing, ec);
+    if (ec) throw Error("cannot copy the protocol into " + b->out + ": " + ec.message());
+    std::cout << "wrote " << set.stimuli.size() << " stimuli (Gen " << sp.gen << ", Orig " << sp.orig << ", Bln " << sp.bln
+              << ", seed " << seed << ") and manifest.json to " << b->out << "\n\n"
+              << "naturalness cues, per-category medians:\n"
+              << describe_cues(set);
+  });
+
+  // ---- natlab render ----
+  struct RenderArgs {
+    std::string dir, format = "mp4", protocol, preset;
+    int crf = -1, frame = -1;
+    unsigned jobs = 0;
+  };
+  auto r = std::make_shared<RenderArgs>();
+  auto* render = app.add_subcommand(
+      "render",
+      "Render every motion .npy in a folder as a stick-figure H.264 MP4 (yuv420p, 60 fps, one video frame per motion "
+      "frame) beside it with the same name, or as a PNG still with --format png. Rendering options come from "
+      "--protocol, else DIR/protocol.toml (written by `stimuli build`), else the defaults.");
+  render->add_option("dir", r->dir, "folder of motion .npy files")->required();
+  render->add_option("--format", r->format, "mp4 (video) or png (one still per motion)")->check(CLI::IsMember({"mp4", "png"}));
+  render->add_option("--protocol", r->protocol, "protocol file whose [render] table to use");
+  render->add_option("--crf", r->crf, "override the protocol's x264 CRF (0..51)")->check(CLI::Range(0, 51));
+  render->add_option("--preset", r->preset, "override the protocol's x264 preset");
+  render->add_option("--frame", r->frame, "with --format png: the frame to draw (default: the middle one)");
+  render->add_option("--jobs,-j", r->jobs, "stimuli rendered at once (default: cores / 2; each job renders and encodes "
+                                            "on two threads)");
+  render->callback([r] {
+    auto files = motion_files(r->dir);
+    std::string protocol_path = r->protocol;
+    if (protocol_path.empty() && fs::exists(fs::path(r->dir) / "protocol.toml")) protocol_path = (fs::path(r->dir) / "protocol.toml").string();
+    Protocol protocol = protocol_path.empty() ? Protocol{} : load_protocol(protocol_path);
+    RenderProtocol rp = protocol.render;
+    if (r->crf >= 0) rp.video.crf = r->crf;
+    if (!r->preset.empty()) rp.video.preset = r->preset;
+    rp.video.validate();
+    rp.style.validate();
+    unsigned jobs = r->jobs ? r->jobs : std::max(1u, std::thread::hardware_concurrency() / 2);
+    jobs = std::min<unsigned>(jobs, static_cast<unsigned>(files.size()));
+    if (jobs > 1) rp.video.threads = std::max(1u, std::thread::hardware_concurrency() / jobs);
+    ProgressBar bar("rendering " + r->format, static_cast<long>(files.size()));
+    std::atomic<std::size_t> next{0};
+    std::atomic<long> done{0};
+    std::mutex m;
+    std::string first_error;
+    auto work = [&] {
+      for (;;) {
+        std::size_t i = next++;
+        if (i >= files.size()) return;
+        {
+          std::lock_guard lock(m);
+          if (!first_error.empty()) return;
+        }
+        try {
+          Motion motion = load_motion_npy(files[i].string(), protocol.stimuli.fps);
+          fs::path out = files[i];
+          if (r->format == "mp4") {
+            out.replace_extension(".mp4");
+            render_motion_video(motion, out.string(), rp.camera, rp.style, rp.video);
+          } else {
+            out.replace_extension(".png");
+            int f = r->frame >= 0 ? r->frame : motion.frames / 2;
+            if (f >= motion.frames) throw Error("--frame " + std::to_string(f) + ": the motion has " + std::to_string(motion.frames) + " frames");
+            write_png(out.string(), render_frame(motion, f, rp.camera, rp.style));
+          }
+          std::lock_guard lock(m);
+          bar.update(++done, files[i].filename().string());
+        } catch (const std::exception& e) {
+          std::lock_guard lock(m);
+          if (first_error.empty()) first_error = files[i].string() + ": " + e.what();
+        }
+      }
+    };
+    std::vector<std::thread> threads;
+    for (unsigned k = 1; k < jobs; ++k) threads.emplace_back(work);
+    work();
+    for (auto& t : threads) t.join();
+    if (!first_error.empty()) throw Error(first_error);
+    bar.finish();
+    std::cout << "wrote " << files.size() << " " << r->format << " file" << (files.size() == 1 ? "" : "s") << " beside the motions in " << r->dir
+              << " (" << rp.style.width << "x" << rp.style.height << ")\n";
+  });
+
+  // ---- natlab figure ----
+  struct FigureArgs {
+    std::string motion, style = "stroboscopic", out, times;
+    FigureOptions options;
+  };
+  auto f = std::make_shared<FigureArgs>();
+  auto* figure = app.add_subcommand("figure",
+                                    "Paper figure of a motion (SPEC §4), orthographic side view: stroboscopic (poses side "
+                                    "by side along the path) or rotoscopic (all poses overlaid, lighter early, darker late)");
+  figure->add_option("motion", f->motion, "motion .npy (T x 21 x 3, metres, 60 fps)")->required();
+  figure->add_option("--style", f->style, "stroboscopic or rotoscopic")->check(CLI::IsMember({"stroboscopic", "rotoscopic"}));
+  figure->add_option("--out,-o", f->out, "output FILE.png or FILE.svg")->required();
+  figure->add_option("--times", f->times, "stroboscopic: comma-separated times in seconds (default: --poses evenly spaced)");
+  figure->add_option("--poses", f->options.poses, "stroboscopic: number of evenly spaced poses")->check(CLI::Range(1, 200));
+  figure->add_option("--stride", f->options.stride, "rotoscopic: frames between overlaid poses")->check(CLI::PositiveNumber);
+  figure->add_option("--scale", f->options.pixels_per_metre, "pixels per metre");
+  figure->callback([f] {
+    FigureOptions o = f->options;
+    o.style = f->style == "rotoscopic" ? FigureStyle::rotoscopic : FigureStyle::stroboscopic;
+    if (!f->times.empty()) o.times = parse_times(f->times);
+    write_figure(load_motion_npy(f->motion), f->out, o);
+    std::cout << "wrote " << f->out << "\n";
+  });
+}
+
+}  // namespace natlab::cli

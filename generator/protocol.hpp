@@ -1,0 +1,49 @@
+#pragma once
+// The study protocol file (TOML, see docs/protocol.md): the stimulus set and how it is rendered.
+// The study app's issue adds the [session] table; this parser leaves [session] to it.
+//
+// Every value has a default; an unknown key, a wrong type or an impossible value is a
+// natlab::Error of the form "FILE:LINE: KEY: what is wrong".
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "stimuli/render.hpp"
+#include "stimuli/video.hpp"
+
+namespace natlab {
+
+inline constexpr int kProtocolVersion = 1;
+
+struct StimulusProtocol {
+  std::string dataset;  // "" → the default dataset; relative paths are relative to the protocol file
+  std::string model;    // "" → the default model
+  int frames = 240;     // frames per stimulus (must equal the dataset's and the model's window)
+  int fps = 60;
+  std::uint64_t seed = 1;
+  int gen = 15;         // [stimuli.gen] count
+  int orig = 15;        // [stimuli.orig] count
+  std::vector<std::string> orig_classes;  // [stimuli.orig] classes; empty: any class
+  int bln = 15;         // [stimuli.bln] count
+  double bln_weight = 0.5;  // [stimuli.bln] weight of the first clip of each pair
+};
+
+struct RenderProtocol {
+  RenderStyle style;
+  CameraOptions camera;
+  VideoOptions video;
+};
+
+struct Protocol {
+  std::string path;  // where it was read from ("" for the defaults)
+  std::string name = "naturalness";
+  StimulusProtocol stimuli;
+  RenderProtocol render;
+  std::string resolve(const std::string& relative) const;  // a path relative to the protocol file
+};
+
+Protocol load_protocol(const std::string& path);
+// `path` names the text in error messages and anchors relative paths.
+Protocol parse_protocol(const std::string& text, const std::string& path);
+
+}  // namespace natlab

@@ -1,0 +1,253 @@
+#include "generator/stimulus_set.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "generator/model.hpp"
+#include "stimuli/motion_io.hpp"
+#include "stimuli/representation.hpp"
+
+namespace natlab {
+
+namespace {
+
+// splitmix64: a small, fully specified generator, so a seed means the same set everywhere.
+struct Rng {
+  std::uint64_t state;
+  explicit Rng(std::uint64_t seed) : state(seed) {}
+  std::uint64_t next() {
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  std::size_t below(std::size_t n) { return static_cast<std::size_t>(next() % n); }
+};
+
+template <class T>
+void shuffle(std::vector<T>& v, Rng& rng) {
+  for (std::size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[rng.below(i)]);
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+Stimulus make_stimulus(std::string category, std::vector<float> rep, int frames, double fps, nlohmann::json provenance) {
+  Stimulus s;
+  s.category = std::move(category);
+  s.representation = std::move(rep);
+  s.motion = decode_motion(s.representation.data(), frames, fps, RootState{});
+  s.provenance = std::move(provenance);
+  s.cues = measure_cues(s.motion);
+  return s;
+}
+
+}  // namespace
+
+StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& src, std::uint64_t seed) {
+  const StimulusProtocol& p = protocol.stimuli;
+  if (!src.dataset) throw Error("no dataset given for the stimulus set");
+  const Dataset& ds = *src.dataset;
+  const int T = ds.window, D = ds.dims;
+  if (D != kRepresentationDims) throw Error("dataset has " + std::to_string(D) + " channels per frame, expected 66");
+  if (p.frames != T)
+    throw Error(protocol.path + ": stimuli.frames is " + std::to_string(p.frames) + " but the dataset's clips are " +
+                std::to_string(T) + " frames");
+  if (std::abs(ds.fps - p.fps) > 1e-9) throw Error("dataset is at " + std::to_string(ds.fps) + " fps, the protocol at " + std::to_string(p.fps));
+  Rng rng(seed);
+  const std::uint64_t gen_seed = rng.next() >> 1;  // what the model's sampler gets
+  StimulusSet set;
+  std::vector<Stimulus>& out = set.stimuli;
+
+  // Orig: distinct test-split clips of the requested classes.
+  std::vector<int> pool;
+  std::set<int> wanted;
+  for (const auto& name : p.orig_classes) {
+    auto it = std::find(ds.label_names.begin(), ds.label_names.end(), name);
+    if (it == ds.label_names.end()) {
+      std::string known;
+      for (const auto& n : ds.label_names) known += (known.empty() ? "" : ", ") + n;
+      throw Error("stimuli.orig.classes: the dataset has no class '" + name + "' (it has " + known + ")");
+    }
+    wanted.insert(static_cast<int>(it - ds.label_names.begin()));
+  }
+  for (int i : ds.indices(true))
+    if (wanted.empty() || wanted.count(ds.labels[static_cast<std::size_t>(i)])) pool.push_back(i);
+  if (p.orig > static_cast<int>(pool.size()))
+    throw Error("asked for " + std::to_string(p.orig) + " Orig clips but the dataset's test split has only " +
+                std::to_string(pool.size()) + (wanted.empty() ? "" : " of the requested classes"));
+  for (std::size_t k = 0; k < static_cast<std::size_t>(p.orig); ++k) std::swap(pool[k], pool[k + rng.below(pool.size() - k)]);
+  std::vector<int> orig(pool.begin(), pool.begin() + p.orig);
+
+  // Ids: random, distinct, assigned in creation order from the seeded generator.
+  std::set<std::string> used;
+  auto new_id = [&] {
+    for (;;) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "%06llx", static_cast<unsigned long long>(rng.next() & 0xFFFFFF));
+      if (used.insert(buf).second) return std::string(buf);
+    }
+  };
+
+  std::vector<std::string> orig_ids;
+  for (int i : orig) {
+    const ClipProvenance& pr = ds.provenance[static_cast<std::size_t>(i)];
+    RootState o = ds.origin(i);
+    nlohmann::json prov = {{"dataset", src.dataset_path},
+                           {"dataset_fingerprint", ds.fingerprint()},
+                           {"clip", i},
+                           {"class", ds.label_names[static_cast<std::size_t>(ds.labels[static_cast<std::size_t>(i)])]},
+                           {"source", ds.sources[static_cast<std::size_t>(pr.source)]},
+                           {"frames", {pr.start, pr.end}},
+                           {"padded", pr.padded},
+                           {"source_origin", {o.x, o.z, o.heading}}};
+    const float* c = ds.clip(i);
+    out.push_back(make_stimulus("Orig", std::vector<float>(c, c + ds.clip_floats()), T, ds.fps, std::move(prov)));
+    out.back().id = new_id();
+    orig_ids.push_back(out.back().id);
+  }
+
+  // Bln: distinct unordered pairs of Orig clips while there are enough of them.
+  if (p.bln > 0) {
+    std::size_t n = orig.size();
+    if (n < 2) throw Error("stimuli.bln needs at least 2 Orig clips to blend, the protocol asks for " + std::to_string(n));
+    std::set<std::pair<std::size_t, std::size_t>> pairs;
+    std::size_t max_pairs = n * (n - 1) / 2;
+    const float w = static_cast<float>(p.bln_weight);
+    for (int k = 0; k < p.bln; ++k) {
+      std::size_t a, b;
+      do {
+        a = rng.below(n);
+        b = rng.below(n - 1);
+        if (b >= a) ++b;
+      } while (pairs.size() < max_pairs && pairs.count({std::min(a, b), std::max(a, b)}));
+      pairs.insert({std::min(a, b), std::max(a, b)});
+      const float* ca = ds.clip(orig[a]);
+      const float* cb = ds.clip(orig[b]);
+      std::vector<float> rep(ds.clip_floats());
+      for (std::size_t i = 0; i < rep.size(); ++i) rep[i] = w * ca[i] + (1.0f - w) * cb[i];
+      nlohmann::json prov = {{"a", orig_ids[a]}, {"b", orig_ids[b]}, {"weight_a", p.bln_weight},
+                             {"clips", {orig[a], orig[b]}}};
+      out.push_back(make_stimulus("Bln", std::move(rep), T, ds.fps, std::move(prov)));
+      out.back().id = new_id();
+    }
+  }
+
+  // Gen: z ~ N(0, I) through the model's decoder.
+  if (p.gen > 0) {
+    if (!src.model) throw Error("the protocol asks for " + std::to_string(p.gen) + " Gen stimuli but no model was given");
+    const Model& model = *src.model;
+    model.check_compatible(ds);
+    const int latent = model.config().latent;
+    std::vector<float> z = model.sample_latents(p.gen, gen_seed);
+    std::vector<float> clips = model.unnormalise(model.decode(z, p.gen));
+    const std::size_t per = static_cast<std::size_t>(T) * D;
+    if (clips.size() != per * static_cast<std::size_t>(p.gen)) throw Error("the model decoded clips of an unexpected size");
+    for (int k = 0; k < p.gen; ++k) {
+      std::vector<float> zk(z.begin() + static_cast<std::ptrdiff_t>(k) * latent, z.begin() + static_cast<std::ptrdiff_t>(k + 1) * latent);
+      nlohmann::json prov = {{"model", src.model_path}, {"seed", gen_seed}, {"index", k}, {"latent", zk}};
+      if (model.info().is_object()) prov["model_info"] = model.info();
+      std::vector<float> rep(clips.begin() + static_cast<std::ptrdiff_t>(per * k), clips.begin() + static_cast<std::ptrdiff_t>(per * (k + 1)));
+      out.push_back(make_stimulus("Gen", std::move(rep), T, ds.fps, std::move(prov)));
+      out.back().id = new_id();
+    }
+  }
+
+  shuffle(out, rng);
+  set.header = {{"format", kStimulusSetFormat},
+                {"version", kStimulusSetVersion},
+                {"seed", seed},
+                {"protocol", protocol.path},
+                {"protocol_name", protocol.name},
+                {"fps", p.fps},
+                {"frames", T},
+                {"joints", joint::count},
+                {"units", "metres, Y up; each file T x 21 x 3 float32"},
+                {"start", "every stimulus is decoded from the origin, facing +Z"},
+                {"dataset", src.dataset_path},
+                {"dataset_fingerprint", ds.fingerprint()},
+                {"model", p.gen > 0 ? src.model_path : ""},
+                {"counts", {{"Gen", p.gen}, {"Orig", p.orig}, {"Bln", p.bln}}}};
+  return set;
+}
+
+nlohmann::json StimulusSet::manifest() const {
+  nlohmann::json m = header;
+  m["stimuli"] = nlohmann::json::array();
+  for (const auto& s : stimuli)
+    m["stimuli"].push_back({{"id", s.id},
+                            {"category", s.category},
+                            {"file", s.id + ".npy"},
+                            {"video", s.id + ".mp4"},
+                            {"frames", s.motion.frames},
+                            {"provenance", s.provenance},
+                            {"cues", s.cues.to_json()}});
+  return m;
+}
+
+const Stimulus* StimulusSet::find(const std::string& id) const {
+  for (const auto& s : stimuli)
+    if (s.id == id) return &s;
+  return nullptr;
+}
+
+void write_stimulus_set(const StimulusSet& set, const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw Error("cannot create " + dir + ": " + ec.message());
+  // A set built into the same folder before: its motion and video files go, so that a later
+  // `natlab render DIR` sees only this set.
+  std::string old_path = dir + "/manifest.json";
+  if (std::filesystem::exists(old_path)) {
+    try {
+      std::ifstream in(old_path);
+      nlohmann::json old = nlohmann::json::parse(in);
+      if (old.value("format", "") == kStimulusSetFormat)
+        for (const auto& s : old.at("stimuli"))
+          for (const char* key : {"file", "video"})
+            if (s.contains(key)) std::filesystem::remove(dir + "/" + s[key].get<std::string>(), ec);
+    } catch (const std::exception& e) {
+      throw Error("cannot read the earlier manifest " + old_path + ": " + e.what());
+    }
+  }
+  for (const auto& s : set.stimuli) save_motion_npy(dir + "/" + s.id + ".npy", s.motion);
+  std::string path = dir + "/manifest.json", tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    if (!out) throw Error("cannot write " + tmp);
+    out << set.manifest().dump(2) << "\n";
+    if (!out) throw Error("cannot write " + tmp);
+  }
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw Error("cannot write " + path + ": " + ec.message());
+}
+
+std::string describe_cues(const StimulusSet& set) {
+  std::map<std::string, std::vector<const Stimulus*>> by;
+  for (const auto& s : set.stimuli) by[s.category].push_back(&s);
+  std::ostringstream os;
+  char line[160];
+  std::snprintf(line, sizeof line, "%-6s %5s %18s %16s %18s\n", "median", "n", "foot skating m/s", "bone length CV", "mean jerk m/s^3");
+  os << line;
+  for (const char* cat : {"Orig", "Bln", "Gen"}) {
+    auto it = by.find(cat);
+    if (it == by.end()) continue;
+    std::vector<double> skate, cv, jerk;
+    for (const auto* s : it->second) skate.push_back(s->cues.foot_skating), cv.push_back(s->cues.bone_length_cv), jerk.push_back(s->cues.mean_jerk);
+    std::snprintf(line, sizeof line, "%-6s %5zu %18.3f %16.4f %18.1f\n", cat, it->second.size(), median(skate), median(cv), median(jerk));
+    os << line;
+  }
+  return os.str();
+}
+
+}  // namespace natlab

@@ -1,0 +1,60 @@
+#pragma once
+// Stimulus sets of the naturalness study (SPEC §3): Gen (model samples), Orig (test-split clips)
+// and Bln (frame-by-frame blends of pairs of Orig clips in the representation), decoded to
+// global joint positions from one common start (the origin, facing +Z) so that placement and
+// heading give no category away.
+//
+// On disk (format "natlab-stimulus-set", version 1): DIR/<id>.npy (T × 21 × 3 float32, metres,
+// Y up, 60 fps) per stimulus and DIR/manifest.json. See docs/protocol.md.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "generator/dataset.hpp"
+#include "generator/naturalness_cues.hpp"
+#include "generator/protocol.hpp"
+#include "stimuli/motion.hpp"
+
+namespace natlab {
+
+class Model;
+
+inline constexpr const char* kStimulusSetFormat = "natlab-stimulus-set";
+inline constexpr int kStimulusSetVersion = 1;
+
+struct Stimulus {
+  std::string id;        // 6 hex digits, random: says nothing about the category
+  std::string category;  // "Gen", "Orig" or "Bln"
+  Motion motion;
+  std::vector<float> representation;  // frames × 66, what was decoded
+  nlohmann::json provenance;
+  NaturalnessCues cues;
+};
+
+struct StimulusSet {
+  std::vector<Stimulus> stimuli;  // in random order
+  nlohmann::json header;          // format, version, seed, protocol, dataset, model
+  nlohmann::json manifest() const;
+  const Stimulus* find(const std::string& id) const;
+};
+
+struct StimulusSources {
+  const Dataset* dataset = nullptr;
+  std::string dataset_path;
+  const Model* model = nullptr;  // may be null when the protocol asks for no Gen stimuli
+  std::string model_path;
+};
+
+// Same protocol, sources and seed → identical set. Throws natlab::Error (e.g. when more Orig clips
+// are asked for than the test split holds).
+StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& sources, std::uint64_t seed);
+
+// Writes the motion files and manifest.json (atomically) into `dir`, created if needed.
+void write_stimulus_set(const StimulusSet& set, const std::string& dir);
+
+// Per-category medians of the naturalness cues, as a small table.
+std::string describe_cues(const StimulusSet& set);
+
+}  // namespace natlab
