@@ -16,7 +16,6 @@ int main(int argc, char** argv) {
   natlab::cli::add_run_command(app);
   natlab::cli::add_analysis_commands(app);
   natlab::cli::add_stimuli_commands(app);
-  natlab::cli::add_stimuli_commands(app);
   natlab::cli::add_demo_command(app);
 
   try {
