@@ -1,0 +1,237 @@
+// Whole sessions of the study app, run by the simulated participant under SDL's offscreen
+// video driver: what lands on disk, resuming after a kill, write errors, the rating screen.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "experiment/data_log.hpp"
+#include "stimuli/gl_context.hpp"
+#include "test_support.hpp"
+
+using natlab::test::run_natlab;
+
+namespace {
+
+std::string repo() { return std::string(NATLAB_TEST_DATA) + "/../.."; }
+
+// Rows of a TSV as maps column → value.
+std::vector<std::map<std::string, std::string>> read_tsv(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::map<std::string, std::string>> rows;
+  std::string line;
+  std::vector<std::string> header;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::istringstream ss(line);
+    for (std::string c; std::getline(ss, c, '\t');) cells.push_back(c);
+    if (header.empty()) {
+      header = cells;
+      continue;
+    }
+    std::map<std::string, std::string> row;
+    for (std::size_t i = 0; i < header.size() && i < cells.size(); ++i) row[header[i]] = cells[i];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+class StudyApp : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    setenv("SDL_VIDEODRIVER", "offscreen", 1);
+    stimuli_ = new natlab::test::TempDir();
+    auto r = run_natlab("stimuli build " + repo() + "/protocols/naturalness.toml --out " + stimuli_->path.string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  static void TearDownTestSuite() { delete stimuli_; }
+
+  std::string run(const std::string& protocol, const std::string& participant, const std::string& extra, int* code = nullptr,
+                  const std::string& size = "160x90") {
+    auto r = run_natlab("run " + protocol + " --stimuli " + stimuli_->path.string() + " --participant " + participant + " --data " +
+                        data_.path.string() + " --windowed --size " + size + " " + extra + " </dev/null");
+    if (code) *code = r.exit_code;
+    return r.output;
+  }
+  std::string ratings(const std::string& p) { return natlab::experiment::participant_paths(data_.path.string(), p).ratings; }
+  std::string short_protocol() { return natlab::test::fixture("experiment/short.toml"); }
+
+  static natlab::test::TempDir* stimuli_;
+  natlab::test::TempDir data_;
+};
+natlab::test::TempDir* StudyApp::stimuli_ = nullptr;
+
+}  // namespace
+
+TEST_F(StudyApp, SimulatedThesisSessionWrites135RatingsOfEveryStimulusThreeTimes) {
+  int code = -1;
+  std::string out = run(repo() + "/protocols/naturalness.toml", "01", "--simulate 1 --fast", &code);
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_NE(out.find("complete, 135 of 135 trials rated"), std::string::npos) << out;
+  auto rows = read_tsv(ratings("01"));
+  ASSERT_EQ(rows.size(), 135u);
+  std::map<std::string, int> per_stimulus;
+  std::map<std::string, int> per_category;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& r = rows[i];
+    EXPECT_EQ(r.at("trial"), std::to_string(i + 1));
+    EXPECT_EQ(r.at("participant"), "01");
+    EXPECT_EQ(r.at("session"), "1");
+    per_stimulus[r.at("stimulus")]++;
+    per_category[r.at("category")]++;
+    EXPECT_EQ(r.at("repetition"), std::to_string(per_stimulus[r.at("stimulus")]));
+    int rating = std::stoi(r.at("rating"));
+    EXPECT_GE(rating, 1);
+    EXPECT_LE(rating, 5);
+    EXPECT_EQ(r.at("frames_shown"), "480");  // 2 plays × 240 frames, each refresh one frame at 60 Hz
+    EXPECT_EQ(r.at("vsync"), "0");
+    EXPECT_TRUE(r.at("response_device") == "key" || r.at("response_device") == "mouse");
+    if (i > 0) {
+      EXPECT_NE(r.at("stimulus"), rows[i - 1].at("stimulus")) << "trial " << i + 1;
+    }
+  }
+  EXPECT_EQ(per_stimulus.size(), 45u);
+  for (auto& [s, n] : per_stimulus) EXPECT_EQ(n, 3) << s;
+  EXPECT_EQ(per_category["Gen"], 45);
+  EXPECT_EQ(per_category["Orig"], 45);
+  EXPECT_EQ(per_category["Bln"], 45);
+
+  auto paths = natlab::experiment::participant_paths(data_.path.string(), "01");
+  auto session = natlab::experiment::read_json(paths.session_json(1));
+  EXPECT_EQ(session["status"], "complete");
+  EXPECT_EQ(session["format"], "natlab-session");
+  EXPECT_NE(session["protocol"].get<std::string>().find("[stimuli.gen]"), std::string::npos);
+  EXPECT_EQ(session["schedule"]["trials"].size(), 135u);
+  EXPECT_FALSE(session["display"]["vsync"].get<bool>());
+  auto sidecar = natlab::experiment::read_json(paths.sidecar);
+  EXPECT_EQ(sidecar["rating"]["Levels"]["1"], "most likely artificial");
+  EXPECT_TRUE(std::filesystem::exists(paths.events(1)));
+}
+
+TEST_F(StudyApp, KilledSessionResumesWithExactlyTheRemainingTrials) {
+  std::string cmd = std::string(NATLAB_BINARY) + " run " + short_protocol() + " --stimuli " + stimuli_->path.string() +
+                    " --participant 07 --data " + data_.path.string() + " --windowed --size 160x90 --simulate 5 --fast";
+  pid_t pid = fork();
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + cmd + " >/dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Kill it hard once a handful of ratings are on disk.
+  for (int i = 0; i < 600; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (std::filesystem::exists(ratings("07")) && read_tsv(ratings("07")).size() >= 7) break;
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  std::size_t before = read_tsv(ratings("07")).size();
+  ASSERT_GE(before, 7u);
+  ASSERT_LT(before, 45u) << "the session ended before it could be killed";
+
+  int code = -1;
+  std::string refused = run(short_protocol(), "07", "--simulate 5 --fast", &code);
+  EXPECT_EQ(code, 1);
+  EXPECT_NE(refused.find("has an unfinished session 1 (" + std::to_string(before) + " of 45 trials rated): run again with --resume"),
+            std::string::npos)
+      << refused;
+
+  std::string out = run(short_protocol(), "07", "--simulate 5 --fast --resume", &code);
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_NE(out.find("(resumed): complete, 45 of 45 trials rated (" + std::to_string(45 - before) + " now)"), std::string::npos) << out;
+  auto rows = read_tsv(ratings("07"));
+  ASSERT_EQ(rows.size(), 45u);
+  std::set<std::string> stimuli;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].at("trial"), std::to_string(i + 1));
+    EXPECT_TRUE(stimuli.insert(rows[i].at("stimulus")).second) << "stimulus rated twice: " << rows[i].at("stimulus");
+  }
+  // The order is the one the session started with.
+  auto paths = natlab::experiment::participant_paths(data_.path.string(), "07");
+  auto session = natlab::experiment::read_json(paths.session_json(1));
+  for (std::size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(session["schedule"]["trials"][i][2], rows[i].at("stimulus"));
+  EXPECT_EQ(session["resumes"].size(), 1u);
+}
+
+TEST_F(StudyApp, EndedSessionIsKeptAndANewSessionNeverOverwritesIt) {
+  int code = -1;
+  std::string out = run(short_protocol(), "03", "--simulate 2 --fast --stop-after 4", &code);
+  EXPECT_EQ(code, 3) << out;
+  EXPECT_NE(out.find("aborted, 4 of 45 trials rated"), std::string::npos) << out;
+  out = run(short_protocol(), "03", "--simulate 2 --fast --new-session --stop-after 2", &code);
+  EXPECT_EQ(code, 3) << out;
+  EXPECT_NE(out.find("session 2 of participant 03"), std::string::npos) << out;
+  auto rows = read_tsv(ratings("03"));
+  ASSERT_EQ(rows.size(), 6u);
+  EXPECT_EQ(rows[3].at("session"), "1");
+  EXPECT_EQ(rows[4].at("session"), "2");
+  EXPECT_EQ(rows[4].at("trial"), "1");
+}
+
+TEST_F(StudyApp, FullDiskStopsTheSessionAndKeepsEveryEarlierRating) {
+  // A file-size limit makes writes fail like a full disk (EFBIG instead of ENOSPC).
+  auto r = run_natlab("run " + short_protocol() + " --stimuli " + stimuli_->path.string() + " --participant 09 --data " +
+                      data_.path.string() + " --windowed --size 160x90 --simulate 3 --fast </dev/null");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::string sh = "ulimit -f 600; exec " + std::string(NATLAB_BINARY) + " run " + short_protocol() + " --stimuli " +
+                   stimuli_->path.string() + " --participant 10 --data " + data_.path.string() +
+                   " --windowed --size 160x90 --simulate 3 --fast </dev/null 2>&1";
+  FILE* p = popen(("bash -c '" + sh + "'").c_str(), "r");
+  std::string out;
+  char buf[512];
+  while (fgets(buf, sizeof buf, p)) out += buf;
+  int status = pclose(p);
+  EXPECT_EQ(WEXITSTATUS(status), 1) << out;
+  EXPECT_NE(out.find("could not be written"), std::string::npos) << out;
+  EXPECT_NE(out.find("File too large"), std::string::npos) << out;
+  auto rows = read_tsv(ratings("10"));
+  EXPECT_GT(rows.size(), 0u);
+  EXPECT_LT(rows.size(), 45u);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].at("trial"), std::to_string(i + 1));
+    EXPECT_EQ(rows[i].size(), 20u) << "half-written row";
+  }
+}
+
+TEST_F(StudyApp, RatingScreenLooksAsExpected) {
+  natlab::test::TempDir shots;
+  int code = -1;
+  std::string out =
+      run(short_protocol(), "11", "--simulate 4 --fast --stop-after 1 --screenshots " + shots.path.string(), &code, "480x270");
+  ASSERT_EQ(code, 3) << out;
+  // The expected image was made by this code and checked by eye (docs/study-app.md shows it);
+  // fonts and anti-aliasing may differ slightly between machines, layout and colours may not.
+  natlab::Image got = natlab::read_png(shots / "rating.png");
+  natlab::Image want = natlab::read_png(natlab::test::fixture("experiment/rating_screen_480x270.png"));
+  ASSERT_EQ(got.width, want.width);
+  ASSERT_EQ(got.height, want.height);
+  // Of the pixels with ink in either image, how many disagree clearly? A blank screen, a moved
+  // scale or missing text gives nearly 1; the same screen gives nearly 0.
+  long ink = 0, mismatched = 0;
+  for (std::size_t i = 0; i < got.rgba.size(); i += 4) {
+    int g = got.rgba[i] + got.rgba[i + 1] + got.rgba[i + 2], w = want.rgba[i] + want.rgba[i + 1] + want.rgba[i + 2];
+    if (g > 3 * 64 || w > 3 * 64) ++ink;
+    if (std::abs(g - w) > 3 * 96) ++mismatched;
+  }
+  ASSERT_GT(ink, 1000);
+  EXPECT_LT(static_cast<double>(mismatched) / static_cast<double>(ink), 0.1) << mismatched << " of " << ink << " ink pixels differ";
+}
+
+TEST_F(StudyApp, BadInputIsAClearErrorBeforeAnythingStarts) {
+  natlab::test::TempDir dir;
+  std::ofstream(dir / "typo.toml") << "[session]\nrepetitons = 3\n";
+  int code = -1;
+  std::string out = run(dir / "typo.toml", "01", "--simulate 1 --fast", &code);
+  EXPECT_EQ(code, 1);
+  EXPECT_NE(out.find(dir / "typo.toml" + ":2: unknown key 'session.repetitons'"), std::string::npos) << out;
+  out = run(short_protocol(), "../x", "--simulate 1 --fast", &code);
+  EXPECT_EQ(code, 1);
+  EXPECT_NE(out.find("must be letters and digits only"), std::string::npos) << out;
+  auto missing = run_natlab("run " + short_protocol() + " --stimuli " + (dir / "nothing") + " --participant 01 --data " + (dir / "d"));
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.output.find("not a stimulus set (no manifest.json"), std::string::npos) << missing.output;
+}
