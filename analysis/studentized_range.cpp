@@ -28,9 +28,12 @@ double integrate(F&& f, const double* breaks, std::size_t nbreaks, double rel_to
   };
   std::vector<Piece> pieces;
   pieces.reserve(static_cast<std::size_t>(max_pieces) + nbreaks);
+  // QUADPACK's scaling of the Kronrod-Gauss difference (qk21): |K - G| alone overstates the error
+  // of the 21-point Kronrod value by orders of magnitude on smooth integrands.
   auto rule = [&](double a, double b) {
-    double err = 0;
-    double v = gauss_kronrod<double, 21>::integrate(f, a, b, 0, 0.0, &err);
+    double err = 0, l1 = 0;
+    double v = gauss_kronrod<double, 21>::integrate(f, a, b, 0, 0.0, &err, &l1);
+    if (l1 > 0 && err > 0) err = l1 * std::min(1.0, std::pow(200.0 * err / l1, 1.5));
     return Piece{a, b, v, err};
   };
   double total = 0, total_err = 0;
@@ -119,7 +122,8 @@ double range_known_sigma(double w, int k, bool upper) {
 }
 
 // Finite df: average the known-sigma probability over s = sqrt(chi^2_df / df), whose density is
-// f(s) = 2 df s * dchisq(df s^2, df). The range of s covers all but 1e-22 of its mass each side.
+// f(s) = 2 df s * dchisq(df s^2, df), over [0, s_hi] with pieces split at the 1e-22 tail points
+// and around the mode.
 double range_studentized(double q, int k, double df, bool upper) {
   if (std::isinf(df)) return range_known_sigma(q, k, upper);
   if (!(q > 0)) return upper ? 1.0 : 0.0;
@@ -130,41 +134,64 @@ double range_studentized(double q, int k, double df, bool upper) {
   const double s_hi = std::sqrt(boost::math::quantile(boost::math::complement(chi2, tail)) / df);
   const double s_mode = df > 1 ? std::sqrt((df - 1) / df) : 0.5 * (s_lo + s_hi);
   const double sd = 1.0 / std::sqrt(2.0 * df);
-  const double breaks[] = {s_lo, std::max(s_lo, s_mode - 2 * sd), s_mode, std::min(s_hi, s_mode + 2 * sd), s_hi};
+  // [0, s_lo] stays in: far in the upper tail (p below ~1e-20) the integrand's mass sits there.
+  const double breaks[] = {0.0, s_lo, std::max(s_lo, s_mode - 2 * sd), s_mode, std::min(s_hi, s_mode + 2 * sd), s_hi};
   auto f = [&](double s) {
     if (s <= 0) return 0.0;
     double density = 2.0 * df * s * boost::math::pdf(chi2, df * s * s);
     return density == 0 ? 0.0 : density * range_known_sigma(q * s, k, upper);
   };
-  return std::clamp(integrate(f, breaks, 5, outer_tolerance), 0.0, 1.0);
+  return std::clamp(integrate(f, breaks, 6, outer_tolerance), 0.0, 1.0);
 }
 
 void check_probability(double p) {
   if (!(p >= 0 && p <= 1)) throw Error("studentized range: probability must be in [0, 1], got " + std::to_string(p));
 }
 
-// q with cdf (or upper tail) equal to p, by TOMS 748 on a bracket grown from [0, 1].
+// A starting value for the quantile: the approximation of Odeh & Evans (1974) for the normal
+// quantile, corrected for k and df as in Copenhaver & Holland (1988) and R's qtukey.c (qinv).
+double initial_quantile(double p, int k, double df) {
+  const double ps = 0.5 - 0.5 * p;
+  const double yi = std::sqrt(std::log(1.0 / (ps * ps)));
+  double t = yi + ((((yi * -0.453642210148e-04 - 0.204231210125) * yi - 0.342242088547) * yi - 1.0) * yi + 0.322232421088) /
+                      ((((yi * 0.38560700634e-02 + 0.103537752850) * yi + 0.531103462366) * yi + 0.588581570495) * yi +
+                       0.993484626060e-01);
+  const double vmax = 120.0;
+  if (df < vmax) t += (t * t * t + t) / df / 4.0;
+  double q = 0.8832 - 0.2368 * t;
+  if (df < vmax) q += -1.214 / df + 1.208 * t / df;
+  const double guess = t * (q * std::log(k - 1.0) + 1.4142);
+  return std::isfinite(guess) && guess > 0 ? guess : 1.0;
+}
+
+// q with cdf (or upper tail) equal to p: bracket the root by steps of 25 % out from the initial
+// value, then Boost.Math's TOMS 748 to about 1e-13 relative.
 double solve(const StudentizedRange& d, double p, bool upper) {
   check_probability(p);
-  const double target_zero = upper ? 1.0 : 0.0;  // the probability at q = 0
-  if (p == target_zero) return 0.0;
-  if (p == 1.0 - target_zero) return std::numeric_limits<double>::infinity();
-  auto g = [&](double q) {
-    return upper ? p - cdf_upper(d, q) : cdf(d, q) - p;  // increasing in q
-  };
-  double lo = 0.0, hi = 1.0, g_lo = -p, g_hi = g(hi);
-  if (upper) g_lo = p - 1.0;
-  while (g_hi < 0) {
-    lo = hi;
-    g_lo = g_hi;
-    hi *= 2;
-    if (hi > 1e6) throw Error("studentized range: quantile does not converge");
-    g_hi = g(hi);
+  const double at_zero = upper ? 1.0 : 0.0;  // the probability at q = 0
+  if (p == at_zero) return 0.0;
+  if (p == 1.0 - at_zero) return std::numeric_limits<double>::infinity();
+  auto g = [&](double q) { return upper ? p - cdf_upper(d, q) : cdf(d, q) - p; };  // increasing in q
+  const double p_lower = upper ? 1.0 - p : p;
+  double a = initial_quantile(std::clamp(p_lower, 0.01, 0.999), d.k(), d.df());
+  double ga = g(a);
+  double b = a, gb = ga;
+  const double factor = 1.25;
+  for (int i = 0; (ga > 0) == (gb > 0) && ga != 0 && gb != 0; ++i) {
+    if (i > 200) throw Error("studentized range: cannot bracket the quantile");
+    a = b;
+    ga = gb;
+    b = ga > 0 ? b / factor : b * factor;
+    gb = g(b);
   }
-  if (g_hi == 0) return hi;
+  if (ga == 0) return a;
+  if (gb == 0) return b;
+  if (a > b) {
+    std::swap(a, b);
+    std::swap(ga, gb);
+  }
   std::uintmax_t iterations = 100;
-  auto r = boost::math::tools::toms748_solve(g, lo, hi, g_lo, g_hi, boost::math::tools::eps_tolerance<double>(44),
-                                             iterations);
+  auto r = boost::math::tools::toms748_solve(g, a, b, ga, gb, boost::math::tools::eps_tolerance<double>(43), iterations);
   return 0.5 * (r.first + r.second);
 }
 

@@ -1,0 +1,108 @@
+// natlab analyze / natlab stats end to end, and the reader's errors.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "analysis/format.hpp"
+#include "analysis/ratings.hpp"
+#include "core/error.hpp"
+#include "test_support.hpp"
+
+namespace {
+
+using natlab::test::fixture;
+using natlab::test::run_natlab;
+using natlab::test::TempDir;
+namespace an = natlab::analysis;
+
+void write(const std::string& path, const std::string& text) {
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+  std::ofstream(path) << text;
+}
+
+TEST(AnalyzeCli, WritesEveryFile) {
+  TempDir out;
+  auto r = run_natlab("analyze " + fixture("analysis/strong.tsv") + " --out " + out.path.string() + " --levels Orig,Gen,Bln");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* f : {"results.json", "descriptives.csv", "anova.csv", "tukey.csv", "repeated_measures.csv", "nonparametric.csv",
+                        "report.md", "report.html", "figure.svg", "figure.png"})
+    EXPECT_TRUE(std::filesystem::file_size(out / f) > 100) << f;
+  std::ifstream in(out / "results.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["format"], "natlab-analysis-results");
+  EXPECT_EQ(j["version"], 1);
+  EXPECT_EQ(j["config"]["levels"], nlohmann::json({"Orig", "Gen", "Bln"}));
+  EXPECT_EQ(j["tukey"]["pairs"][0]["a"], "Gen");
+  EXPECT_EQ(j["tukey"]["pairs"][0]["b"], "Orig");
+  EXPECT_NEAR(j["tukey"]["pairs"][0]["diff"].get<double>(), -1.1666666666666670, 1e-12);  // R: Orig-Gen 1.1666...
+  EXPECT_NEAR(j["anova"]["between"]["f"].get<double>(), 12.103487490523122, 1e-9);
+  std::ifstream md(out / "report.md");
+  std::string text((std::istreambuf_iterator<char>(md)), {});
+  EXPECT_NE(text.find("*F*(2, 87) = 12.10, *p* < .001"), std::string::npos) << text;
+  std::ifstream png(out / "figure.png", std::ios::binary);
+  char sig[8];
+  png.read(sig, 8);
+  EXPECT_EQ(std::string(sig + 1, 3), "PNG");
+}
+
+TEST(AnalyzeCli, FolderScanSkipsEventLogsAndOtherTables) {
+  TempDir d;
+  const std::string head = "participant\tsession\ttrial\tstimulus\tcategory\trating\tresponse_time_ms\n";
+  write(d / "sub-01/beh/sub-01_task-naturalness_beh.tsv", head + "sub-01\t1\t1\tGen_1\tGen\t2\t900\nsub-01\t1\t2\tOrig_1\tOrig\t4\t800\n"
+                                                          "sub-01\t1\t3\tGen_2\tGen\tn/a\tn/a\nsub-01\t1\t4\tOrig_2\tOrig\t5\t700\n");
+  write(d / "sub-02/beh/sub-02_task-naturalness_beh.tsv", head + "sub-02\t1\t1\tGen_1\tGen\t1\t900\nsub-02\t1\t2\tOrig_1\tOrig\t4\t800\n"
+                                                          "sub-02\t1\t3\tGen_2\tGen\t2\t1000\nsub-02\t1\t4\tOrig_2\tOrig\t3\t700\n");
+  write(d / "sub-02/beh/sub-02_task-naturalness_events.tsv", "onset\tduration\n0.1\t0.016\n");
+  write(d / "participants.tsv", "participant_id\tage\nsub-01\t30\n");
+  const an::RatingTable t = an::read_ratings({d.path.string()});
+  EXPECT_EQ(t.rows.size(), 7u);
+  EXPECT_EQ(t.missing, 1);
+  ASSERT_EQ(t.skipped.size(), 1u);
+  EXPECT_NE(t.skipped[0].file.find("participants.tsv"), std::string::npos);
+  TempDir out;
+  auto r = run_natlab("analyze " + d.path.string() + " --out " + out.path.string() + " --unit participant");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("1 n/a"), std::string::npos) << r.output;
+}
+
+TEST(AnalyzeCli, ErrorsNameFileAndLine) {
+  TempDir d;
+  write(d / "bad.tsv", "participant\tstimulus\tcategory\trating\ns1\tx\tGen\t3\ns1\ty\tGen\tthree\n");
+  write(d / "nocol.csv", "participant,stimulus,category\ns1,x,Gen\n");
+  TempDir out;
+  auto r = run_natlab("analyze " + (d / "bad.tsv") + " --out " + out.path.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("natlab: error: " + (d / "bad.tsv") + ":3: rating 'three' is not a number"), std::string::npos) << r.output;
+  r = run_natlab("analyze " + (d / "nocol.csv") + " --out " + out.path.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find(d / "nocol.csv" + ":1: missing column 'rating'"), std::string::npos) << r.output;
+  EXPECT_THROW(an::parse_ratings("a\tb\n", "x.tsv", '\t'), natlab::Error);
+}
+
+TEST(StatsCli, PtukeyAndQtukey) {
+  // R: ptukey(3.5, 3, 10) = 0.92289668916, qtukey(0.95, 3, Inf) = 3.3144981, ptukey(8, 3, 27, lower = FALSE) = 1.5299290e-05
+  auto r = run_natlab("stats ptukey 3.5 3 10");
+  EXPECT_EQ(r.output, "0.9228966892\n");
+  r = run_natlab("stats qtukey 0.95 3 inf");
+  EXPECT_EQ(r.output.substr(0, 7), "3.31449");
+  r = run_natlab("stats ptukey 8 3 27 --upper");
+  EXPECT_EQ(r.output.substr(0, 7), "1.52992");
+  r = run_natlab("stats ptukey 1 1 10");
+  EXPECT_EQ(r.exit_code, 1);
+}
+
+TEST(Format, PValuesNeverZero) {
+  EXPECT_EQ(an::format_p(0.0), "< 1e-16");
+  EXPECT_EQ(an::format_p(3e-20), "< 1e-16");
+  EXPECT_EQ(an::format_p(0.0123), "0.0123");
+  EXPECT_EQ(an::apa_p(0.0004), "p < .001");
+  EXPECT_EQ(an::apa_p(0.0234), "p = .023");
+  EXPECT_EQ(an::stars(0.0004), "***");
+  EXPECT_EQ(an::stars(0.004), "**");
+  EXPECT_EQ(an::stars(0.04), "*");
+  EXPECT_EQ(an::stars(0.06), "");
+}
+
+}  // namespace
