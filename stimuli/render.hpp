@@ -47,7 +47,7 @@ struct CameraOptions {
 
 struct RenderStyle {
   int width = 1280, height = 720;  // pixels of the video / offscreen image
-  int samples = 8;                 // MSAA samples of the offscreen framebuffer
+  int samples = 4;                 // MSAA samples of the offscreen framebuffer (llvmpipe: at most 4)
   Rgb background{0, 0, 0};
   Rgb figure{1, 1, 1};
   double bone_width_px = 8;       // full width of every bone; joints are discs of this diameter
