@@ -50,7 +50,8 @@ int main() {
         for (int s = 1; s <= 15; ++s) {
           int r = static_cast<int>(std::lround(means[c] + noise(rng)));
           r = std::min(5, std::max(1, r));
-          out << id << "\t1\t" << ++trial << "\t" << rep << "\t" << cats[c] << "_" << s << "\t" << cats[c] << "\t" << rep << "\t"
+          ++trial;
+          out << id << "\t1\t" << trial << "\t" << rep << "\t" << cats[c] << "_" << s << "\t" << cats[c] << "\t" << rep << "\t"
               << r << "\t" << 800 + trial << "\n";
         }
   }
