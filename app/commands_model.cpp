@@ -1,6 +1,290 @@
-// Placeholder until the model commands land (issue 3).
+// natlab train | sample | encode | interpolate | evaluate: the DGHMM (SPEC §2, issue 3).
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
 #include "app/commands.hpp"
+#include "app/progress.hpp"
+#include "core/error.hpp"
+#include "core/npy.hpp"
+#include "core/npz.hpp"
+#include "core/paths.hpp"
+#include "generator/model.hpp"
+#include "stimuli/motion_io.hpp"
 
 namespace natlab::cli {
-void add_model_commands(CLI::App&) {}
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_sigint(int) { g_stop.store(true); }
+
+std::string or_default(const std::string& v, std::string fallback) { return v.empty() ? fallback : v; }
+
+std::string numbered(const std::string& dir, const std::string& prefix, int i) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%s-%03d.npy", prefix.c_str(), i);
+  return (std::filesystem::path(dir) / buf).string();
+}
+
+void ensure_dir(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (!std::filesystem::is_directory(dir)) throw Error("cannot create output directory '" + dir + "'");
+}
+
+// Decodes normalised clips (n × T × D) to global motions and writes PREFIX-000.npy …, the latents
+// and a manifest. Returns the file names.
+std::vector<std::string> write_motions(const Model& model, const std::vector<float>& latents, int n,
+                                       const std::string& dir, const std::string& prefix, nlohmann::json manifest) {
+  ensure_dir(dir);
+  const auto& c = model.config();
+  auto clips = model.unnormalise(model.decode(latents, n));
+  std::vector<std::string> files;
+  for (int i = 0; i < n; ++i) {
+    const float* f = clips.data() + static_cast<std::size_t>(i) * static_cast<std::size_t>(c.window * c.dims);
+    Motion m = decode_motion(f, c.window, model.fps(), RootState{});
+    std::string path = numbered(dir, prefix, i);
+    save_motion_npy(path, m);
+    files.push_back(std::filesystem::path(path).filename().string());
+  }
+  npy::save((std::filesystem::path(dir) / "latents.npy").string(), npy::make_f32({n, c.latent}, latents));
+  manifest["format"] = "natlab-motions";
+  manifest["version"] = 1;
+  manifest["fps"] = model.fps();
+  manifest["frames"] = c.window;
+  manifest["joints"] = model.skeleton().names;
+  manifest["files"] = files;
+  manifest["latents"] = "latents.npy";
+  std::ofstream out((std::filesystem::path(dir) / "manifest.json").string());
+  out << manifest.dump(2) << "\n";
+  if (!out) throw Error("cannot write manifest in '" + dir + "'");
+  return files;
+}
+
+int clip_index(const Dataset& ds, int i, const char* what) {
+  if (i < 0 || i >= ds.size())
+    throw Error(std::string(what) + ": clip " + std::to_string(i) + " out of range (dataset has " +
+                std::to_string(ds.size()) + " clips)");
+  return i;
+}
+
+}  // namespace
+
+void add_model_commands(CLI::App& app) {
+  // ------------------------------------------------------------------ train
+  struct TrainArgs {
+    std::string dataset, out, resume;
+    TrainConfig train;
+    ModelConfig model;
+  };
+  auto ta = std::make_shared<TrainArgs>();
+  auto* train_cmd = app.add_subcommand(
+      "train",
+      "Train the DGHMM VAE on a dataset's training split (with time-reversed copies). Writes MODEL (the snapshot "
+      "with the lowest test reconstruction error once α has finished annealing), MODEL.last.pt (for --resume) "
+      "and MODEL.log.csv. Ctrl-C saves and exits 130.");
+  train_cmd->add_option("--dataset,-d", ta->dataset, "dataset .npz (default: the shipped Bandai Namco dataset)");
+  train_cmd->add_option("--out,-o", ta->out, "model file to write (.pt)")->required();
+  train_cmd->add_option("--epochs", ta->train.epochs, "total epochs (a resumed run trains until this count)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  train_cmd->add_option("--seed", ta->train.seed, "seed of initialisation, shuffling and noise")->capture_default_str();
+  train_cmd->add_option("--resume", ta->resume,
+                        "continue the run saved in this file (usually MODEL.last.pt) exactly; its config wins");
+  train_cmd->add_option("--batch", ta->train.batch, "clips per batch")->capture_default_str()->check(CLI::Range(2, 100000));
+  train_cmd->add_option("--lr", ta->train.learning_rate, "Adam learning rate")->capture_default_str();
+  train_cmd->add_option("--weight-decay", ta->train.weight_decay, "L2 weight penalty λ")->capture_default_str();
+  train_cmd->add_option("--warmup", ta->train.alpha.warmup, "epochs with α = 0")->capture_default_str();
+  train_cmd->add_option("--ramp", ta->train.alpha.ramp, "epochs over which α rises linearly to --alpha-max")
+      ->capture_default_str();
+  train_cmd->add_option("--alpha-max", ta->train.alpha.alpha_max, "final KL weight α")->capture_default_str();
+  train_cmd->add_option("--latent", ta->model.latent, "latent size")->capture_default_str();
+  train_cmd->add_option("--channels", ta->model.channels, "encoder channel widths (3)")->expected(3)->capture_default_str();
+  train_cmd->add_option("--final-channels", ta->model.final_channels, "width before the final convolution")
+      ->capture_default_str();
+  train_cmd->add_option("--noise", ta->model.input_noise, "std of the additive input noise (normalised units)")
+      ->capture_default_str();
+  train_cmd->add_flag("!--no-augment", ta->train.augment, "do not add time-reversed copies");
+  train_cmd->add_option("--threads", ta->train.threads, "torch threads (default: all cores)");
+  train_cmd->callback([ta] {
+    Dataset ds = load_dataset(or_default(ta->dataset, paths::default_dataset()));
+    ta->model.window = ds.window;
+    ta->model.dims = ds.dims;
+    const bool tty = isatty(STDERR_FILENO) != 0;
+    long total = 0;
+    int batches = 0, epochs_left = ta->train.epochs;
+    ProgressBar* bar = nullptr;
+    std::unique_ptr<ProgressBar> bar_owner;
+    std::string last_epoch;
+    TrainCallbacks cb;
+    cb.stop = &g_stop;
+    cb.on_batch = [&](int epoch, int b, int nb, double loss, double alpha) {
+      if (!bar) {
+        batches = nb;
+        epochs_left = ta->train.epochs - epoch;
+        total = static_cast<long>(epochs_left) * nb;
+        bar_owner = std::make_unique<ProgressBar>("training", total);
+        bar = bar_owner.get();
+        bar->update(b - 1);
+      }
+      char detail[160];
+      std::snprintf(detail, sizeof detail, "epoch %d/%d  loss %.1f  α %.3f  %s", epoch + 1, ta->train.epochs, loss,
+                    alpha, last_epoch.c_str());
+      long done = static_cast<long>(epoch - (ta->train.epochs - epochs_left)) * batches + b;
+      bar->update(done, detail);
+    };
+    cb.on_epoch = [&](const EpochStats& s) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf, "test %.4f (%.1f mm) kl %.1f", s.test_recon_mse, s.test_recon_mm, s.test_kl);
+      last_epoch = buf;
+      if (!tty) {
+        std::printf("epoch %d  α %.3f  loss %.1f  recon %.1f  kl %.1f  test %.4f (%.1f mm)  test kl %.1f  %.1fs%s\n",
+                    s.epoch, s.alpha, s.train_loss, s.train_recon, s.train_kl, s.test_recon_mse, s.test_recon_mm,
+                    s.test_kl, s.seconds, s.best ? "  *" : "");
+        std::fflush(stdout);
+      }
+    };
+    auto previous = std::signal(SIGINT, on_sigint);
+    TrainResult r;
+    try {
+      r = train(ds, ta->model, ta->train, ta->out, ta->resume, cb);
+    } catch (...) {
+      std::signal(SIGINT, previous);
+      throw;
+    }
+    std::signal(SIGINT, previous);
+    if (bar) bar->finish(last_epoch);
+    std::printf("%s after epoch %d in %.0f s; best test recon %.5f (epoch %d); wrote %s, %s, %s\n",
+                r.interrupted ? "interrupted" : "finished", r.epochs_done, r.seconds, r.best_test_recon_mse,
+                r.best_epoch, ta->out.c_str(), last_path(ta->out).c_str(), log_path(ta->out).c_str());
+    if (r.interrupted) throw CLI::RuntimeError(130);
+  });
+
+  // ------------------------------------------------------------------ sample
+  struct SampleArgs {
+    std::string model, out;
+    int n = 15;
+    std::uint64_t seed = 1;
+  };
+  auto sa = std::make_shared<SampleArgs>();
+  auto* sample = app.add_subcommand(
+      "sample",
+      "Draw motions from the model: z ~ N(0, I), decode, un-normalise, integrate to global joint positions. Writes "
+      "DIR/sample-000.npy … (frames × 21 × 3 float32, metres, 60 fps), DIR/latents.npy and DIR/manifest.json.");
+  sample->add_option("--model,-m", sa->model, "model file (default: the shipped model)");
+  sample->add_option("--n,-n", sa->n, "number of motions")->capture_default_str()->check(CLI::Range(1, 100000));
+  sample->add_option("--seed", sa->seed, "seed of the latent draws")->capture_default_str();
+  sample->add_option("--out,-o", sa->out, "output directory")->required();
+  sample->callback([sa] {
+    std::string path = or_default(sa->model, paths::default_model());
+    Model model = Model::load(path);
+    auto z = model.sample_latents(sa->n, sa->seed);
+    write_motions(model, z, sa->n, sa->out, "sample", {{"model", path}, {"seed", sa->seed}, {"kind", "sample"}});
+    std::cout << "wrote " << sa->n << " motions to " << sa->out << "\n";
+  });
+
+  // ------------------------------------------------------------------ encode
+  struct EncodeArgs {
+    std::string model, dataset, out;
+  };
+  auto ea = std::make_shared<EncodeArgs>();
+  auto* encode_cmd = app.add_subcommand(
+      "encode", "Encode every clip of a dataset: writes an .npz with mu, logvar (N × latent), labels and split");
+  encode_cmd->add_option("--model,-m", ea->model, "model file (default: the shipped model)");
+  encode_cmd->add_option("--dataset,-d", ea->dataset, "dataset .npz (default: the shipped dataset)");
+  encode_cmd->add_option("--out,-o", ea->out, "output .npz")->required();
+  encode_cmd->callback([ea] {
+    Model model = Model::load(or_default(ea->model, paths::default_model()));
+    Dataset ds = load_dataset(or_default(ea->dataset, paths::default_dataset()));
+    model.check_compatible(ds);
+    std::vector<float> mu, lv;
+    model.encode(model.normalise(ds.clips.data(), ds.size()), ds.size(), mu, lv);
+    npz::Archive a;
+    const int l = model.config().latent;
+    a.arrays["mu"] = npy::make_f32({ds.size(), l}, mu);
+    a.arrays["logvar"] = npy::make_f32({ds.size(), l}, lv);
+    a.arrays["labels"] = npy::make_i32({ds.size()}, ds.labels);
+    a.arrays["split"] = npy::make(npy::DType::u8, {ds.size()}, ds.is_test.data());
+    a.text_members["meta.json"] = nlohmann::json{{"format", "natlab-latents"}, {"version", 1},
+                                                 {"label_names", ds.label_names},
+                                                 {"dataset_fingerprint", ds.fingerprint()}}.dump();
+    npz::save(ea->out, a, true);
+    std::cout << "wrote " << ds.size() << " latent codes to " << ea->out << "\n";
+  });
+
+  // ------------------------------------------------------------------ interpolate
+  struct InterpArgs {
+    std::string model, dataset, out;
+    int a = -1, b = -1, steps = 5;
+  };
+  auto ia = std::make_shared<InterpArgs>();
+  auto* interp = app.add_subcommand(
+      "interpolate",
+      "Blend two dataset clips on the latent manifold: z = (1 − a)·z₁ + a·z₂ for K evenly spaced a in [0, 1]; "
+      "writes DIR/step-000.npy …, DIR/latents.npy and DIR/manifest.json");
+  interp->add_option("--model,-m", ia->model, "model file (default: the shipped model)");
+  interp->add_option("--dataset,-d", ia->dataset, "dataset the clip indices refer to (default: the shipped one)");
+  interp->add_option("--a", ia->a, "index of the first clip in the dataset")->required();
+  interp->add_option("--b", ia->b, "index of the second clip in the dataset")->required();
+  interp->add_option("--steps,-k", ia->steps, "number of blends including both ends")->capture_default_str()
+      ->check(CLI::Range(2, 10000));
+  interp->add_option("--out,-o", ia->out, "output directory")->required();
+  interp->callback([ia] {
+    std::string mpath = or_default(ia->model, paths::default_model());
+    Model model = Model::load(mpath);
+    Dataset ds = load_dataset(or_default(ia->dataset, paths::default_dataset()));
+    model.check_compatible(ds);
+    const int a = clip_index(ds, ia->a, "--a"), b = clip_index(ds, ia->b, "--b");
+    const std::size_t cf = ds.clip_floats();
+    std::vector<float> two(ds.clip(a), ds.clip(a) + cf);
+    two.insert(two.end(), ds.clip(b), ds.clip(b) + cf);
+    std::vector<float> mu, lv;
+    model.encode(model.normalise(two.data(), 2), 2, mu, lv);
+    const std::size_t l = static_cast<std::size_t>(model.config().latent);
+    std::vector<float> z;
+    std::vector<double> weights;
+    for (int k = 0; k < ia->steps; ++k) {
+      double w = static_cast<double>(k) / (ia->steps - 1);
+      weights.push_back(w);
+      for (std::size_t j = 0; j < l; ++j) z.push_back(static_cast<float>((1 - w) * mu[j] + w * mu[l + j]));
+    }
+    write_motions(model, z, ia->steps, ia->out, "step",
+                  {{"model", mpath}, {"kind", "interpolation"}, {"a", a}, {"b", b}, {"weights", weights}});
+    std::cout << "wrote " << ia->steps << " blends of clips " << a << " and " << b << " to " << ia->out << "\n";
+  });
+
+  // ------------------------------------------------------------------ evaluate
+  struct EvalArgs {
+    std::string model, dataset;
+    int k = 1;
+  };
+  auto va = std::make_shared<EvalArgs>();
+  auto* eval = app.add_subcommand(
+      "evaluate",
+      "Print, as JSON, the test-set reconstruction error (normalised and in mm), KL, and k-NN accuracy of the test "
+      "latent means against the training means, with chance levels");
+  eval->add_option("--model,-m", va->model, "model file (default: the shipped model)");
+  eval->add_option("--dataset,-d", va->dataset, "dataset .npz (default: the shipped dataset)");
+  eval->add_option("--k", va->k, "neighbours for k-NN")->capture_default_str()->check(CLI::Range(1, 1000));
+  eval->callback([va] {
+    std::string mpath = or_default(va->model, paths::default_model());
+    std::string dpath = or_default(va->dataset, paths::default_dataset());
+    Model model = Model::load(mpath);
+    Dataset ds = load_dataset(dpath);
+    auto ev = evaluate(model, ds, va->k);
+    auto j = ev.to_json();
+    j["model"] = mpath;
+    j["dataset"] = dpath;
+    j["parameters"] = model.parameter_count();
+    j["epoch"] = model.info().value("epoch", 0);
+    j["dataset_matches_training"] = model.info().value("dataset_fingerprint", std::string()) == ds.fingerprint();
+    std::cout << j.dump(2) << "\n";
+  });
+}
+
 }  // namespace natlab::cli

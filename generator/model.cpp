@@ -1,0 +1,444 @@
+#include "generator/model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <thread>
+#include <unistd.h>
+
+#include <ATen/CPUGeneratorImpl.h>
+
+#include "core/error.hpp"
+#include "generator/vae.hpp"
+
+namespace natlab {
+
+// ---------------------------------------------------------------- config
+
+nlohmann::json ModelConfig::to_json() const {
+  return {{"window", window},          {"dims", dims},
+          {"latent", latent},          {"channels", channels},
+          {"final_channels", final_channels}, {"final_kernel", final_kernel},
+          {"input_noise", input_noise}};
+}
+
+ModelConfig ModelConfig::from_json(const nlohmann::json& j) {
+  ModelConfig c;
+  try {
+    c.window = j.at("window").get<int>();
+    c.dims = j.at("dims").get<int>();
+    c.latent = j.at("latent").get<int>();
+    c.channels = j.at("channels").get<std::vector<int>>();
+    c.final_channels = j.at("final_channels").get<int>();
+    c.final_kernel = j.at("final_kernel").get<int>();
+    c.input_noise = j.at("input_noise").get<double>();
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(std::string("bad model config: ") + e.what());
+  }
+  c.validate();
+  return c;
+}
+
+void ModelConfig::validate() const {
+  if (window <= 0 || window % 8 != 0) throw Error("model window must be a positive multiple of 8, got " + std::to_string(window));
+  if (dims <= 0) throw Error("model dims must be positive");
+  if (latent <= 0) throw Error("model latent size must be positive");
+  if (channels.size() != 3) throw Error("model needs 3 encoder channel widths");
+  for (int c : channels)
+    if (c <= 0) throw Error("model channel widths must be positive");
+  if (final_channels <= 0) throw Error("model final channel width must be positive");
+  if (final_kernel <= 0 || final_kernel % 2 == 0) throw Error("model final kernel must be odd");
+  if (input_noise < 0) throw Error("model input noise must be >= 0");
+}
+
+double AlphaSchedule::at(double epoch) const {
+  if (epoch < warmup) return 0.0;
+  if (ramp <= 0) return alpha_max;
+  return alpha_max * std::min(1.0, (epoch - warmup) / ramp);
+}
+
+nlohmann::json Evaluation::to_json() const {
+  return {{"test_clips", test_clips},
+          {"train_clips", train_clips},
+          {"classes", classes},
+          {"recon_mse", recon_mse},
+          {"recon_mm", recon_mm},
+          {"root_velocity_mse", root_velocity_mse},
+          {"kl", kl},
+          {"knn_k", knn_k},
+          {"knn_accuracy", knn_accuracy},
+          {"chance_majority", chance_majority},
+          {"chance_uniform", chance_uniform}};
+}
+
+// ---------------------------------------------------------------- helpers
+
+namespace {
+void init_threads() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    unsigned n = std::thread::hardware_concurrency();
+    torch::set_num_threads(static_cast<int>(n ? n : 1));
+  });
+}
+
+constexpr int kChunk = 256;
+}  // namespace
+
+torch::Tensor to_tensor(const std::vector<float>& v, std::vector<std::int64_t> shape) {
+  return torch::from_blob(const_cast<float*>(v.data()), shape, torch::kFloat32).clone();
+}
+
+std::vector<float> to_vector(const torch::Tensor& t) {
+  auto c = t.contiguous().to(torch::kFloat32);
+  return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+}
+
+void Model::Impl::make_optimizer(double learning_rate) {
+  optimizer = std::make_unique<torch::optim::Adam>(net->parameters(), torch::optim::AdamOptions(learning_rate));
+}
+
+// ---------------------------------------------------------------- Model
+
+Model::Model() : Model(ModelConfig{}) {}
+
+Model::Model(const ModelConfig& config, std::uint64_t seed) : impl_(std::make_unique<Impl>()) {
+  init_threads();
+  config.validate();
+  torch::manual_seed(seed);
+  impl_->config = config;
+  impl_->net = detail::Vae(config);
+  impl_->mean.assign(static_cast<std::size_t>(config.dims), 0.0f);
+  impl_->std.assign(static_cast<std::size_t>(config.dims), 1.0f);
+}
+
+Model::~Model() = default;
+Model::Model(Model&&) noexcept = default;
+Model& Model::operator=(Model&&) noexcept = default;
+
+const ModelConfig& Model::config() const { return impl_->config; }
+const std::vector<float>& Model::mean() const { return impl_->mean; }
+const std::vector<float>& Model::std() const { return impl_->std; }
+const Skeleton& Model::skeleton() const { return impl_->skeleton; }
+double Model::fps() const { return impl_->fps; }
+const nlohmann::json& Model::info() const { return impl_->info; }
+
+std::int64_t Model::parameter_count() const {
+  std::int64_t n = 0;
+  for (const auto& p : impl_->net->parameters()) n += p.numel();
+  return n;
+}
+
+void Model::set_normalisation(const Dataset& ds) {
+  check_compatible(ds);
+  impl_->mean = ds.mean;
+  impl_->std = ds.std;
+  impl_->skeleton = ds.skeleton;
+  impl_->fps = ds.fps;
+  impl_->info["dataset_fingerprint"] = ds.fingerprint();
+  impl_->info["label_names"] = ds.label_names;
+}
+
+void Model::check_compatible(const Dataset& ds) const {
+  const auto& c = impl_->config;
+  if (ds.window != c.window)
+    throw Error("model expects clips of " + std::to_string(c.window) + " frames, dataset has " +
+                std::to_string(ds.window));
+  if (ds.dims != c.dims)
+    throw Error("model expects " + std::to_string(c.dims) + " channels per frame, dataset has " +
+                std::to_string(ds.dims));
+  if (ds.skeleton.names != impl_->skeleton.names)
+    throw Error("model skeleton (" + std::to_string(impl_->skeleton.size()) +
+                " joints) differs from the dataset's (" + std::to_string(ds.skeleton.size()) + " joints)");
+  if (ds.mean.size() != static_cast<std::size_t>(c.dims) || ds.std.size() != static_cast<std::size_t>(c.dims))
+    throw Error("dataset has no normalisation statistics for " + std::to_string(c.dims) + " channels");
+}
+
+std::vector<float> Model::normalise(const float* clips, int n) const {
+  const std::size_t d = impl_->mean.size();
+  const std::size_t total = static_cast<std::size_t>(n) * static_cast<std::size_t>(impl_->config.window) * d;
+  std::vector<float> out(total);
+  for (std::size_t i = 0; i < total; ++i) out[i] = (clips[i] - impl_->mean[i % d]) / impl_->std[i % d];
+  return out;
+}
+
+std::vector<float> Model::unnormalise(const std::vector<float>& clips) const {
+  const std::size_t d = impl_->mean.size();
+  std::vector<float> out(clips.size());
+  for (std::size_t i = 0; i < clips.size(); ++i) out[i] = clips[i] * impl_->std[i % d] + impl_->mean[i % d];
+  return out;
+}
+
+void Model::encode(const std::vector<float>& clips, int n, std::vector<float>& mu, std::vector<float>& logvar) const {
+  const auto& c = impl_->config;
+  if (clips.size() != static_cast<std::size_t>(n) * static_cast<std::size_t>(c.window * c.dims))
+    throw Error("encode: expected " + std::to_string(n) + " × " + std::to_string(c.window) + " × " +
+                std::to_string(c.dims) + " values, got " + std::to_string(clips.size()));
+  torch::NoGradGuard no_grad;
+  impl_->net->eval();
+  auto x = to_tensor(clips, {n, c.window, c.dims});
+  std::vector<torch::Tensor> mus, lvs;
+  for (int i = 0; i < n; i += kChunk) {
+    auto [m, l] = impl_->net->encode(x.slice(0, i, std::min(n, i + kChunk)));
+    mus.push_back(m);
+    lvs.push_back(l);
+  }
+  mu = n ? to_vector(torch::cat(mus)) : std::vector<float>{};
+  logvar = n ? to_vector(torch::cat(lvs)) : std::vector<float>{};
+}
+
+std::vector<float> Model::decode(const std::vector<float>& latents, int n) const {
+  const auto& c = impl_->config;
+  if (latents.size() != static_cast<std::size_t>(n) * static_cast<std::size_t>(c.latent))
+    throw Error("decode: expected " + std::to_string(n) + " × " + std::to_string(c.latent) + " latent values, got " +
+                std::to_string(latents.size()));
+  if (n == 0) return {};
+  torch::NoGradGuard no_grad;
+  impl_->net->eval();
+  auto z = to_tensor(latents, {n, c.latent});
+  std::vector<torch::Tensor> out;
+  for (int i = 0; i < n; i += kChunk) out.push_back(impl_->net->decode(z.slice(0, i, std::min(n, i + kChunk))));
+  return to_vector(torch::cat(out));
+}
+
+std::vector<float> Model::sample_latents(int n, std::uint64_t seed) const {
+  if (n < 0) throw Error("sample: count must be >= 0");
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(seed);
+  return to_vector(torch::randn({n, impl_->config.latent}, gen));
+}
+
+// ---------------------------------------------------------------- files
+
+void save_model_file(const Model::Impl& impl, const std::string& path) {
+  nlohmann::json meta;
+  meta["format"] = kModelFormat;
+  meta["version"] = kModelVersion;
+  meta["config"] = impl.config.to_json();
+  meta["mean"] = impl.mean;
+  meta["std"] = impl.std;
+  meta["skeleton"] = {{"names", impl.skeleton.names}, {"parents", impl.skeleton.parents}};
+  meta["fps"] = impl.fps;
+  meta["info"] = impl.info;
+
+  torch::serialize::OutputArchive archive;
+  archive.write("meta", c10::IValue(meta.dump()));
+  torch::serialize::OutputArchive weights;
+  impl.net->save(weights);
+  archive.write("model", weights);
+  if (impl.optimizer) {
+    torch::serialize::OutputArchive opt;
+    impl.optimizer->save(opt);
+    archive.write("optimizer", opt);
+  }
+  if (impl.generator_state.defined()) archive.write("rng", impl.generator_state, /*is_buffer=*/true);
+
+  namespace fs = std::filesystem;
+  fs::path target(path);
+  if (target.has_parent_path() && !fs::is_directory(target.parent_path()))
+    throw Error("cannot write model '" + path + "': no directory " + target.parent_path().string());
+  std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+  try {
+    archive.save_to(tmp);
+  } catch (const c10::Error& e) {
+    throw Error("cannot write model '" + path + "': " + e.what_without_backtrace());
+  }
+  std::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw Error("cannot write model '" + path + "': " + ec.message());
+  }
+}
+
+void Model::save(const std::string& path) const { save_model_file(*impl_, path); }
+
+Model Model::load(const std::string& path) {
+  init_threads();
+  if (!std::filesystem::exists(path)) throw Error("cannot open model '" + path + "': no such file");
+  torch::serialize::InputArchive archive;
+  nlohmann::json meta;
+  try {
+    archive.load_from(path);
+    c10::IValue v;
+    if (!archive.try_read("meta", v) || !v.isString()) throw Error("model '" + path + "': not a natlab model (no meta)");
+    meta = nlohmann::json::parse(v.toStringRef());
+  } catch (const c10::Error& e) {
+    throw Error("cannot read model '" + path + "': " + e.what_without_backtrace());
+  } catch (const nlohmann::json::exception& e) {
+    throw Error("model '" + path + "': bad meta: " + e.what());
+  }
+  if (meta.value("format", std::string()) != kModelFormat)
+    throw Error("model '" + path + "': format is not " + std::string(kModelFormat));
+  if (meta.value("version", 0) != kModelVersion)
+    throw Error("model '" + path + "': unsupported version " + std::to_string(meta.value("version", 0)));
+
+  Model m(ModelConfig::from_json(meta.at("config")));
+  auto& impl = *m.impl_;
+  try {
+    impl.mean = meta.at("mean").get<std::vector<float>>();
+    impl.std = meta.at("std").get<std::vector<float>>();
+    impl.skeleton.names = meta.at("skeleton").at("names").get<std::vector<std::string>>();
+    impl.skeleton.parents = meta.at("skeleton").at("parents").get<std::vector<int>>();
+    impl.fps = meta.at("fps").get<double>();
+    impl.info = meta.at("info");
+  } catch (const nlohmann::json::exception& e) {
+    throw Error("model '" + path + "': bad meta: " + e.what());
+  }
+  if (impl.mean.size() != static_cast<std::size_t>(impl.config.dims) || impl.std.size() != impl.mean.size())
+    throw Error("model '" + path + "': normalisation statistics do not have " + std::to_string(impl.config.dims) +
+                " channels");
+  try {
+    torch::serialize::InputArchive weights;
+    archive.read("model", weights);
+    impl.net->load(weights);
+    torch::serialize::InputArchive opt;
+    if (archive.try_read("optimizer", opt)) {
+      impl.make_optimizer(impl.info.value("learning_rate", 1e-3));
+      impl.optimizer->load(opt);
+    }
+    torch::Tensor rng;
+    if (archive.try_read("rng", rng, /*is_buffer=*/true)) impl.generator_state = rng;
+  } catch (const c10::Error& e) {
+    throw Error("model '" + path + "': weights do not match its config: " + e.what_without_backtrace());
+  }
+  return m;
+}
+
+std::string last_path(const std::string& model_path) {
+  std::filesystem::path p(model_path);
+  std::string stem = p.extension() == ".pt" ? p.stem().string() : p.filename().string();
+  return (p.parent_path() / (stem + ".last.pt")).string();
+}
+
+std::string log_path(const std::string& model_path) {
+  std::filesystem::path p(model_path);
+  std::string stem = p.extension() == ".pt" ? p.stem().string() : p.filename().string();
+  return (p.parent_path() / (stem + ".log.csv")).string();
+}
+
+// ---------------------------------------------------------------- loss and evaluation
+
+LossTerms vae_loss(const std::vector<float>& x, const std::vector<float>& recon, const std::vector<float>& mu,
+                   const std::vector<float>& logvar, int n, double alpha) {
+  if (n <= 0 || x.size() != recon.size() || x.size() % static_cast<std::size_t>(n) != 0 || mu.size() != logvar.size() ||
+      mu.size() % static_cast<std::size_t>(n) != 0)
+    throw Error("vae_loss: inconsistent shapes");
+  auto l = static_cast<std::int64_t>(mu.size()) / n;
+  auto k = static_cast<std::int64_t>(x.size()) / n;
+  torch::NoGradGuard no_grad;
+  auto t = detail::loss_terms(to_tensor(x, {n, k}).to(torch::kFloat64), to_tensor(recon, {n, k}).to(torch::kFloat64),
+                              to_tensor(mu, {n, l}).to(torch::kFloat64), to_tensor(logvar, {n, l}).to(torch::kFloat64),
+                              alpha);
+  return {t.total.item<double>(), t.recon.item<double>(), t.kl.item<double>()};
+}
+
+double joint_error_mm(const std::vector<float>& a, const std::vector<float>& b, int n, int window, int dims) {
+  const int joints = std::min(21, dims / 3);
+  double sum = 0;
+  long count = 0;
+  for (int i = 0; i < n; ++i)
+    for (int t = 0; t < window; ++t) {
+      std::size_t base = (static_cast<std::size_t>(i) * static_cast<std::size_t>(window) + static_cast<std::size_t>(t)) *
+                         static_cast<std::size_t>(dims);
+      for (int j = 0; j < joints; ++j) {
+        double d2 = 0;
+        for (int k = 0; k < 3; ++k) {
+          double d = a[base + static_cast<std::size_t>(3 * j + k)] - b[base + static_cast<std::size_t>(3 * j + k)];
+          d2 += d * d;
+        }
+        sum += std::sqrt(d2);
+        ++count;
+      }
+    }
+  return count ? 1000.0 * sum / static_cast<double>(count) : 0.0;
+}
+
+namespace {
+std::vector<float> gather_clips(const Dataset& ds, const std::vector<int>& idx) {
+  std::vector<float> out;
+  out.reserve(idx.size() * ds.clip_floats());
+  for (int i : idx) out.insert(out.end(), ds.clip(i), ds.clip(i) + ds.clip_floats());
+  return out;
+}
+}  // namespace
+
+Evaluation evaluate(const Model& model, const Dataset& ds, int knn_k) {
+  model.check_compatible(ds);
+  if (knn_k < 1) throw Error("k-NN needs k >= 1");
+  const auto& c = model.config();
+  auto test_idx = ds.indices(true);
+  auto train_idx = ds.indices(false);
+  if (test_idx.empty()) throw Error("dataset has no test clips");
+  if (train_idx.empty()) throw Error("dataset has no training clips");
+  Evaluation ev;
+  ev.test_clips = static_cast<int>(test_idx.size());
+  ev.train_clips = static_cast<int>(train_idx.size());
+  ev.classes = static_cast<int>(ds.label_names.size());
+  ev.knn_k = knn_k;
+  const int nt = ev.test_clips;
+
+  auto raw = gather_clips(ds, test_idx);
+  auto x = model.normalise(raw.data(), nt);
+  std::vector<float> mu, lv;
+  model.encode(x, nt, mu, lv);
+  auto recon = model.decode(mu, nt);
+  double se = 0, se_root = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    double d = recon[i] - x[i];
+    se += d * d;
+    if (static_cast<int>(i % static_cast<std::size_t>(c.dims)) >= c.dims - 3) se_root += d * d;
+  }
+  ev.recon_mse = se / static_cast<double>(x.size());
+  ev.root_velocity_mse = se_root / (static_cast<double>(x.size()) / c.dims * 3);
+  ev.recon_mm = joint_error_mm(raw, model.unnormalise(recon), nt, c.window, c.dims);
+  double kl = 0;
+  for (std::size_t i = 0; i < mu.size(); ++i) kl += -0.5 * (1 + lv[i] - mu[i] * mu[i] - std::exp(lv[i]));
+  ev.kl = kl / nt;
+
+  // k-NN of test means against training means.
+  auto train_raw = gather_clips(ds, train_idx);
+  std::vector<float> tmu, tlv;
+  model.encode(model.normalise(train_raw.data(), ev.train_clips), ev.train_clips, tmu, tlv);
+  const std::size_t L = static_cast<std::size_t>(c.latent);
+  std::map<int, int> train_counts;
+  for (int i : train_idx) ++train_counts[ds.labels[static_cast<std::size_t>(i)]];
+  int majority = std::max_element(train_counts.begin(), train_counts.end(),
+                                  [](auto& a, auto& b) { return a.second < b.second; })->first;
+  int correct = 0, majority_hits = 0;
+  std::vector<std::pair<double, int>> dist(train_idx.size());
+  for (int i = 0; i < nt; ++i) {
+    for (std::size_t j = 0; j < train_idx.size(); ++j) {
+      double d = 0;
+      for (std::size_t k = 0; k < L; ++k) {
+        double e = mu[static_cast<std::size_t>(i) * L + k] - tmu[j * L + k];
+        d += e * e;
+      }
+      dist[j] = {d, ds.labels[static_cast<std::size_t>(train_idx[j])]};
+    }
+    int k = std::min<int>(knn_k, static_cast<int>(dist.size()));
+    std::partial_sort(dist.begin(), dist.begin() + k, dist.end());
+    std::map<int, std::pair<int, double>> votes;  // label → (count, -first distance rank)
+    for (int r = 0; r < k; ++r) {
+      auto& v = votes[dist[static_cast<std::size_t>(r)].second];
+      if (v.first == 0) v.second = r;
+      ++v.first;
+    }
+    int best = -1, best_count = -1;
+    double best_rank = 0;
+    for (auto& [label, v] : votes)
+      if (v.first > best_count || (v.first == best_count && v.second < best_rank)) {
+        best = label, best_count = v.first, best_rank = v.second;
+      }
+    int truth = ds.labels[static_cast<std::size_t>(test_idx[static_cast<std::size_t>(i)])];
+    correct += best == truth;
+    majority_hits += majority == truth;
+  }
+  ev.knn_accuracy = static_cast<double>(correct) / nt;
+  ev.chance_majority = static_cast<double>(majority_hits) / nt;
+  ev.chance_uniform = ev.classes ? 1.0 / ev.classes : 0.0;
+  return ev;
+}
+
+}  // namespace natlab

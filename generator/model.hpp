@@ -1,0 +1,170 @@
+#pragma once
+// The DGHMM (SPEC §2): a convolutional VAE over windows of the joint-position representation.
+// This header is torch-free on purpose; the network lives in vae.cpp / model.cpp, and everything
+// here is plain C++ so app/ and tests/ never see libtorch.
+//
+// A model file (format "natlab-dghmm", version 1) is a torch::serialize archive (TorchScript zip,
+// loadable with torch.jit.load in Python) holding the weights, the optimiser state, and a JSON
+// string with the config, normalisation statistics, skeleton and training state. See docs/model.md.
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "generator/dataset.hpp"
+
+namespace natlab {
+
+inline constexpr const char* kModelFormat = "natlab-dghmm";
+inline constexpr int kModelVersion = 1;
+
+// Architecture. Encoder: 3 × Conv1d(k4, s2, p1) over time (T → T/2 → T/4 → T/8) with widths
+// channels[0..2], BN + ReLU each; two dense heads to the latent mean and log-variance.
+// Decoder: dense z → (T/8) × channels[2] (BN, ReLU); 3 × ConvTranspose1d(k4, s2, p1) with widths
+// channels[1], channels[0], final_channels (BN, ReLU); Conv1d(k25, p12) to D, no BN.
+struct ModelConfig {
+  int window = 240;  // T, must be divisible by 8
+  int dims = 66;     // D
+  int latent = 100;
+  std::vector<int> channels{32, 48, 64};
+  int final_channels = 32;
+  int final_kernel = 25;
+  double input_noise = 0.1;  // std of the additive Gaussian input noise (normalised units), training only
+
+  nlohmann::json to_json() const;
+  static ModelConfig from_json(const nlohmann::json& j);
+  void validate() const;  // throws natlab::Error
+};
+
+// α(epoch) = 0 for epoch < warmup, then rises linearly to alpha_max over ramp epochs.
+struct AlphaSchedule {
+  int warmup = 0;
+  int ramp = 40;
+  double alpha_max = 1.0;
+  double at(double epoch) const;  // epoch may be fractional (per batch)
+  bool annealed(int epoch) const { return epoch >= warmup + ramp; }
+};
+
+struct TrainConfig {
+  int epochs = 400;  // total epochs (a resumed run trains until this count)
+  int batch = 256;
+  double learning_rate = 2e-3;
+  double weight_decay = 1e-4;  // L2 weight penalty λ·Σw² (conv and dense weights), in the loss
+  AlphaSchedule alpha;
+  std::uint64_t seed = 1;
+  bool augment = true;  // add time-reversed copies of the training clips
+  int threads = 0;      // 0: all cores
+};
+
+// One epoch's figures, one row of the training log.
+struct EpochStats {
+  int epoch = 0;  // 1-based number of the epoch just finished
+  double alpha = 0;
+  double train_loss = 0, train_recon = 0, train_kl = 0;  // per clip, normalised units (sum over T×D)
+  double test_recon_mse = 0;                             // mean squared error per element, normalised
+  double test_recon_mm = 0;                              // mean joint-position error, millimetres
+  double test_kl = 0;                                    // per clip, nats
+  double seconds = 0;                                    // wall time of the epoch
+  bool best = false;                                     // this epoch's snapshot became the model
+};
+
+struct Evaluation {
+  int test_clips = 0, train_clips = 0, classes = 0;
+  double recon_mse = 0;      // per element, normalised units
+  double recon_mm = 0;       // mean Euclidean joint error in the body-local frame, millimetres
+  double root_velocity_mse = 0;  // per element on the 3 root-velocity channels, normalised
+  double kl = 0;             // mean KL(q(z|x) ‖ N(0, I)) per clip, nats
+  int knn_k = 1;
+  double knn_accuracy = 0;   // of test latent means against training latent means
+  double chance_majority = 0;  // test accuracy of always answering the most frequent training class
+  double chance_uniform = 0;   // 1 / classes
+  nlohmann::json to_json() const;
+};
+
+class Model {
+ public:
+  Model();  // an untrained network with the default config
+  explicit Model(const ModelConfig& config, std::uint64_t seed = 1);
+  ~Model();
+  Model(Model&&) noexcept;
+  Model& operator=(Model&&) noexcept;
+
+  const ModelConfig& config() const;
+  std::int64_t parameter_count() const;
+  // The normalisation statistics (D each) and metadata stored with the model.
+  const std::vector<float>& mean() const;
+  const std::vector<float>& std() const;
+  const Skeleton& skeleton() const;
+  double fps() const;
+  const nlohmann::json& info() const;  // dataset fingerprint, epoch, best test error, …
+  void set_normalisation(const Dataset& dataset);  // mean, std, skeleton, fps, fingerprint
+
+  // Throws natlab::Error when T, D or the skeleton differ from the dataset's.
+  void check_compatible(const Dataset& dataset) const;
+
+  // All in evaluation mode (batch-norm running statistics, no noise).
+  // clips: N × T × D normalised. Returns N × latent each.
+  void encode(const std::vector<float>& clips, int n, std::vector<float>& mu, std::vector<float>& logvar) const;
+  // latents N × latent → N × T × D normalised.
+  std::vector<float> decode(const std::vector<float>& latents, int n) const;
+  // z ~ N(0, I) from a generator seeded with `seed`; bit-reproducible on one machine.
+  std::vector<float> sample_latents(int n, std::uint64_t seed) const;
+
+  std::vector<float> normalise(const float* clips, int n) const;
+  std::vector<float> unnormalise(const std::vector<float>& clips) const;
+
+  void save(const std::string& path) const;  // atomic: temp file + rename
+  static Model load(const std::string& path);
+
+  struct Impl;
+  Impl& impl() const { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+// The loss of SPEC §2 on plain arrays (shape N × T × D for x and recon, N × latent for mu and
+// logvar), as training computes it: recon = Σ(x − x̂)² / N, kl = Σ −½(1 + logσ² − μ² − σ²) / N,
+// total = recon + α·kl (the weight penalty is added separately by the trainer).
+struct LossTerms {
+  double total = 0, recon = 0, kl = 0;
+};
+LossTerms vae_loss(const std::vector<float>& x, const std::vector<float>& recon, const std::vector<float>& mu,
+                   const std::vector<float>& logvar, int n, double alpha);
+
+Evaluation evaluate(const Model& model, const Dataset& dataset, int knn_k = 1);
+
+struct TrainCallbacks {
+  std::function<void(int epoch, int batch, int batches, double loss, double alpha)> on_batch;
+  std::function<void(const EpochStats&)> on_epoch;
+  const std::atomic<bool>* stop = nullptr;  // checked after every batch; set by a SIGINT handler
+};
+
+struct TrainResult {
+  int epochs_done = 0;
+  bool interrupted = false;
+  double best_test_recon_mse = 0;
+  int best_epoch = 0;
+  double seconds = 0;
+};
+
+// Trains on the dataset's training split and writes, atomically:
+//   out               the best snapshot (lowest test recon error once α has finished annealing)
+//   last_path(out)    the latest state (weights, optimiser, RNG, epoch, batch) for --resume
+//   log_path(out)     the per-epoch CSV log
+// With resume non-empty, continues the run saved there exactly (config from the file).
+TrainResult train(const Dataset& dataset, const ModelConfig& model_config, const TrainConfig& config,
+                  const std::string& out, const std::string& resume = {}, const TrainCallbacks& callbacks = {});
+
+std::string last_path(const std::string& model_path);  // models/x.pt → models/x.last.pt
+std::string log_path(const std::string& model_path);   // models/x.pt → models/x.log.csv
+
+// Per-joint mean Euclidean error (mm) between two un-normalised clip sets in the body-local
+// frame (channels 0..62).
+double joint_error_mm(const std::vector<float>& a, const std::vector<float>& b, int n, int window, int dims);
+
+}  // namespace natlab
