@@ -88,6 +88,10 @@ uniform int textured;
 uniform sampler2D glyphs;
 out vec4 out_colour;
 void main() {
+  if (textured == 2) {  // an image: its own colours
+    out_colour = vec4(texture(glyphs, uv).rgb, 1.0);
+    return;
+  }
   float a = textured == 1 ? texture(glyphs, uv).a : 1.0;
   out_colour = vec4(colour.rgb, colour.a * a);
 })";
@@ -110,7 +114,7 @@ struct Overlay::Impl {
   std::string font_path;
   std::map<int, TTF_Font*> fonts;
   std::map<std::pair<int, std::string>, Texture> cache;
-  GLuint program = 0, vao = 0, vbo = 0;
+  GLuint program = 0, vao = 0, vbo = 0, frame_texture = 0;
   GLint u_origin = -1, u_size = -1, u_screen = -1, u_colour = -1, u_textured = -1, u_glyphs = -1;
   int width = 0, height = 0;
 
@@ -136,6 +140,7 @@ struct Overlay::Impl {
 
   ~Impl() {
     for (auto& [key, t] : cache) gl.DeleteTextures(1, &t.id);
+    if (frame_texture) gl.DeleteTextures(1, &frame_texture);
     for (auto& [size, f] : fonts) TTF_CloseFont(f);
     gl.DeleteBuffers(1, &vbo);
     gl.DeleteVertexArrays(1, &vao);
@@ -203,13 +208,13 @@ struct Overlay::Impl {
     return cache[key] = t;
   }
 
-  void quad(float x, float y, float w, float h, const Rgba& c, bool textured) {
+  void quad(float x, float y, float w, float h, const Rgba& c, bool textured, bool full_colour = false) {
     gl.UseProgram(program);
     gl.Uniform2f(u_origin, x, y);
     gl.Uniform2f(u_size, w, h);
     gl.Uniform2f(u_screen, static_cast<float>(width), static_cast<float>(height));
     gl.Uniform4f(u_colour, c.r, c.g, c.b, c.a);
-    gl.Uniform1i(u_textured, textured ? 1 : 0);
+    gl.Uniform1i(u_textured, full_colour ? 2 : textured ? 1 : 0);
     gl.Uniform1i(u_glyphs, 0);
     gl.BindVertexArray(vao);
     gl.DrawArrays(GL_TRIANGLE_STRIP, 0, 4);
@@ -263,6 +268,22 @@ float Overlay::text(const std::string& utf8, float x, float y, int size, const R
     top += line_height;
   }
   return top - y;
+}
+
+void Overlay::image(const std::uint8_t* rgba, int width, int height, float x, float y, float w, float h) {
+  auto& gl = impl_->gl;
+  if (!impl_->frame_texture) {
+    gl.GenTextures(1, &impl_->frame_texture);
+    gl.BindTexture(GL_TEXTURE_2D, impl_->frame_texture);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  }
+  gl.BindTexture(GL_TEXTURE_2D, impl_->frame_texture);
+  gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, width, height, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
+  impl_->quad(x, y, w, h, {1, 1, 1, 1}, true, true);
 }
 
 Image Overlay::read_screen(int width, int height) {

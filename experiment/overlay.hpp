@@ -32,6 +32,8 @@ class Overlay {
   // Draws text (lines split at '\n') with its first line's top at y; returns the height used.
   float text(const std::string& utf8, float x, float y, int pixel_size, const Rgba& colour, Align align = Align::centre);
   float text_width(const std::string& utf8_line, int pixel_size);
+  // Draws an RGBA8 image (rows top to bottom) into the rectangle, uploading it to a texture.
+  void image(const std::uint8_t* rgba, int width, int height, float x, float y, float w, float h);
   Image read_screen(int width, int height);
 
  private:

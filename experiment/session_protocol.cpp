@@ -84,6 +84,11 @@ SessionProtocol parse_session_protocol(const std::string& text, const std::strin
         else if (k == "inter_trial_interval_ms") p.inter_trial_interval_ms = session.integer(k, n, 0, 60000);
         else if (k == "fixation_ms") p.fixation_ms = session.integer(k, n, 0, 60000);
         else if (k == "confirm_response") p.confirm_response = session.boolean(k, n);
+        else if (k == "present") {
+          p.present = session.string(k, n);
+          if (p.present != "live" && p.present != "video")
+            throw error_at(source, line_of(n), "'session.present' must be \"live\" or \"video\", not \"" + p.present + "\"");
+        }
         else if (k == "seed") p.seed = static_cast<std::uint64_t>(session.integer(k, n, 0, 2147483647));
         else if (k == "instructions") {
           const toml::array* pages = n.as_array();
@@ -110,7 +115,7 @@ SessionProtocol parse_session_protocol(const std::string& text, const std::strin
         return true;
       },
       "repetitions, plays_per_trial, practice_trials, break_every, inter_trial_interval_ms, fixation_ms, "
-      "confirm_response, seed, instructions, scale");
+      "confirm_response, present, seed, instructions, scale");
   p.validate(source);
   return p;
 }

@@ -32,6 +32,9 @@ struct SessionProtocol {
   int inter_trial_interval_ms = 1000;
   int fixation_ms = 500;        // fixation cross before each stimulus; 0: none
   bool confirm_response = false;  // after a choice, Enter (or a second click) confirms it
+  // "live": each stimulus drawn frame by frame by the stick-figure renderer; "video": the
+  // stimulus set's rendered MP4s (`natlab render`), decoded fully into memory before each trial.
+  std::string present = "live";
   std::uint64_t seed = 2017;    // with the participant ID, seeds the participant's schedule
   std::string source;           // protocol file it came from
 

@@ -27,6 +27,7 @@ std::vector<StudyStimulus> load_stimulus_set(const std::string& dir) {
       std::string file = dir + "/" + entry.at("file").get<std::string>();
       if (!std::filesystem::exists(file)) throw Error(manifest_path + ": stimulus '" + s.id + "': missing file " + file);
       s.motion = load_motion_npy(file, entry.value("fps", 60.0));
+      s.video = std::filesystem::path(file).replace_extension(".mp4").string();
       if (s.motion.frames < 1) throw Error(file + ": the motion has no frames");
       out.push_back(std::move(s));
     }

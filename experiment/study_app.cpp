@@ -19,6 +19,7 @@
 #include "core/error.hpp"
 #include "experiment/overlay.hpp"
 #include "stimuli/gl_context.hpp"
+#include "stimuli/video.hpp"
 
 namespace natlab::experiment {
 namespace {
@@ -235,7 +236,9 @@ class Session {
     int frames_shown = 0, dropped = 0, early_keys = 0;
     double max_interval_ms = 0;
   };
-  Playback play(const StudyStimulus& stimulus, int trial);
+  // `video`: the stimulus's decoded MP4 when the protocol presents videos, else null (live).
+  Playback play(const StudyStimulus& stimulus, int trial, const DecodedVideo* video);
+  std::optional<DecodedVideo> load_video(const StudyStimulus& stimulus);
   struct Response {
     int rating = 0;
     std::string device, key;
@@ -399,19 +402,39 @@ void Session::blank(double seconds, bool fixation, int trial) {
   }
 }
 
-Session::Playback Session::play(const StudyStimulus& stimulus, int trial) {
+std::optional<DecodedVideo> Session::load_video(const StudyStimulus& stimulus) {
+  if (setup_.protocol.present != "video") return std::nullopt;
+  DecodedVideo v = decode_video(stimulus.video);  // all of it, before the trial starts
+  if (v.fps <= 0) v.fps = stimulus.motion.fps;
+  return v;
+}
+
+Session::Playback Session::play(const StudyStimulus& stimulus, int trial, const DecodedVideo* video) {
   Playback p;
   playback_ = &p;
   in_stimulus_ = true;
   const Motion& m = stimulus.motion;
-  double duration = m.frames / m.fps;
+  const int frames = video ? static_cast<int>(video->frames.size()) : m.frames;
+  const double fps = video ? video->fps : m.fps;
+  double duration = frames / fps;
   events_->write(now(), "screen", trial, "stimulus " + stimulus.id);
   for (int play = 0; play < setup_.protocol.plays_per_trial; ++play) {
     double onset = -1;
     if (participant_) participant_->on_stimulus(now(), duration);
     int frame = 0;
     while (true) {
-      renderer_->draw(m, frame, setup_.camera, style_, window_->width, window_->height);
+      if (video) {
+        // Letterboxed to the window, as a video player would.
+        float sx = static_cast<float>(window_->width) / static_cast<float>(video->width);
+        float sy = static_cast<float>(window_->height) / static_cast<float>(video->height);
+        float s = std::min(sx, sy), w = video->width * s, h = video->height * s;
+        overlay_->begin(window_->width, window_->height);
+        overlay_->clear(style_.background);
+        overlay_->image(video->frames[static_cast<std::size_t>(frame)].data(), video->width, video->height,
+                        (static_cast<float>(window_->width) - w) / 2, (static_cast<float>(window_->height) - h) / 2, w, h);
+      } else {
+        renderer_->draw(m, frame, setup_.camera, style_, window_->width, window_->height);
+      }
       double t = flip("stimulus", trial);
       ++p.frames_shown;
       if (onset < 0) {
@@ -423,8 +446,8 @@ Session::Playback Session::play(const StudyStimulus& stimulus, int trial) {
       if (in.kind == Input::key && in.digit >= 0) ++p.early_keys;
       // Which motion frame the next refresh shows: the one nearest its presentation time.
       // (60 Hz shows each frame once, 120 Hz twice, other rates the nearest frame.)
-      frame = static_cast<int>(std::lround((t + period_ - onset) * m.fps));
-      if (frame >= m.frames) break;
+      frame = static_cast<int>(std::lround((t + period_ - onset) * fps));
+      if (frame >= frames) break;
     }
   }
   in_stimulus_ = false;
@@ -532,6 +555,12 @@ StudyResult Session::run() {
 
   std::map<std::string, const StudyStimulus*> by_id;
   for (const auto& s : setup_.stimuli) by_id[s.id] = &s;
+  if (setup_.protocol.present == "video") {
+    std::string missing;
+    for (const auto& s : setup_.stimuli)
+      if (!std::filesystem::exists(s.video)) missing += (missing.empty() ? "" : ", ") + s.video;
+    if (!missing.empty()) throw Error("the protocol presents videos, but these are missing (make them with `natlab render`): " + missing);
+  }
 
   SdlVideo video;
   window_ = std::make_unique<Window>(setup_.display, setup_.style.samples);
@@ -598,7 +627,8 @@ StudyResult Session::run() {
         blank(setup_.protocol.inter_trial_interval_ms / 1000.0, false, 0);
         blank(setup_.protocol.fixation_ms / 1000.0, true, 0);
         const StudyStimulus& s = *by_id.at(p.stimulus_id);
-        play(s, 0);
+        auto video = load_video(s);
+        play(s, 0, video ? &*video : nullptr);
         Response r = rate(s, 0);
         events_->write(now(), "practice-rating", 0, s.id + " " + std::to_string(r.rating));
       }
@@ -608,10 +638,11 @@ StudyResult Session::run() {
     for (std::size_t i = static_cast<std::size_t>(plan.completed); i < plan.trials.size(); ++i) {
       const PlannedTrial& pt = plan.trials[i];
       int number = pt.trial.number;
+      const StudyStimulus& s = *by_id.at(pt.stimulus_id);
+      auto video = load_video(s);
       blank(setup_.protocol.inter_trial_interval_ms / 1000.0, false, number);
       blank(setup_.protocol.fixation_ms / 1000.0, true, number);
-      const StudyStimulus& s = *by_id.at(pt.stimulus_id);
-      Playback pb = play(s, number);
+      Playback pb = play(s, number, video ? &*video : nullptr);
       Response r = rate(s, number);
       RatingRow row;
       row.participant = setup_.participant;

@@ -11,12 +11,14 @@
 #include "experiment/session_protocol.hpp"
 #include "stimuli/motion.hpp"
 #include "stimuli/render.hpp"
+#include "stimuli/video.hpp"
 
 namespace natlab::experiment {
 
 struct StudyStimulus {
   std::string id, category;
   Motion motion;  // global joint positions, 60 fps
+  std::string video;  // the rendered MP4 beside the motion (used when the protocol presents videos)
 };
 
 struct DisplayOptions {

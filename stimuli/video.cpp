@@ -226,4 +226,61 @@ VideoInfo probe_video(const std::string& path) {
   return info;
 }
 
+DecodedVideo decode_video(const std::string& path) {
+  quiet_ffmpeg();
+  AVFormatContext* raw = nullptr;
+  int rc = avformat_open_input(&raw, path.c_str(), nullptr, nullptr);
+  if (rc < 0) throw Error("cannot open video " + path + ": " + av_error(rc));
+  InputFormat in(raw);
+  rc = avformat_find_stream_info(in.get(), nullptr);
+  if (rc < 0) throw Error("cannot read the streams of " + path + ": " + av_error(rc));
+  int vs = av_find_best_stream(in.get(), AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0);
+  if (vs < 0) throw Error(path + " has no video stream");
+  AVStream* stream = in->streams[vs];
+  const AVCodec* decoder = avcodec_find_decoder(stream->codecpar->codec_id);
+  if (!decoder) throw Error(path + ": no decoder for " + avcodec_get_name(stream->codecpar->codec_id));
+  Codec codec(avcodec_alloc_context3(decoder));
+  if (!codec || avcodec_parameters_to_context(codec.get(), stream->codecpar) < 0) throw Error(path + ": cannot set up the decoder");
+  rc = avcodec_open2(codec.get(), decoder, nullptr);
+  if (rc < 0) throw Error(path + ": cannot open the decoder: " + av_error(rc));
+
+  DecodedVideo out;
+  out.width = codec->width;
+  out.height = codec->height;
+  out.fps = stream->avg_frame_rate.den ? av_q2d(stream->avg_frame_rate) : 0;
+  Sws sws;
+  Frame frame(av_frame_alloc());
+  Packet pkt(av_packet_alloc());
+  auto drain = [&] {
+    while ((rc = avcodec_receive_frame(codec.get(), frame.get())) == 0) {
+      if (!sws) {
+        sws.reset(sws_getContext(frame->width, frame->height, static_cast<AVPixelFormat>(frame->format), out.width, out.height,
+                                 AV_PIX_FMT_RGBA, SWS_BILINEAR, nullptr, nullptr, nullptr));
+        if (!sws) throw Error(path + ": cannot convert its pixel format to RGBA");
+      }
+      std::vector<std::uint8_t> rgba(static_cast<std::size_t>(out.width) * out.height * 4);
+      std::uint8_t* dst[1] = {rgba.data()};
+      int dst_stride[1] = {out.width * 4};
+      sws_scale(sws.get(), frame->data, frame->linesize, 0, frame->height, dst, dst_stride);
+      out.frames.push_back(std::move(rgba));
+      av_frame_unref(frame.get());
+    }
+    if (rc != AVERROR(EAGAIN) && rc != AVERROR_EOF) throw Error(path + ": cannot decode: " + av_error(rc));
+  };
+  while (av_read_frame(in.get(), pkt.get()) >= 0) {
+    if (pkt->stream_index == vs) {
+      rc = avcodec_send_packet(codec.get(), pkt.get());
+      av_packet_unref(pkt.get());
+      if (rc < 0) throw Error(path + ": corrupt video data: " + av_error(rc));
+      drain();
+    } else {
+      av_packet_unref(pkt.get());
+    }
+  }
+  avcodec_send_packet(codec.get(), nullptr);
+  drain();
+  if (out.frames.empty()) throw Error(path + ": the video has no frames");
+  return out;
+}
+
 }  // namespace natlab

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace natlab {
 
@@ -46,5 +47,14 @@ struct VideoInfo {
   double duration = 0;       // seconds
 };
 VideoInfo probe_video(const std::string& path);
+
+// Every frame of a video decoded to RGBA8 (rows top to bottom, width × 4 bytes each), for
+// players that must not decode while a stimulus plays (the study app's video mode).
+struct DecodedVideo {
+  int width = 0, height = 0;
+  double fps = 0;
+  std::vector<std::vector<std::uint8_t>> frames;
+};
+DecodedVideo decode_video(const std::string& path);
 
 }  // namespace natlab

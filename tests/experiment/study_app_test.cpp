@@ -11,6 +11,8 @@
 #include <sstream>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "experiment/data_log.hpp"
 #include "stimuli/gl_context.hpp"
 #include "test_support.hpp"
@@ -234,4 +236,34 @@ TEST_F(StudyApp, BadInputIsAClearErrorBeforeAnythingStarts) {
   auto missing = run_natlab("run " + short_protocol() + " --stimuli " + (dir / "nothing") + " --participant 01 --data " + (dir / "d"));
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.output.find("not a stimulus set (no manifest.json"), std::string::npos) << missing.output;
+}
+
+TEST_F(StudyApp, PresentsRenderedVideosDecodedBeforeEachTrial) {
+  // A three-stimulus set with small videos.
+  natlab::test::TempDir dir;
+  auto manifest = natlab::experiment::read_json(stimuli_->path.string() + "/manifest.json");
+  nlohmann::json small = manifest;
+  small["stimuli"] = nlohmann::json::array();
+  for (int i = 0; i < 3; ++i) {
+    small["stimuli"].push_back(manifest["stimuli"][i]);
+    std::string file = manifest["stimuli"][i]["file"];
+    std::filesystem::copy_file(stimuli_->path / file, dir.path / file);
+  }
+  std::ofstream(dir / "manifest.json") << small.dump(1);
+  std::ofstream(dir / "video.toml") << "[render]\nwidth = 160\nheight = 90\n\n[session]\npresent = \"video\"\nrepetitions = 1\n"
+                                       "plays_per_trial = 1\npractice_trials = 0\nfixation_ms = 0\ninter_trial_interval_ms = 0\n";
+  int code = -1;
+  std::string out = run(dir / "video.toml", "12", "--simulate 1 --fast", &code);
+  EXPECT_EQ(code, 1);
+  EXPECT_NE(out.find("the protocol presents videos, but these are missing (make them with `natlab render`)"), std::string::npos) << out;
+
+  auto rendered = run_natlab("render " + dir.path.string() + " --protocol " + (dir / "video.toml"));
+  ASSERT_EQ(rendered.exit_code, 0) << rendered.output;
+  natlab::test::TempDir data;
+  auto r = run_natlab("run " + (dir / "video.toml") + " --stimuli " + dir.path.string() + " --participant 12 --data " +
+                      data.path.string() + " --windowed --size 320x180 --simulate 1 --fast </dev/null");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  auto rows = read_tsv(natlab::experiment::participant_paths(data.path.string(), "12").ratings);
+  ASSERT_EQ(rows.size(), 3u);
+  for (const auto& row : rows) EXPECT_EQ(row.at("frames_shown"), "240");  // one video frame per refresh
 }
