@@ -7,3 +7,5 @@ for b in "$build"/bench/bench_*; do
   echo "== $(basename "$b")"
   "$b"
 done
+echo "== study app frame timing"
+"$(dirname "$0")/bench-study.sh" "$build"
