@@ -241,6 +241,8 @@ TrainResult train(const Dataset& ds, const ModelConfig& model_config, const Trai
         save_state(last, epoch, b + 1, true);
         result.interrupted = true;
         result.epochs_done = epoch;
+        result.best_epoch = best_epoch;
+        result.best_test_recon_mse = best_mse;
         result.seconds = std::chrono::duration<double>(clock::now() - t_start).count();
         return result;
       }
