@@ -1,7 +1,7 @@
-// Usage: bench_render [x264 preset] [MSAA samples]
+// Usage: bench_render [x264 preset] [MSAA samples]   (samples default: RenderStyle's, 0)
 // Stick-figure rendering and H.264 encoding speed: the same 240-frame motion (test clip 0 of the
 // default dataset) at 1280x720 and 1920x1080, frames per second for rendering only (draw +
-// MSAA resolve + read-back), x264 encoding only (colour conversion + x264 + muxing, the floor
+// MSAA resolve if samples > 0 + read-back), x264 encoding only (colour conversion + x264 + muxing, the floor
 // of the cost) and both as `natlab render` does them (pipelined on two threads).
 // Compare with scripts/bench_render_matplotlib.py, the field's usual matplotlib + ffmpeg way.
 #include <chrono>
@@ -33,7 +33,8 @@ int main(int argc, char** argv) {
   save_motion_npy(npy, motion);
   std::printf("motion: test clip %d of %s, %d frames; written to %s for the matplotlib script\n", clip,
               paths::default_dataset().c_str(), motion.frames, npy.c_str());
-  std::printf("x264 preset %s, crf 18; %dx MSAA; Mesa llvmpipe through EGL surfaceless\n\n", preset.c_str(), samples);
+  std::printf("x264 preset %s, crf 18; %dx MSAA%s; Mesa llvmpipe through EGL surfaceless\n\n", preset.c_str(), samples,
+              samples > 0 ? " on top of the shader's anti-aliasing" : " (anti-aliased in the shader)");
   std::printf("%-10s %14s %14s %14s %16s\n", "size", "render fps", "encode fps", "both fps", "render/encode");
   for (auto [w, h] : {std::pair{1280, 720}, std::pair{1920, 1080}}) {
     RenderStyle style;

@@ -1,6 +1,8 @@
 #include "stimuli/render.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <vector>
 
@@ -134,72 +136,105 @@ CameraFrame camera_frame(const CameraOptions& camera, const Motion& motion, int 
 }
 
 // ---- the renderer -------------------------------------------------------------------------
+//
+// Every shape is a capsule: a segment in pixels plus a radius, a disc when the segment has zero
+// length. Each capsule is one screen-space quad (two triangles) around its segment, enlarged by
+// the radius plus 1 px on every side, and the fragment shader computes how much of each pixel the
+// shape covers from the pixel centre's distance to the segment: coverage =
+// clamp(radius + 0.5 − distance, 0, 1), a 1 px ramp across the outline. This is analytic
+// anti-aliasing: no multisampling is needed (llvmpipe, rendering on the CPU, pays 4× for 4× MSAA).
+//
+// Capsules come in layers of one colour each, drawn in order: floor line, shadow, figure (bones
+// and head marker). Within a layer every pixel is written once, by one capsule, with the coverage
+// of the whole layer: the fragment shader evaluates the distance to every capsule of its layer
+// (a uniform array; ~21 for the standard skeleton), takes the smallest distance minus radius
+// (the union of the capsules) and only the capsule that attains it (the first on ties) writes the
+// pixel. Pixels fully inside a capsule skip that search (full coverage is the layer's colour
+// whoever writes it), so it runs only in the 1 px band along the outline. So where bones overlap at a joint the outline is exactly that of their union: no seams,
+// no brighter or darker rims where the anti-aliasing bands of two bones meet. Layers are blended
+// over what is below with premultiplied alpha (GL_ONE, GL_ONE_MINUS_SRC_ALPHA), which keeps the
+// framebuffer's alpha at 1.
 
 namespace {
 
-// One instance = one capsule: segment a–b in world space, radius in pixels, colour.
-// A zero-length segment is a disc. Bones, joints, head, floor and shadow are all capsules.
+// One instance = one capsule: endpoints a, b in window pixels (origin bottom-left), colour, radius.
 struct Capsule {
-  float a[3], b[3];
+  float seg[4];  // a.x, a.y, b.x, b.y
   float colour[4];
   float radius;
 };
 
-constexpr int kCapTriangles = 16;
-constexpr int kVerticesPerCapsule = 6 + 2 * kCapTriangles * 3;
+struct Layer {
+  std::size_t first, count;
+};
+
+// Capsules of one layer that one draw call handles (uniform arrays of the fragment shader:
+// 2 × 64 vectors, within GLES 3.0's minimum of 224). A larger layer is drawn in chunks; overlaps
+// between chunks are then blended rather than united.
+constexpr int kMaxLayer = 64;
 
 const char* kVertexShader = R"(
-layout(location = 0) in vec3 a_pos;
-layout(location = 1) in vec3 b_pos;
-layout(location = 2) in vec4 colour;
-layout(location = 3) in float radius;
-uniform mat4 u_view_proj;
-uniform vec2 u_half_viewport;
-out vec4 v_colour;
-const int CAP = 16;
-const float PI = 3.14159265358979;
+layout(location = 0) in vec4 seg;
+layout(location = 1) in vec4 colour;
+layout(location = 2) in float radius;
+uniform vec2 u_viewport;
+flat out vec4 v_colour;
+flat out int v_index;
 void main() {
-  vec4 ca = u_view_proj * vec4(a_pos, 1.0);
-  vec4 cb = u_view_proj * vec4(b_pos, 1.0);
-  vec2 sa = ca.xy / ca.w * u_half_viewport;
-  vec2 sb = cb.xy / cb.w * u_half_viewport;
-  vec2 d = sb - sa;
+  vec2 a = seg.xy, b = seg.zw;
+  vec2 d = b - a;
   float len = length(d);
   vec2 dir = len > 1e-4 ? d / len : vec2(1.0, 0.0);
   vec2 nrm = vec2(-dir.y, dir.x);
+  float e = radius + 1.0;
   int id = gl_VertexID;
-  vec2 p;
-  float z;
-  if (id < 6) {
-    int q = id == 0 ? 0 : id == 1 ? 1 : id == 2 ? 2 : id == 3 ? 2 : id == 4 ? 1 : 3;
-    bool at_b = (q == 1 || q == 3);
-    float side = q < 2 ? -1.0 : 1.0;
-    p = (at_b ? sb : sa) + nrm * side * radius;
-    z = at_b ? cb.z / cb.w : ca.z / ca.w;
-  } else {
-    int k = id - 6;
-    int cap = k / (CAP * 3);
-    int tri = (k - cap * CAP * 3) / 3;
-    int v = k - cap * CAP * 3 - tri * 3;
-    vec2 c = cap == 0 ? sa : sb;
-    z = cap == 0 ? ca.z / ca.w : cb.z / cb.w;
-    if (v == 0) {
-      p = c;
-    } else {
-      float base = cap == 0 ? 0.5 * PI : -0.5 * PI;
-      float ang = base + float(tri + v - 1) * PI / float(CAP);
-      p = c + radius * (cos(ang) * dir + sin(ang) * nrm);
-    }
-  }
-  gl_Position = vec4(p / u_half_viewport, clamp(z, -1.0, 1.0), 1.0);
+  int q = id == 0 ? 0 : id == 1 ? 1 : id == 2 ? 2 : id == 3 ? 2 : id == 4 ? 1 : 3;
+  bool at_b = (q == 1 || q == 3);
+  float side = q < 2 ? -1.0 : 1.0;
+  vec2 p = (at_b ? b + dir * e : a - dir * e) + nrm * side * e;
+  gl_Position = vec4(p / u_viewport * 2.0 - 1.0, 0.0, 1.0);
   v_colour = colour;
+  v_index = gl_InstanceID;
 }
 )";
 
 const char* kFragmentShader = R"(
-in vec4 v_colour;
+const int MAX = 64;
+uniform vec4 u_seg[MAX];
+uniform float u_rad[MAX];
+uniform int u_count;
+flat in vec4 v_colour;
+flat in int v_index;
 out vec4 frag_colour;
-void main() { frag_colour = v_colour; }
+// Signed distance from p to capsule j's outline, negative inside.
+float capsule_distance(vec2 p, int j) {
+  vec2 a = u_seg[j].xy, ba = u_seg[j].zw - a, pa = p - a;
+  float l2 = dot(ba, ba);
+  float t = l2 > 0.0 ? clamp(dot(pa, ba) / l2, 0.0, 1.0) : 0.0;
+  return length(pa - ba * t) - u_rad[j];
+}
+void main() {
+  vec2 p = gl_FragCoord.xy;
+  float best = capsule_distance(p, v_index);
+  if (best >= 0.5) discard;  // not covered by this capsule
+  // Fully covered by this capsule: the layer's colour, whichever capsule owns the pixel. Only in
+  // the anti-aliasing band does it matter who writes: the first capsule nearest to the pixel,
+  // found by the same loop in every capsule's fragments, so all of them agree.
+  if (best > -0.5) {
+    best = 1e30;
+    int owner = -1;
+    for (int j = 0; j < u_count; ++j) {
+      float s = capsule_distance(p, j);
+      if (s < best) {
+        best = s;
+        owner = j;
+      }
+    }
+    if (owner != v_index) discard;
+  }
+  float coverage = clamp(0.5 - best, 0.0, 1.0) * v_colour.a;
+  frag_colour = vec4(v_colour.rgb * coverage, coverage);
+}
 )";
 
 }  // namespace
@@ -208,9 +243,10 @@ struct StickFigureRenderer::Impl {
   detail::GlApi gl;
   Skeleton skeleton;
   GLuint program = 0, vao = 0, vbo = 0;
-  GLint u_view_proj = -1, u_half_viewport = -1;
+  GLint u_viewport = -1, u_seg = -1, u_rad = -1, u_count = -1;
   std::vector<Capsule> capsules;
-  std::size_t vbo_capacity = 0;
+  std::vector<Layer> layers;
+  std::vector<float> seg_uniform, rad_uniform;
 
   Impl(GlProcLoader loader, const Skeleton& s) : gl(loader), skeleton(s) {
     try {
@@ -219,15 +255,11 @@ struct StickFigureRenderer::Impl {
       gl.GenBuffers(1, &vbo);
       gl.BindVertexArray(vao);
       gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
-      auto attrib = [&](GLuint loc, GLint n, std::size_t offset) {
-        gl.VertexAttribPointer(loc, n, GL_FLOAT, GL_FALSE, sizeof(Capsule), reinterpret_cast<const void*>(offset));
+      for (GLuint loc = 0; loc < 3; ++loc) {
         gl.EnableVertexAttribArray(loc);
         gl.VertexAttribDivisor(loc, 1);
-      };
-      attrib(0, 3, offsetof(Capsule, a));
-      attrib(1, 3, offsetof(Capsule, b));
-      attrib(2, 4, offsetof(Capsule, colour));
-      attrib(3, 1, offsetof(Capsule, radius));
+      }
+      attrib_pointers(0);
       gl.BindVertexArray(0);
       gl.BindBuffer(GL_ARRAY_BUFFER, 0);
       gl.check("creating the stick-figure renderer");
@@ -237,6 +269,18 @@ struct StickFigureRenderer::Impl {
     }
   }
   ~Impl() { release(); }
+
+  // Points the instanced attributes at capsule `first` of the bound buffer (there is no
+  // glDrawArraysInstancedBaseInstance in GL 3.3).
+  void attrib_pointers(std::size_t first) {
+    auto attrib = [&](GLuint loc, GLint n, std::size_t offset) {
+      gl.VertexAttribPointer(loc, n, GL_FLOAT, GL_FALSE, sizeof(Capsule),
+                             reinterpret_cast<const void*>(first * sizeof(Capsule) + offset));
+    };
+    attrib(0, 4, offsetof(Capsule, seg));
+    attrib(1, 4, offsetof(Capsule, colour));
+    attrib(2, 1, offsetof(Capsule, radius));
+  }
 
   void release() noexcept {
     if (vbo) gl.DeleteBuffers(1, &vbo);
@@ -248,7 +292,7 @@ struct StickFigureRenderer::Impl {
   GLuint compile(GLenum type, const char* body) {
     const char* version = reinterpret_cast<const char*>(gl.GetString(GL_VERSION));
     bool es = version && std::strstr(version, "OpenGL ES");
-    const char* header = es ? "#version 300 es\nprecision highp float;\n" : "#version 330 core\n";
+    const char* header = es ? "#version 300 es\nprecision highp float;\nprecision highp int;\n" : "#version 330 core\n";
     const char* sources[2] = {header, body};
     GLuint sh = gl.CreateShader(type);
     gl.ShaderSource(sh, 2, sources, nullptr);
@@ -286,20 +330,28 @@ struct StickFigureRenderer::Impl {
       gl.GetProgramInfoLog(program, sizeof log, nullptr, log);
       throw Error(std::string("cannot link the stick-figure shader: ") + log);
     }
-    u_view_proj = gl.GetUniformLocation(program, "u_view_proj");
-    u_half_viewport = gl.GetUniformLocation(program, "u_half_viewport");
+    u_viewport = gl.GetUniformLocation(program, "u_viewport");
+    u_seg = gl.GetUniformLocation(program, "u_seg");
+    u_rad = gl.GetUniformLocation(program, "u_rad");
+    u_count = gl.GetUniformLocation(program, "u_count");
   }
 
-  static void put(Capsule& c, const Vec3& a, const Vec3& b, const Rgb& col, float alpha, double radius) {
-    c.a[0] = static_cast<float>(a.x), c.a[1] = static_cast<float>(a.y), c.a[2] = static_cast<float>(a.z);
-    c.b[0] = static_cast<float>(b.x), c.b[1] = static_cast<float>(b.y), c.b[2] = static_cast<float>(b.z);
-    c.colour[0] = col.r, c.colour[1] = col.g, c.colour[2] = col.b, c.colour[3] = alpha;
+  void begin_layer() { layers.push_back({capsules.size(), 0}); }
+
+  // Projects a–b into window pixels (origin bottom-left, as gl_FragCoord) and appends the capsule
+  // to the current layer. A capsule with an end behind a perspective camera is left out.
+  void add(const CameraFrame& cam, int vw, int vh, const Vec3& a, const Vec3& b, const Rgb& col, double radius) {
+    const auto& m = cam.view_proj;
+    auto w_of = [&](const Vec3& p) { return m[3] * p.x + m[7] * p.y + m[11] * p.z + m[15]; };
+    if (!(w_of(a) > 1e-6) || !(w_of(b) > 1e-6)) return;
+    auto pa = cam.to_pixel(a, vw, vh), pb = cam.to_pixel(b, vw, vh);
+    Capsule c;
+    c.seg[0] = static_cast<float>(pa[0]), c.seg[1] = static_cast<float>(vh - pa[1]);
+    c.seg[2] = static_cast<float>(pb[0]), c.seg[3] = static_cast<float>(vh - pb[1]);
+    c.colour[0] = col.r, c.colour[1] = col.g, c.colour[2] = col.b, c.colour[3] = 1.0f;
     c.radius = static_cast<float>(radius);
-  }
-
-  void add(const Vec3& a, const Vec3& b, const Rgb& col, double radius) {
-    capsules.emplace_back();
-    put(capsules.back(), a, b, col, 1.0f, radius);
+    capsules.push_back(c);
+    ++layers.back().count;
   }
 
   void draw(const Motion& m, int frame, const CameraOptions& camera, const RenderStyle& style, int vw, int vh) {
@@ -310,47 +362,68 @@ struct StickFigureRenderer::Impl {
     double px = static_cast<double>(vh) / style.height;
     CameraFrame cam = camera_frame(camera, m, frame, static_cast<double>(vw) / vh);
     capsules.clear();
+    layers.clear();
     auto bones = skeleton.bones();
     if (style.floor_line) {
+      begin_layer();
       Vec3 fwd = normalised(Vec3{cam.target.x - cam.eye.x, 0, cam.target.z - cam.eye.z});
       Vec3 right{-fwd.z, 0, fwd.x};
       Vec3 c{cam.target.x, 0, cam.target.z};
-      add(c - right * 100.0, c + right * 100.0, style.floor_colour, style.floor_width_px * px / 2);
+      add(cam, vw, vh, c - right * 100.0, c + right * 100.0, style.floor_colour, style.floor_width_px * px / 2);
     }
     if (style.shadow) {
+      begin_layer();
       auto flat = [&](int j) {
         Vec3 p = m.position(frame, j);
         return Vec3{p.x, 0.0, p.z};
       };
-      for (auto [child, parent] : bones) add(flat(parent), flat(child), style.shadow_colour, style.bone_width_px * px / 2);
+      for (auto [child, parent] : bones)
+        add(cam, vw, vh, flat(parent), flat(child), style.shadow_colour, style.bone_width_px * px / 2);
     }
+    begin_layer();
     double r = style.bone_width_px * px / 2;
-    for (auto [child, parent] : bones) add(m.position(frame, parent), m.position(frame, child), style.figure, r);
+    for (auto [child, parent] : bones) add(cam, vw, vh, m.position(frame, parent), m.position(frame, child), style.figure, r);
     if (style.head_marker && style.head_diameter_px > 0) {
       int head = skeleton.index_of("Head");
       if (head >= 0) {
         Vec3 h = m.position(frame, head);
-        add(h, h, style.figure, style.head_diameter_px * px / 2);
+        add(cam, vw, vh, h, h, style.figure, style.head_diameter_px * px / 2);
       }
     }
 
     gl.Viewport(0, 0, vw, vh);
     gl.Disable(GL_DEPTH_TEST);
     gl.Disable(GL_CULL_FACE);
-    gl.Disable(GL_BLEND);
     gl.ClearColor(style.background.r, style.background.g, style.background.b, 1.0f);
     gl.Clear(GL_COLOR_BUFFER_BIT);
+    gl.Enable(GL_BLEND);
+    gl.BlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
     gl.UseProgram(program);
-    gl.UniformMatrix4fv(u_view_proj, 1, GL_FALSE, cam.view_proj.data());
-    gl.Uniform2f(u_half_viewport, vw * 0.5f, vh * 0.5f);
+    gl.Uniform2f(u_viewport, static_cast<float>(vw), static_cast<float>(vh));
     gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
     std::size_t bytes = capsules.size() * sizeof(Capsule);
     gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(bytes), capsules.data(), GL_STREAM_DRAW);
     gl.BindVertexArray(vao);
-    gl.DrawArraysInstanced(GL_TRIANGLES, 0, kVerticesPerCapsule, static_cast<GLsizei>(capsules.size()));
+    for (const Layer& layer : layers)
+      for (std::size_t first = layer.first; first < layer.first + layer.count; first += kMaxLayer) {
+        std::size_t n = std::min(static_cast<std::size_t>(kMaxLayer), layer.first + layer.count - first);
+        seg_uniform.resize(4 * n);
+        rad_uniform.resize(n);
+        for (std::size_t i = 0; i < n; ++i) {
+          const Capsule& c = capsules[first + i];
+          std::memcpy(&seg_uniform[4 * i], c.seg, sizeof c.seg);
+          rad_uniform[i] = c.radius;
+        }
+        gl.Uniform4fv(u_seg, static_cast<GLsizei>(n), seg_uniform.data());
+        gl.Uniform1fv(u_rad, static_cast<GLsizei>(n), rad_uniform.data());
+        gl.Uniform1i(u_count, static_cast<GLint>(n));
+        attrib_pointers(first);
+        gl.DrawArraysInstanced(GL_TRIANGLES, 0, 6, static_cast<GLsizei>(n));
+      }
     gl.BindVertexArray(0);
     gl.BindBuffer(GL_ARRAY_BUFFER, 0);
     gl.UseProgram(0);
+    gl.Disable(GL_BLEND);
     gl.check("drawing the stick figure");
   }
 };

@@ -5,7 +5,8 @@
 // The renderer does not own a GL context. It draws into whatever OpenGL 3.3 core (or GLES 3.0)
 // context is current on the calling thread, into the bound framebuffer and the given viewport, so
 // the study app draws on screen exactly what `natlab render` writes to video (HeadlessGlContext,
-// stimuli/gl_context.hpp). Anti-aliasing comes from the framebuffer's multisampling.
+// stimuli/gl_context.hpp). Edges are anti-aliased analytically in the fragment shader (coverage
+// from the distance to the bone), so no multisampling is needed; MSAA can still be added.
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -47,7 +48,8 @@ struct CameraOptions {
 
 struct RenderStyle {
   int width = 1280, height = 720;  // pixels of the video / offscreen image
-  int samples = 4;                 // MSAA samples of the offscreen framebuffer (llvmpipe: at most 4)
+  int samples = 0;                 // MSAA samples of the offscreen framebuffer; 0: none, the shader
+                                   // anti-aliases edges (llvmpipe: at most 4, and 4× costs ~6×)
   Rgb background{0, 0, 0};
   Rgb figure{1, 1, 1};
   double bone_width_px = 8;       // full width of every bone; joints are discs of this diameter

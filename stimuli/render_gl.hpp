@@ -39,7 +39,10 @@ namespace natlab::detail {
   X(PFNGLDELETEPROGRAMPROC, DeleteProgram)                                         \
   X(PFNGLUSEPROGRAMPROC, UseProgram)                                               \
   X(PFNGLGETUNIFORMLOCATIONPROC, GetUniformLocation)                               \
+  X(PFNGLUNIFORM1IPROC, Uniform1i)                                                 \
   X(PFNGLUNIFORM2FPROC, Uniform2f)                                                 \
+  X(PFNGLUNIFORM1FVPROC, Uniform1fv)                                               \
+  X(PFNGLUNIFORM4FVPROC, Uniform4fv)                                               \
   X(PFNGLUNIFORMMATRIX4FVPROC, UniformMatrix4fv)                                   \
   X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays)                                     \
   X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray)                                     \

@@ -1,6 +1,7 @@
 // The stick-figure renderer, offscreen: a known pose against an image computed by hand (capsules
-// of the configured pixel width around the projected bones), bone width in pixels, the head
-// marker, camera options, the floor/shadow options, PNG files and figures.
+// of the configured pixel width around the projected bones, with a 1 px anti-aliasing band),
+// bent joints without seams, bone width in pixels, smooth edges without MSAA, the head marker,
+// camera options, the floor/shadow options, PNG files and figures.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -77,30 +78,68 @@ double figure_distance(const Motion& m, const CameraFrame& cam, const RenderStyl
 
 int grey(const Image& img, int x, int y) { return img.pixel(x, y)[1]; }
 
-TEST(Render, KnownPoseMatchesTheImageComputedByHand) {
-  Motion m = t_pose();
-  RenderStyle s = small_style();
-  CameraOptions cam = front_ortho();
-  Image img = render_frame(m, 0, cam, s);
-  ASSERT_EQ(img.width, 320);
-  ASSERT_EQ(img.height, 240);
-  CameraFrame cf = camera_frame(cam, m, 0, 320.0 / 240.0);
-  long inside = 0, outside = 0, wrong = 0;
+// Compares an image with the hand-computed figure: white more than 1 px inside the outline,
+// background more than 1 px outside it, and in the 1 px anti-aliasing band between them the grey
+// of the covered fraction (0.5 − signed distance, clamped), which is what the eye sees as a
+// smooth edge. Where bones overlap (joints) the outline is that of their union: no seams, no
+// brighter rim.
+struct Comparison {
+  long inside = 0, outside = 0, band = 0, wrong = 0, band_off = 0;
+};
+Comparison compare_with_hand_computed(const Image& img, const Motion& m, const CameraOptions& cam, const RenderStyle& s) {
+  CameraFrame cf = camera_frame(cam, m, 0, static_cast<double>(s.width) / s.height);
+  Comparison c;
   for (int y = 0; y < img.height; ++y)
     for (int x = 0; x < img.width; ++x) {
       double d = figure_distance(m, cf, s, x + 0.5, y + 0.5);
       int g = grey(img, x, y);
       if (d < -1.0) {
-        ++inside;
-        if (g < 250) ++wrong;
+        ++c.inside;
+        if (g < 250) ++c.wrong;
       } else if (d > 1.0) {
-        ++outside;
-        if (g > 5) ++wrong;
+        ++c.outside;
+        if (g > 5) ++c.wrong;
+      } else {
+        ++c.band;
+        double expected = 255 * std::clamp(0.5 - d, 0.0, 1.0);
+        if (std::abs(g - expected) > 12) ++c.band_off;
       }
     }
-  EXPECT_GT(inside, 1500);
-  EXPECT_GT(outside, 60000);
-  EXPECT_EQ(wrong, 0);
+  return c;
+}
+
+TEST(Render, KnownPoseMatchesTheImageComputedByHand) {
+  Motion m = t_pose();
+  RenderStyle s = small_style();
+  CameraOptions cam = front_ortho();
+  for (int samples : {0, 4}) {  // analytic anti-aliasing alone (the default) and with MSAA on top
+    s.samples = samples;
+    Image img = render_frame(m, 0, cam, s);
+    ASSERT_EQ(img.width, 320);
+    ASSERT_EQ(img.height, 240);
+    Comparison c = compare_with_hand_computed(img, m, cam, s);
+    EXPECT_GT(c.inside, 1500) << samples;
+    EXPECT_GT(c.outside, 60000) << samples;
+    EXPECT_GT(c.band, 600) << samples;
+    EXPECT_EQ(c.wrong, 0) << samples;
+    EXPECT_EQ(c.band_off, 0) << samples;
+  }
+}
+
+TEST(Render, BentJointsHaveNoSeamsOrRims) {
+  // Elbows and knees bent, so the capsules of two bones overlap at an angle around each joint.
+  Motion m = t_pose();
+  m.set(0, joint::LeftForeArm, {0.42, 1.62, 0});
+  m.set(0, joint::LeftHand, {0.5, 1.85, 0});
+  m.set(0, joint::RightForeArm, {-0.4, 1.25, 0});
+  m.set(0, joint::RightHand, {-0.2, 1.1, 0});
+  m.set(0, joint::LeftLeg, {0.22, 0.5, 0});
+  RenderStyle s = small_style();
+  s.bone_width_px = 12;
+  Comparison c = compare_with_hand_computed(render_frame(m, 0, front_ortho(), s), m, front_ortho(), s);
+  EXPECT_GT(c.band, 600);
+  EXPECT_EQ(c.wrong, 0);
+  EXPECT_EQ(c.band_off, 0);
 }
 
 TEST(Render, FigureIsUprightAndWhereTheCameraPutsIt) {
@@ -137,7 +176,7 @@ TEST(Render, BoneWidthIsInPixelsAsConfigured) {
 TEST(Render, AntiAliasedEdgesHaveIntermediateGreys) {
   Motion m = t_pose();
   RenderStyle s = small_style();
-  s.samples = 8;
+  ASSERT_EQ(s.samples, 0);  // the default: no multisampling, anti-aliased in the shader
   Motion tilted = m;
   tilted.set(0, joint::LeftForeArm, {0.45, 1.6, 0});  // a diagonal forearm
   tilted.set(0, joint::LeftHand, {0.65, 1.8, 0});
@@ -145,6 +184,30 @@ TEST(Render, AntiAliasedEdgesHaveIntermediateGreys) {
   long partial = 0;
   for (std::size_t i = 0; i < img.rgba.size(); i += 4) partial += (img.rgba[i] > 20 && img.rgba[i] < 235);
   EXPECT_GT(partial, 40);
+  // Along the diagonal forearm's upper edge, every column crossing the edge has a pixel strictly
+  // between background and figure colour (a staircase would jump from 0 to 255).
+  CameraFrame cf = camera_frame(front_ortho(), tilted, 0, 320.0 / 240.0);
+  auto a = cf.to_pixel(tilted.position(0, joint::LeftForeArm), 320, 240);
+  auto b = cf.to_pixel(tilted.position(0, joint::LeftHand), 320, 240);
+  int columns = 0, smooth = 0;
+  for (int x = static_cast<int>(a[0]) + 6; x < static_cast<int>(b[0]) - 6; ++x) {
+    ++columns;
+    bool mid = false;
+    for (int y = 0; y < 240; ++y) {
+      int g = grey(img, x, y);
+      mid |= g > 20 && g < 235;
+    }
+    smooth += mid;
+  }
+  EXPECT_GE(columns, 10);
+  EXPECT_EQ(smooth, columns);
+  // MSAA still works and can be combined: coverage is computed at pixel centres and the quads end
+  // where coverage is 0, so the image is the same (on llvmpipe: identical).
+  s.samples = 4;
+  Image msaa = render_frame(tilted, 0, front_ortho(), s);
+  int max_diff = 0;
+  for (std::size_t i = 0; i < img.rgba.size(); ++i) max_diff = std::max(max_diff, std::abs(int(img.rgba[i]) - int(msaa.rgba[i])));
+  EXPECT_LE(max_diff, 2);
 }
 
 TEST(Render, ColoursAndHeadMarker) {
