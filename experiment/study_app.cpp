@@ -268,6 +268,8 @@ class Session {
   std::set<std::string> screenshots_taken_;
   bool in_stimulus_ = false;
   Playback* playback_ = nullptr;
+  int current_trial_ = 0;   // for the event log
+  int early_keys_ = 0;      // number keys since the trial started, before its scale appeared
 };
 
 double Session::now() const {
@@ -341,7 +343,7 @@ Input Session::poll() {
     } else {
       continue;
     }
-    events_->write(now(), in.kind == Input::click ? "mouse" : in.kind == Input::quit ? "quit" : "key", 0,
+    events_->write(now(), in.kind == Input::click ? "mouse" : in.kind == Input::quit ? "quit" : "key", current_trial_,
                    in.kind == Input::click ? std::to_string(in.x) + "," + std::to_string(in.y) : in.name);
     return in;
   }
@@ -399,6 +401,7 @@ void Session::blank(double seconds, bool fixation, int trial) {
     flip(screen, trial);
     Input in = poll();
     if (in.kind == Input::quit) handle_quit_request(trial);
+    if (in.kind == Input::key && in.digit >= 0) ++early_keys_;  // before the scale: ignored, counted
   }
 }
 
@@ -443,7 +446,7 @@ Session::Playback Session::play(const StudyStimulus& stimulus, int trial, const 
       }
       Input in = poll();
       if (in.kind == Input::quit) handle_quit_request(trial);
-      if (in.kind == Input::key && in.digit >= 0) ++p.early_keys;
+      if (in.kind == Input::key && in.digit >= 0) ++early_keys_;
       // Which motion frame the next refresh shows: the one nearest its presentation time.
       // (60 Hz shows each frame once, 120 Hz twice, other rates the nearest frame.)
       frame = static_cast<int>(std::lround((t + period_ - onset) * fps));
@@ -452,6 +455,7 @@ Session::Playback Session::play(const StudyStimulus& stimulus, int trial, const 
   }
   in_stimulus_ = false;
   playback_ = nullptr;
+  p.early_keys = early_keys_;
   return p;
 }
 
@@ -624,6 +628,8 @@ StudyResult Session::run() {
     } else {
       for (const auto& page : setup_.protocol.instructions) text_page(page, "instructions", 0);
       for (const auto& p : plan.practice) {
+        current_trial_ = 0;
+        early_keys_ = 0;
         blank(setup_.protocol.inter_trial_interval_ms / 1000.0, false, 0);
         blank(setup_.protocol.fixation_ms / 1000.0, true, 0);
         const StudyStimulus& s = *by_id.at(p.stimulus_id);
@@ -640,6 +646,8 @@ StudyResult Session::run() {
       int number = pt.trial.number;
       const StudyStimulus& s = *by_id.at(pt.stimulus_id);
       auto video = load_video(s);
+      current_trial_ = number;
+      early_keys_ = 0;
       blank(setup_.protocol.inter_trial_interval_ms / 1000.0, false, number);
       blank(setup_.protocol.fixation_ms / 1000.0, true, number);
       Playback pb = play(s, number, video ? &*video : nullptr);

@@ -80,6 +80,7 @@ TEST_F(StudyApp, SimulatedThesisSessionWrites135RatingsOfEveryStimulusThreeTimes
   ASSERT_EQ(rows.size(), 135u);
   std::map<std::string, int> per_stimulus;
   std::map<std::string, int> per_category;
+  int early = 0, keypad = 0, mouse = 0;
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const auto& r = rows[i];
     EXPECT_EQ(r.at("trial"), std::to_string(i + 1));
@@ -94,10 +95,18 @@ TEST_F(StudyApp, SimulatedThesisSessionWrites135RatingsOfEveryStimulusThreeTimes
     EXPECT_EQ(r.at("frames_shown"), "480");  // 2 plays × 240 frames, each refresh one frame at 60 Hz
     EXPECT_EQ(r.at("vsync"), "0");
     EXPECT_TRUE(r.at("response_device") == "key" || r.at("response_device") == "mouse");
+    early += std::stoi(r.at("early_keys"));
+    keypad += r.at("response_key").rfind("KP_", 0) == 0;
+    mouse += r.at("response_device") == "mouse";
     if (i > 0) {
       EXPECT_NE(r.at("stimulus"), rows[i - 1].at("stimulus")) << "trial " << i + 1;
     }
   }
+  // The simulated participant uses the top row, the keypad and the mouse, and sometimes
+  // presses a key while the stimulus plays: those are counted, and the rating still comes after.
+  EXPECT_GT(early, 0);
+  EXPECT_GT(keypad, 0);
+  EXPECT_GT(mouse, 0);
   EXPECT_EQ(per_stimulus.size(), 45u);
   for (auto& [s, n] : per_stimulus) EXPECT_EQ(n, 3) << s;
   EXPECT_EQ(per_category["Gen"], 45);
