@@ -1,6 +1,6 @@
 #pragma once
 // A headless OpenGL 3.3 core context (EGL on Mesa's surfaceless platform: no X server, no GPU
-// needed) with a multisampled framebuffer that is resolved and read back as RGBA8 images.
+// needed) with a framebuffer (multisampled when asked for; the renderer anti-aliases itself) that is read back as RGBA8 images.
 // This is what `natlab render` and the tests use; the study app has its own on-screen context and
 // uses the same StickFigureRenderer.
 //
@@ -33,7 +33,7 @@ class HeadlessGlContext {
   int samples() const;               // what the driver gave (0: no MSAA)
   static GlProcLoader loader();      // eglGetProcAddress
   void bind();                       // makes the context current and binds the drawing framebuffer
-  // Resolves the multisampled framebuffer and reads it back into `out` (resized as needed).
+  // Resolves the framebuffer (if multisampled) and reads it back into `out` (resized as needed).
   void read(Image& out);
 
  private:
