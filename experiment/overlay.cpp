@@ -1,6 +1,5 @@
 #include "experiment/overlay.hpp"
 
-#include <GL/glcorearb.h>
 #include <SDL_ttf.h>
 
 #include <algorithm>
@@ -11,65 +10,13 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "stimuli/render_gl.hpp"
 
 namespace natlab::experiment {
 namespace {
 
-// The GL entry points the overlay needs, loaded from the context owner's loader.
-#define NATLAB_OVERLAY_GL(X)                                    \
-  X(PFNGLVIEWPORTPROC, Viewport)                                \
-  X(PFNGLCLEARCOLORPROC, ClearColor)                            \
-  X(PFNGLCLEARPROC, Clear)                                      \
-  X(PFNGLENABLEPROC, Enable)                                    \
-  X(PFNGLDISABLEPROC, Disable)                                  \
-  X(PFNGLBLENDFUNCPROC, BlendFunc)                              \
-  X(PFNGLREADPIXELSPROC, ReadPixels)                            \
-  X(PFNGLPIXELSTOREIPROC, PixelStorei)                          \
-  X(PFNGLCREATESHADERPROC, CreateShader)                        \
-  X(PFNGLSHADERSOURCEPROC, ShaderSource)                        \
-  X(PFNGLCOMPILESHADERPROC, CompileShader)                      \
-  X(PFNGLGETSHADERIVPROC, GetShaderiv)                          \
-  X(PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog)                \
-  X(PFNGLDELETESHADERPROC, DeleteShader)                        \
-  X(PFNGLCREATEPROGRAMPROC, CreateProgram)                      \
-  X(PFNGLATTACHSHADERPROC, AttachShader)                        \
-  X(PFNGLLINKPROGRAMPROC, LinkProgram)                          \
-  X(PFNGLGETPROGRAMIVPROC, GetProgramiv)                        \
-  X(PFNGLDELETEPROGRAMPROC, DeleteProgram)                      \
-  X(PFNGLUSEPROGRAMPROC, UseProgram)                            \
-  X(PFNGLGETUNIFORMLOCATIONPROC, GetUniformLocation)            \
-  X(PFNGLUNIFORM4FPROC, Uniform4f)                              \
-  X(PFNGLUNIFORM2FPROC, Uniform2f)                              \
-  X(PFNGLUNIFORM1IPROC, Uniform1i)                              \
-  X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays)                  \
-  X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray)                  \
-  X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays)            \
-  X(PFNGLGENBUFFERSPROC, GenBuffers)                            \
-  X(PFNGLBINDBUFFERPROC, BindBuffer)                            \
-  X(PFNGLBUFFERDATAPROC, BufferData)                            \
-  X(PFNGLDELETEBUFFERSPROC, DeleteBuffers)                      \
-  X(PFNGLVERTEXATTRIBPOINTERPROC, VertexAttribPointer)          \
-  X(PFNGLENABLEVERTEXATTRIBARRAYPROC, EnableVertexAttribArray)  \
-  X(PFNGLDRAWARRAYSPROC, DrawArrays)                            \
-  X(PFNGLGENTEXTURESPROC, GenTextures)                          \
-  X(PFNGLBINDTEXTUREPROC, BindTexture)                          \
-  X(PFNGLTEXIMAGE2DPROC, TexImage2D)                            \
-  X(PFNGLTEXPARAMETERIPROC, TexParameteri)                      \
-  X(PFNGLDELETETEXTURESPROC, DeleteTextures)                    \
-  X(PFNGLACTIVETEXTUREPROC, ActiveTexture)
-
-struct Gl {
-#define NATLAB_MEMBER(type, name) type name = nullptr;
-  NATLAB_OVERLAY_GL(NATLAB_MEMBER)
-#undef NATLAB_MEMBER
-  explicit Gl(GlProcLoader loader) {
-#define NATLAB_LOAD(type, name)                                 \
-  name = reinterpret_cast<type>(loader("gl" #name));            \
-  if (!name) throw Error("OpenGL entry point gl" #name " is missing (need OpenGL 3.3)");
-    NATLAB_OVERLAY_GL(NATLAB_LOAD)
-#undef NATLAB_LOAD
-  }
-};
+// The GL entry points, loaded from the context owner's loader (the same table the renderer uses).
+using Gl = natlab::detail::GlApi;
 
 const char* kVertex = R"(#version 330 core
 layout(location = 0) in vec2 corner;   // 0..1

@@ -1,8 +1,9 @@
 #pragma once
 // detail: the OpenGL 3.3 core entry points the renderer and the headless context use, loaded
 // through whatever `get_proc_address` the owner of the context provides (eglGetProcAddress for
-// natlab render, SDL_GL_GetProcAddress for the study app). Only stimuli/render*.cpp and
-// stimuli/gl_context.cpp include this header; nothing public exposes GL types.
+// natlab render, SDL_GL_GetProcAddress for the study app). Internal to natlab: the renderer,
+// the headless context and the study app's overlay (experiment/overlay.cpp) include it;
+// nothing public exposes GL types.
 #include <GL/glcorearb.h>
 
 #include <string>
@@ -65,7 +66,15 @@ namespace natlab::detail {
   X(PFNGLRENDERBUFFERSTORAGEMULTISAMPLEPROC, RenderbufferStorageMultisample)       \
   X(PFNGLFRAMEBUFFERRENDERBUFFERPROC, FramebufferRenderbuffer)                     \
   X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, CheckFramebufferStatus)                       \
-  X(PFNGLBLITFRAMEBUFFERPROC, BlitFramebuffer)
+  X(PFNGLBLITFRAMEBUFFERPROC, BlitFramebuffer)                                   \
+  X(PFNGLUNIFORM4FPROC, Uniform4f)                                               \
+  X(PFNGLDRAWARRAYSPROC, DrawArrays)                                             \
+  X(PFNGLGENTEXTURESPROC, GenTextures)                                           \
+  X(PFNGLBINDTEXTUREPROC, BindTexture)                                           \
+  X(PFNGLTEXIMAGE2DPROC, TexImage2D)                                             \
+  X(PFNGLTEXPARAMETERIPROC, TexParameteri)                                       \
+  X(PFNGLDELETETEXTURESPROC, DeleteTextures)                                     \
+  X(PFNGLACTIVETEXTUREPROC, ActiveTexture)
 
 struct GlApi {
 #define NATLAB_GL_MEMBER(type, name) type name = nullptr;
