@@ -92,7 +92,9 @@ int main(int argc, char** argv) {
 
   const std::string script = root + "/scripts/bench_model_pytorch.py";
   if (pytorch && std::filesystem::exists("/usr/bin/python3") && std::filesystem::exists(script)) {
-    std::string cmd = "/usr/bin/python3 " + script + " --batches " + std::to_string(batches) + " 2>&1";
+    // Same thread count as the C++ run (PyTorch's own default here is 1).
+    std::string cmd = "/usr/bin/python3 " + script + " --batches " + std::to_string(batches) + " --threads " +
+                      std::to_string(std::thread::hardware_concurrency()) + " 2>&1";
     FILE* p = popen(cmd.c_str(), "r");
     double py_rate = 0;
     char line[512];
