@@ -283,6 +283,8 @@ double Session::flip(const char* screen, int trial) {
   // Wait for the swap to complete, so the time stamp is when the frame is on screen
   // (and render times include the GPU's work), as Psychtoolbox does.
   finish_();
+  // Draw + swap + finish, before any pacing sleep.
+  double render = std::chrono::duration<double, std::milli>(Clock::now() - frame_start_).count();
   double t;
   if (setup_.simulate.fast) {
     ++flips_;
@@ -297,7 +299,6 @@ double Session::flip(const char* screen, int trial) {
     ++flips_;
     t = now();
   }
-  double render = std::chrono::duration<double, std::milli>(Clock::now() - frame_start_).count();
   double interval_ms = (t - last_flip_) * 1000.0;
   if (in_stimulus_ && playback_) {
     render_ms_.push_back(render);
