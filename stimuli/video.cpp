@@ -198,16 +198,33 @@ void VideoWriter::write_rgba(const std::uint8_t* rgba, int stride) { impl_->writ
 void VideoWriter::finish() { impl_->finish(); }
 long VideoWriter::frames_written() const { return impl_->frames; }
 
-VideoInfo probe_video(const std::string& path) {
+namespace {
+
+// An opened video file and the index of its best video stream.
+struct VideoInput {
+  InputFormat format;
+  int stream = -1;
+};
+
+VideoInput open_video(const std::string& path) {
   quiet_ffmpeg();
   AVFormatContext* raw = nullptr;
   int rc = avformat_open_input(&raw, path.c_str(), nullptr, nullptr);
   if (rc < 0) throw Error("cannot open video " + path + ": " + av_error(rc));
-  InputFormat in(raw);
-  rc = avformat_find_stream_info(in.get(), nullptr);
+  VideoInput v{InputFormat(raw), -1};
+  rc = avformat_find_stream_info(v.format.get(), nullptr);
   if (rc < 0) throw Error("cannot read the streams of " + path + ": " + av_error(rc));
-  int vs = av_find_best_stream(in.get(), AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0);
-  if (vs < 0) throw Error(path + " has no video stream");
+  v.stream = av_find_best_stream(v.format.get(), AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0);
+  if (v.stream < 0) throw Error(path + " has no video stream");
+  return v;
+}
+
+}  // namespace
+
+VideoInfo probe_video(const std::string& path) {
+  VideoInput input = open_video(path);
+  auto& in = input.format;
+  const int vs = input.stream;
   AVStream* s = in->streams[vs];
   VideoInfo info;
   info.container = in->iformat->name;
@@ -227,15 +244,10 @@ VideoInfo probe_video(const std::string& path) {
 }
 
 DecodedVideo decode_video(const std::string& path) {
-  quiet_ffmpeg();
-  AVFormatContext* raw = nullptr;
-  int rc = avformat_open_input(&raw, path.c_str(), nullptr, nullptr);
-  if (rc < 0) throw Error("cannot open video " + path + ": " + av_error(rc));
-  InputFormat in(raw);
-  rc = avformat_find_stream_info(in.get(), nullptr);
-  if (rc < 0) throw Error("cannot read the streams of " + path + ": " + av_error(rc));
-  int vs = av_find_best_stream(in.get(), AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0);
-  if (vs < 0) throw Error(path + " has no video stream");
+  VideoInput input = open_video(path);
+  auto& in = input.format;
+  const int vs = input.stream;
+  int rc = 0;
   AVStream* stream = in->streams[vs];
   const AVCodec* decoder = avcodec_find_decoder(stream->codecpar->codec_id);
   if (!decoder) throw Error(path + ": no decoder for " + avcodec_get_name(stream->codecpar->codec_id));
