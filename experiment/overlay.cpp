@@ -18,7 +18,7 @@ namespace {
 // The GL entry points, loaded from the context owner's loader (the same table the renderer uses).
 using Gl = natlab::detail::GlApi;
 
-const char* kVertex = R"(#version 330 core
+const char* kVertex = R"(
 layout(location = 0) in vec2 corner;   // 0..1
 uniform vec2 origin, size, screen;     // pixels
 out vec2 uv;
@@ -28,7 +28,7 @@ void main() {
   uv = corner;
 })";
 
-const char* kFragment = R"(#version 330 core
+const char* kFragment = R"(
 in vec2 uv;
 uniform vec4 colour;
 uniform int textured;
@@ -67,7 +67,7 @@ struct Overlay::Impl {
 
   Impl(GlProcLoader loader, std::string font) : gl(loader), font_path(std::move(font)) {
     if (TTF_WasInit() == 0 && TTF_Init() != 0) throw Error(std::string("cannot start SDL_ttf: ") + TTF_GetError());
-    program = link();
+    program = gl.link_program(kVertex, kFragment, "overlay");
     u_origin = gl.GetUniformLocation(program, "origin");
     u_size = gl.GetUniformLocation(program, "size");
     u_screen = gl.GetUniformLocation(program, "screen");
@@ -92,34 +92,6 @@ struct Overlay::Impl {
     gl.DeleteBuffers(1, &vbo);
     gl.DeleteVertexArrays(1, &vao);
     gl.DeleteProgram(program);
-  }
-
-  GLuint compile(GLenum type, const char* src) {
-    GLuint s = gl.CreateShader(type);
-    gl.ShaderSource(s, 1, &src, nullptr);
-    gl.CompileShader(s);
-    GLint ok = 0;
-    gl.GetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-      char log[1024];
-      gl.GetShaderInfoLog(s, sizeof log, nullptr, log);
-      throw Error(std::string("overlay shader: ") + log);
-    }
-    return s;
-  }
-
-  GLuint link() {
-    GLuint vs = compile(GL_VERTEX_SHADER, kVertex), fs = compile(GL_FRAGMENT_SHADER, kFragment);
-    GLuint p = gl.CreateProgram();
-    gl.AttachShader(p, vs);
-    gl.AttachShader(p, fs);
-    gl.LinkProgram(p);
-    gl.DeleteShader(vs);
-    gl.DeleteShader(fs);
-    GLint ok = 0;
-    gl.GetProgramiv(p, GL_LINK_STATUS, &ok);
-    if (!ok) throw Error("overlay shader program does not link");
-    return p;
   }
 
   TTF_Font* font(int size) {

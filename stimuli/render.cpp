@@ -31,6 +31,53 @@ void GlApi::check(const std::string& what) const {
   }
 }
 
+namespace {
+GLuint compile_shader(const GlApi& gl, GLenum type, const char* body, const std::string& what) {
+  const char* version = reinterpret_cast<const char*>(gl.GetString(GL_VERSION));
+  bool es = version && std::strstr(version, "OpenGL ES");
+  const char* header = es ? "#version 300 es\nprecision highp float;\nprecision highp int;\n" : "#version 330 core\n";
+  const char* sources[2] = {header, body};
+  GLuint sh = gl.CreateShader(type);
+  gl.ShaderSource(sh, 2, sources, nullptr);
+  gl.CompileShader(sh);
+  GLint ok = 0;
+  gl.GetShaderiv(sh, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[2048] = {};
+    gl.GetShaderInfoLog(sh, sizeof log, nullptr, log);
+    gl.DeleteShader(sh);
+    throw Error("cannot compile the " + what + " shader: " + log);
+  }
+  return sh;
+}
+}  // namespace
+
+GLuint GlApi::link_program(const char* vertex_body, const char* fragment_body, const std::string& what) const {
+  GLuint vs = compile_shader(*this, GL_VERTEX_SHADER, vertex_body, what);
+  GLuint fs = 0;
+  try {
+    fs = compile_shader(*this, GL_FRAGMENT_SHADER, fragment_body, what);
+  } catch (...) {
+    DeleteShader(vs);
+    throw;
+  }
+  GLuint program = CreateProgram();
+  AttachShader(program, vs);
+  AttachShader(program, fs);
+  LinkProgram(program);
+  DeleteShader(vs);
+  DeleteShader(fs);
+  GLint ok = 0;
+  GetProgramiv(program, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[2048] = {};
+    GetProgramInfoLog(program, sizeof log, nullptr, log);
+    DeleteProgram(program);
+    throw Error("cannot link the " + what + " shader: " + log);
+  }
+  return program;
+}
+
 }  // namespace detail
 
 Rgb parse_colour(const std::string& hex) {
@@ -289,47 +336,8 @@ struct StickFigureRenderer::Impl {
     vbo = vao = program = 0;
   }
 
-  GLuint compile(GLenum type, const char* body) {
-    const char* version = reinterpret_cast<const char*>(gl.GetString(GL_VERSION));
-    bool es = version && std::strstr(version, "OpenGL ES");
-    const char* header = es ? "#version 300 es\nprecision highp float;\nprecision highp int;\n" : "#version 330 core\n";
-    const char* sources[2] = {header, body};
-    GLuint sh = gl.CreateShader(type);
-    gl.ShaderSource(sh, 2, sources, nullptr);
-    gl.CompileShader(sh);
-    GLint ok = 0;
-    gl.GetShaderiv(sh, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-      char log[2048] = {};
-      gl.GetShaderInfoLog(sh, sizeof log, nullptr, log);
-      gl.DeleteShader(sh);
-      throw Error(std::string("cannot compile the stick-figure shader: ") + log);
-    }
-    return sh;
-  }
-
   void build_program() {
-    GLuint vs = compile(GL_VERTEX_SHADER, kVertexShader);
-    GLuint fs = 0;
-    try {
-      fs = compile(GL_FRAGMENT_SHADER, kFragmentShader);
-    } catch (...) {
-      gl.DeleteShader(vs);
-      throw;
-    }
-    program = gl.CreateProgram();
-    gl.AttachShader(program, vs);
-    gl.AttachShader(program, fs);
-    gl.LinkProgram(program);
-    gl.DeleteShader(vs);
-    gl.DeleteShader(fs);
-    GLint ok = 0;
-    gl.GetProgramiv(program, GL_LINK_STATUS, &ok);
-    if (!ok) {
-      char log[2048] = {};
-      gl.GetProgramInfoLog(program, sizeof log, nullptr, log);
-      throw Error(std::string("cannot link the stick-figure shader: ") + log);
-    }
+    program = gl.link_program(kVertexShader, kFragmentShader, "stick-figure");
     u_viewport = gl.GetUniformLocation(program, "u_viewport");
     u_seg = gl.GetUniformLocation(program, "u_seg");
     u_rad = gl.GetUniformLocation(program, "u_rad");

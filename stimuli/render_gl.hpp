@@ -85,6 +85,9 @@ struct GlApi {
   explicit GlApi(GlProcLoader loader);
   // Throws natlab::Error "<what>: GL error 0x…" when glGetError reports one.
   void check(const std::string& what) const;
+  // Compiles and links a shader program from GLSL bodies without a #version line (the right
+  // one for desktop GL 3.3 or GLES 3.0 is prepended). Throws natlab::Error naming `what`.
+  GLuint link_program(const char* vertex_body, const char* fragment_body, const std::string& what) const;
 };
 
 }  // namespace natlab::detail
