@@ -105,6 +105,7 @@ TEST(DataLog, RefusesToAppendToAForeignFile) {
 // A child appends rows and reports each one after append() returns; it is SIGKILLed at a
 // random moment. Every reported row must be on disk exactly once, and the file must reopen.
 TEST(DataLog, KillAtAnyMomentLosesNoConfirmedRowAndDuplicatesNone) {
+  int killed_mid_session = 0;
   for (int round = 0; round < 25; ++round) {
     natlab::test::TempDir dir;
     std::string path = dir / "r.tsv";
@@ -142,7 +143,10 @@ TEST(DataLog, KillAtAnyMomentLosesNoConfirmedRowAndDuplicatesNone) {
     EXPECT_GE(static_cast<int>(trials.size()), confirmed) << "round " << round;
     for (int k = 1; k <= confirmed; ++k) ASSERT_TRUE(trials.count(k)) << "confirmed trial " << k << " lost";
     EXPECT_EQ(reopened.rows_for_session(1), static_cast<int>(trials.size()));
+    killed_mid_session += confirmed > 0 && confirmed < 100000;
   }
+  // The kills must land while rows are being written, or this test would prove nothing.
+  EXPECT_GT(killed_mid_session, 10);
 }
 
 // A full disk: /dev/full fails every write with ENOSPC.
