@@ -1,5 +1,6 @@
 // natlab dataset build | info
 #include <iostream>
+#include <optional>
 
 #include "app/commands.hpp"
 #include "app/progress.hpp"
@@ -63,10 +64,13 @@ void add_dataset_commands(CLI::App& app) {
     options.threads = args->threads;
     options.quantize = args->quantize;
     if (!args->joint_map.empty()) options.import.joint_map = resolve_joint_map(args->joint_map);
-    ProgressBar bar("importing takes", static_cast<long>(collect_bvh_files(args->inputs).size()));
-    options.progress = [&bar](int done, int) { bar.update(done); };
+    std::optional<ProgressBar> bar;  // made on the first report, which carries the number of takes
+    options.progress = [&bar](int done, int total) {
+      if (!bar) bar.emplace("importing takes", total);
+      bar->update(done);
+    };
     Dataset ds = build_dataset(args->inputs, options);
-    bar.finish();
+    if (bar) bar->finish();
     save_dataset(args->out, ds, !args->store);
     std::cout << "wrote " << args->out << "\n\n" << describe_dataset(ds);
   });

@@ -60,12 +60,13 @@ void add_run_command(CLI::App& app) {
     if (a->fast && a->simulate < 0) throw Error("--fast needs --simulate SEED");
     if (a->resume && a->new_session) throw Error("--resume and --new-session exclude each other");
     experiment::StudySetup setup;
-    setup.protocol = experiment::load_session_protocol(a->protocol);
-    Protocol stimulus_protocol = load_protocol(a->protocol);
     {
       std::ifstream in(a->protocol);
       setup.protocol_text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
     }
+    // One read of the file: the session part is the study app's, the render part the renderer's.
+    setup.protocol = experiment::parse_session_protocol(setup.protocol_text, a->protocol);
+    Protocol stimulus_protocol = parse_protocol(setup.protocol_text, a->protocol);
     setup.protocol_path = a->protocol;
     setup.camera = stimulus_protocol.render.camera;
     setup.style = stimulus_protocol.render.style;

@@ -103,7 +103,7 @@ std::vector<Trial> Schedule::remaining(int completed) const {
 }
 
 bool Schedule::is_break_after(const Trial& t) const {
-  return !t.practice && break_every > 0 && t.number % break_every == 0 && t.number < static_cast<int>(trials.size());
+  return !t.practice && break_after(t.number, static_cast<int>(trials.size()), break_every);
 }
 
 }  // namespace natlab::experiment

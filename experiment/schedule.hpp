@@ -23,6 +23,12 @@ struct ScheduleSpec {
   int break_every = 0;  // trials per block; 0: one block
 };
 
+// The break rule: a break follows main trial `number` (1-based) of `total` every `break_every`
+// trials, but never after the last one.
+inline bool break_after(int number, int total, int break_every) {
+  return break_every > 0 && number % break_every == 0 && number < total;
+}
+
 // The seed of a participant's schedule: the protocol seed mixed with the participant ID and
 // session number, so every participant (and session) gets their own order, reproducibly.
 std::uint64_t participant_seed(std::uint64_t protocol_seed, const std::string& participant, int session);

@@ -59,7 +59,6 @@ class TableReader {
 
 void SessionProtocol::validate(const std::string& file) const {
   if (scale.low_label.empty() || scale.high_label.empty()) throw Error(file + ": session.scale labels must not be empty");
-  if (break_every != 0 && break_every < 1) throw Error(file + ": session.break_every must be 0 or positive");
 }
 
 SessionProtocol parse_session_protocol(const std::string& text, const std::string& source) {

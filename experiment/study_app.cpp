@@ -688,8 +688,7 @@ StudyResult Session::run() {
       timing_.dropped += pb.dropped;
       timing_.max_interval_ms = std::max(timing_.max_interval_ms, pb.max_interval_ms);
       if (setup_.simulate.stop_after >= 0 && result.rated_now >= setup_.simulate.stop_after) throw SessionEnded{"aborted"};
-      bool is_break = plan.break_every > 0 && number % plan.break_every == 0 && i + 1 < plan.trials.size();
-      if (is_break)
+      if (break_after(number, static_cast<int>(plan.trials.size()), plan.break_every))
         text_page("Time for a short break.\n\n" + std::to_string(number) + " of " + std::to_string(plan.trials.size()) +
                       " done.\n\nPress SPACE when you are ready to go on.",
                   "break", number);

@@ -15,7 +15,6 @@ std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h) {
   return h;
 }
 
-template <typename T>
 const npy::Array& member(const npz::Archive& a, const std::string& name, const std::string& path) {
   auto it = a.arrays.find(name);
   if (it == a.arrays.end()) throw Error(path + ": dataset lacks member '" + name + ".npy'");
@@ -151,22 +150,22 @@ Dataset load_dataset(const std::string& path) {
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": meta.json: " + e.what());
   }
-  const auto& clips = member<float>(a, "clips", path);
+  const auto& clips = member(a, "clips", path);
   if (clips.shape.size() != 3) throw Error(path + ": member 'clips' must be N × window × dims");
   std::int64_t n = clips.shape[0];
   expect_shape(clips, {n, ds.window, ds.dims}, path, "clips");
   ds.clips = npy::to_f32(clips, path + ": clips");
-  const auto& labels = member<int>(a, "labels", path);
+  const auto& labels = member(a, "labels", path);
   expect_shape(labels, {n}, path, "labels");
   ds.labels = npy::to_i32(labels, path + ": labels");
-  const auto& split = member<int>(a, "split", path);
+  const auto& split = member(a, "split", path);
   expect_shape(split, {n}, path, "split");
   for (auto v : npy::to_i32(split, path + ": split")) ds.is_test.push_back(v != 0);
-  const auto& origins = member<float>(a, "origins", path);
+  const auto& origins = member(a, "origins", path);
   expect_shape(origins, {n, 3}, path, "origins");
   ds.origins = npy::to_f32(origins, path + ": origins");
-  expect_shape(member<float>(a, "mean", path), {ds.dims}, path, "mean");
-  expect_shape(member<float>(a, "std", path), {ds.dims}, path, "std");
+  expect_shape(member(a, "mean", path), {ds.dims}, path, "mean");
+  expect_shape(member(a, "std", path), {ds.dims}, path, "std");
   ds.mean = npy::to_f32(a.arrays.at("mean"), path + ": mean");
   ds.std = npy::to_f32(a.arrays.at("std"), path + ": std");
   if (static_cast<std::int64_t>(ds.provenance.size()) != n) throw Error(path + ": meta.json lists a different number of clips than 'clips' holds");
