@@ -26,7 +26,8 @@ set(NATLAB_SOURCE_DIR ${PROJECT_SOURCE_DIR})
 configure_file(core/build_info.hpp.in ${PROJECT_BINARY_DIR}/generated/core/build_info.hpp @ONLY)
 
 add_subdirectory(core)       # errors, .npy/.npz files, small shared helpers
-add_subdirectory(stimuli)    # BVH import, skeletons, representation, rendering, video
+add_subdirectory(motion)     # BVH import, skeletons, retargeting, representation, windows, datasets
+add_subdirectory(stimuli)    # rendering, headless GL, video, figures
 add_subdirectory(generator)  # datasets, the VAE, stimulus sets
 add_subdirectory(experiment) # the SDL2 study app
 add_subdirectory(analysis)   # statistics and reports (stands alone)

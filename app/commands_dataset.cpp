@@ -6,7 +6,7 @@
 #include "app/progress.hpp"
 #include "core/error.hpp"
 #include "core/paths.hpp"
-#include "generator/dataset_builder.hpp"
+#include "motion/dataset_builder.hpp"
 
 namespace natlab::cli {
 namespace {

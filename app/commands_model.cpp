@@ -16,7 +16,7 @@
 #include "core/npz.hpp"
 #include "core/paths.hpp"
 #include "generator/model.hpp"
-#include "stimuli/motion_io.hpp"
+#include "motion/motion_io.hpp"
 
 namespace natlab::cli {
 namespace {

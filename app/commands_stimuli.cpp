@@ -16,7 +16,7 @@
 #include "generator/stimulus_set.hpp"
 #include "stimuli/figure.hpp"
 #include "stimuli/gl_context.hpp"
-#include "stimuli/motion_io.hpp"
+#include "motion/motion_io.hpp"
 #include "stimuli/render_video.hpp"
 
 namespace natlab::cli {

@@ -8,11 +8,11 @@
 #include <fstream>
 #include <sstream>
 
-#include "generator/dataset_builder.hpp"
-#include "stimuli/bvh.hpp"
-#include "stimuli/kinematics.hpp"
-#include "stimuli/representation.hpp"
-#include "stimuli/resample.hpp"
+#include "motion/dataset_builder.hpp"
+#include "motion/bvh.hpp"
+#include "motion/kinematics.hpp"
+#include "motion/representation.hpp"
+#include "motion/resample.hpp"
 
 using namespace natlab;
 using Clock = std::chrono::steady_clock;

@@ -14,7 +14,7 @@
 
 #include "core/paths.hpp"
 #include "generator/model.hpp"
-#include "stimuli/representation.hpp"
+#include "motion/representation.hpp"
 
 using namespace natlab;
 using clock_type = std::chrono::steady_clock;

@@ -12,9 +12,9 @@
 #include <vector>
 
 #include "core/paths.hpp"
-#include "generator/dataset.hpp"
+#include "motion/dataset.hpp"
 #include "stimuli/gl_context.hpp"
-#include "stimuli/motion_io.hpp"
+#include "motion/motion_io.hpp"
 #include "stimuli/render_video.hpp"
 #include "stimuli/video.hpp"
 

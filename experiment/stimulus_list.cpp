@@ -5,7 +5,7 @@
 
 #include "core/error.hpp"
 #include "experiment/data_log.hpp"
-#include "stimuli/motion_io.hpp"
+#include "motion/motion_io.hpp"
 
 namespace natlab::experiment {
 

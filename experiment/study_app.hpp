@@ -9,7 +9,7 @@
 
 #include "experiment/session_plan.hpp"
 #include "experiment/session_protocol.hpp"
-#include "stimuli/motion.hpp"
+#include "motion/motion.hpp"
 #include "stimuli/render.hpp"
 #include "stimuli/video.hpp"
 

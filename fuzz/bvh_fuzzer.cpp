@@ -6,8 +6,8 @@
 #include <string_view>
 
 #include "core/error.hpp"
-#include "stimuli/bvh.hpp"
-#include "stimuli/kinematics.hpp"
+#include "motion/bvh.hpp"
+#include "motion/kinematics.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::string_view text(reinterpret_cast<const char*>(data), size);

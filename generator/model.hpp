@@ -15,7 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "generator/dataset.hpp"
+#include "motion/dataset.hpp"
 
 namespace natlab {
 

@@ -10,8 +10,8 @@
 
 #include "core/error.hpp"
 #include "generator/model.hpp"
-#include "stimuli/motion_io.hpp"
-#include "stimuli/representation.hpp"
+#include "motion/motion_io.hpp"
+#include "motion/representation.hpp"
 
 namespace natlab {
 

@@ -12,10 +12,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "generator/dataset.hpp"
-#include "generator/naturalness_cues.hpp"
+#include "motion/dataset.hpp"
+#include "motion/naturalness_cues.hpp"
 #include "generator/protocol.hpp"
-#include "stimuli/motion.hpp"
+#include "motion/motion.hpp"
 
 namespace natlab {
 

@@ -8,7 +8,7 @@ command -v clang++-14 >/dev/null || { echo "needs clang-14 and libclang-rt-14-de
 out=build-fuzz
 mkdir -p "$out" fuzz/corpus-run
 clang++-14 -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -I. \
-  fuzz/bvh_fuzzer.cpp stimuli/bvh.cpp stimuli/kinematics.cpp stimuli/skeleton.cpp -o "$out/bvh_fuzzer"
+  fuzz/bvh_fuzzer.cpp motion/bvh.cpp motion/kinematics.cpp motion/skeleton.cpp -o "$out/bvh_fuzzer"
 # Seed corpus: the hand-written sample and the head of a real take.
 cp fuzz/corpus/* fuzz/corpus-run/
 "$out/bvh_fuzzer" -max_total_time="$seconds" -dict=fuzz/bvh.dict -max_len=4096 -timeout=5 \

@@ -1,13 +1,4 @@
 add_library(natlab_stimuli
-  skeleton.cpp
-  bvh.cpp
-  kinematics.cpp
-  retarget.cpp
-  resample.cpp
-  representation.cpp
-  windowing.cpp
-  import.cpp
-  motion_io.cpp
   render.cpp
   gl_context.cpp
   render_video.cpp
@@ -15,13 +6,12 @@ add_library(natlab_stimuli
   figure.cpp
 )
 add_library(natlab::stimuli ALIAS natlab_stimuli)
-find_package(tomlplusplus REQUIRED)
 find_package(Threads REQUIRED)
 # Rendering: OpenGL through libglvnd (GL entry points resolved with eglGetProcAddress at run
 # time, so only EGL is linked), video through FFmpeg, figures and PNG files through cairo.
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libswscale libavutil)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
-target_link_libraries(natlab_stimuli PUBLIC natlab::core
-  PRIVATE tomlplusplus::tomlplusplus OpenGL::EGL PkgConfig::FFMPEG PkgConfig::CAIRO Threads::Threads)
+target_link_libraries(natlab_stimuli PUBLIC natlab::motion natlab::core
+  PRIVATE OpenGL::EGL PkgConfig::FFMPEG PkgConfig::CAIRO Threads::Threads)
 natlab_warnings(natlab_stimuli)

@@ -8,7 +8,7 @@
 #include <memory>
 
 #include "core/error.hpp"
-#include "stimuli/representation.hpp"
+#include "motion/representation.hpp"
 
 namespace natlab {
 

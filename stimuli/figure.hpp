@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "stimuli/motion.hpp"
-#include "stimuli/skeleton.hpp"
+#include "motion/motion.hpp"
+#include "motion/skeleton.hpp"
 
 namespace natlab {
 

@@ -12,9 +12,9 @@
 #include <memory>
 #include <string>
 
-#include "stimuli/motion.hpp"
-#include "stimuli/skeleton.hpp"
-#include "stimuli/vec3.hpp"
+#include "motion/motion.hpp"
+#include "motion/skeleton.hpp"
+#include "motion/vec3.hpp"
 
 namespace natlab {
 

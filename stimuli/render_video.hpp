@@ -4,7 +4,7 @@
 #include <functional>
 #include <string>
 
-#include "stimuli/motion.hpp"
+#include "motion/motion.hpp"
 #include "stimuli/render.hpp"
 #include "stimuli/video.hpp"
 

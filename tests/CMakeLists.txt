@@ -16,6 +16,9 @@ function(natlab_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
+file(GLOB MOTION_TESTS CONFIGURE_DEPENDS motion/*.cpp)
+natlab_add_test(test_motion LIBS natlab::motion SOURCES ${MOTION_TESTS})
+
 file(GLOB STIMULI_TESTS CONFIGURE_DEPENDS stimuli/*.cpp)
 natlab_add_test(test_stimuli LIBS natlab::stimuli SOURCES ${STIMULI_TESTS})
 

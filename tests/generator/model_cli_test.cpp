@@ -9,7 +9,7 @@
 
 #include "core/npy.hpp"
 #include "generator/model.hpp"
-#include "stimuli/motion_io.hpp"
+#include "motion/motion_io.hpp"
 #include "test_support.hpp"
 
 namespace natlab {

@@ -6,11 +6,11 @@
 
 #include "core/error.hpp"
 #include "core/paths.hpp"
-#include "generator/naturalness_cues.hpp"
+#include "motion/naturalness_cues.hpp"
 #include "generator/protocol.hpp"
 #include "generator/stimulus_set.hpp"
-#include "stimuli/motion_io.hpp"
-#include "stimuli/representation.hpp"
+#include "motion/motion_io.hpp"
+#include "motion/representation.hpp"
 #include "test_support.hpp"
 
 namespace natlab {

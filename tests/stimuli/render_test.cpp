@@ -12,7 +12,7 @@
 #include "core/error.hpp"
 #include "stimuli/figure.hpp"
 #include "stimuli/gl_context.hpp"
-#include "stimuli/import.hpp"
+#include "motion/import.hpp"
 #include "stimuli/render.hpp"
 #include "test_support.hpp"
 

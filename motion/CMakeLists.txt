@@ -1,0 +1,22 @@
+# Motion capture in, training windows out: BVH import, skeletons, forward kinematics,
+# retargeting, resampling, the joint-position representation, windowing and datasets.
+# No GL and no torch: a dataset needs no model.
+add_library(natlab_motion
+  skeleton.cpp
+  bvh.cpp
+  kinematics.cpp
+  retarget.cpp
+  resample.cpp
+  representation.cpp
+  windowing.cpp
+  import.cpp
+  motion_io.cpp
+  dataset.cpp
+  dataset_builder.cpp
+  naturalness_cues.cpp
+)
+add_library(natlab::motion ALIAS natlab_motion)
+find_package(tomlplusplus REQUIRED)
+find_package(Threads REQUIRED)
+target_link_libraries(natlab_motion PUBLIC natlab::core PRIVATE tomlplusplus::tomlplusplus Threads::Threads)
+natlab_warnings(natlab_motion)

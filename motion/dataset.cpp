@@ -1,0 +1,223 @@
+#include "motion/dataset.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "core/error.hpp"
+#include "core/npz.hpp"
+
+namespace natlab {
+namespace {
+
+std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ULL;
+  return h;
+}
+
+const npy::Array& member(const npz::Archive& a, const std::string& name, const std::string& path) {
+  auto it = a.arrays.find(name);
+  if (it == a.arrays.end()) throw Error(path + ": dataset lacks member '" + name + ".npy'");
+  return it->second;
+}
+
+void expect_shape(const npy::Array& a, std::vector<std::int64_t> shape, const std::string& path, const std::string& name) {
+  if (a.shape != shape) {
+    auto join = [](const std::vector<std::int64_t>& v) {
+      std::string out;
+      for (auto s : v) {
+        if (!out.empty()) out += ',';
+        out += std::to_string(s);
+      }
+      return out;
+    };
+    std::string got = join(a.shape), want = join(shape);
+    throw Error(path + ": member '" + name + "' has shape (" + got + "), expected (" + want + ")");
+  }
+}
+
+}  // namespace
+
+RootState Dataset::origin(int i) const {
+  const float* o = &origins[static_cast<std::size_t>(i) * 3];
+  return {o[0], o[1], o[2]};
+}
+
+std::vector<int> Dataset::indices(bool test) const {
+  std::vector<int> out;
+  for (int i = 0; i < size(); ++i)
+    if ((is_test[static_cast<std::size_t>(i)] != 0) == test) out.push_back(i);
+  return out;
+}
+
+std::string Dataset::fingerprint() const {
+  std::uint64_t h = 1469598103934665603ULL;
+  h = fnv1a(clips.data(), clips.size() * sizeof(float), h);
+  h = fnv1a(labels.data(), labels.size() * sizeof(std::int32_t), h);
+  h = fnv1a(is_test.data(), is_test.size(), h);
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+void compute_normalisation(Dataset& ds) {
+  std::vector<double> sum(static_cast<std::size_t>(ds.dims), 0.0), sq(static_cast<std::size_t>(ds.dims), 0.0);
+  long count = 0;
+  for (int i : ds.indices(false)) {
+    const float* c = ds.clip(i);
+    for (int t = 0; t < ds.window; ++t, ++count)
+      for (int d = 0; d < ds.dims; ++d) {
+        double v = c[t * ds.dims + d];
+        sum[static_cast<std::size_t>(d)] += v;
+        sq[static_cast<std::size_t>(d)] += v * v;
+      }
+  }
+  ds.mean.assign(static_cast<std::size_t>(ds.dims), 0.0f);
+  ds.std.assign(static_cast<std::size_t>(ds.dims), 1.0f);
+  if (count == 0) return;
+  for (std::size_t d = 0; d < sum.size(); ++d) {
+    double m = sum[d] / static_cast<double>(count);
+    double var = std::max(0.0, sq[d] / static_cast<double>(count) - m * m);
+    ds.mean[d] = static_cast<float>(m);
+    ds.std[d] = var > 1e-12 ? static_cast<float>(std::sqrt(var)) : 1.0f;
+  }
+}
+
+std::vector<float> time_reversed_clip(const float* clip, int window, const RootState& origin, double fps) {
+  Motion m = decode_motion(clip, window, fps, origin);
+  Motion reversed(m.fps, m.frames, m.joints);
+  for (int f = 0; f < m.frames; ++f)
+    for (int j = 0; j < m.joints; ++j) reversed.set(f, j, m.position(m.frames - 1 - f, j));
+  return encode_motion(reversed).frames;
+}
+
+void save_dataset(const std::string& path, const Dataset& ds, bool compress) {
+  const auto n = static_cast<std::int64_t>(ds.size());
+  npz::Archive a;
+  a.arrays["clips"] = npy::make_f32({n, ds.window, ds.dims}, ds.clips);
+  a.arrays["labels"] = npy::make_i32({n}, ds.labels);
+  a.arrays["split"] = npy::make(npy::DType::u8, {n}, ds.is_test.data());
+  a.arrays["origins"] = npy::make_f32({n, 3}, ds.origins);
+  a.arrays["mean"] = npy::make_f32({ds.dims}, ds.mean);
+  a.arrays["std"] = npy::make_f32({ds.dims}, ds.std);
+
+  nlohmann::json meta;
+  meta["format"] = kDatasetFormat;
+  meta["version"] = kDatasetVersion;
+  meta["fps"] = ds.fps;
+  meta["window"] = ds.window;
+  meta["dims"] = ds.dims;
+  meta["representation"] = "joint-positions-v1";
+  meta["skeleton"] = {{"names", ds.skeleton.names}, {"parents", ds.skeleton.parents}};
+  meta["label_names"] = ds.label_names;
+  meta["sources"] = ds.sources;
+  nlohmann::json prov = nlohmann::json::array();
+  for (const auto& p : ds.provenance) prov.push_back({p.source, p.start, p.end, p.padded ? 1 : 0});
+  meta["clips"] = {{"columns", {"source", "start", "end", "padded"}}, {"rows", prov}};
+  meta["fingerprint"] = ds.fingerprint();
+  meta["build"] = ds.build;
+  a.text_members["meta.json"] = meta.dump(1);
+  npz::save(path, a, compress);
+}
+
+Dataset load_dataset(const std::string& path) {
+  npz::Archive a = npz::load(path);
+  auto meta_it = a.text_members.find("meta.json");
+  if (meta_it == a.text_members.end()) throw Error(path + ": not a natlab dataset (no meta.json member)");
+  nlohmann::json meta;
+  try {
+    meta = nlohmann::json::parse(meta_it->second);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": meta.json: " + e.what());
+  }
+  if (meta.value("format", "") != kDatasetFormat) throw Error(path + ": not a natlab dataset (format is not 'natlab-dataset')");
+  int version = meta.value("version", 0);
+  if (version != kDatasetVersion)
+    throw Error(path + ": dataset format version " + std::to_string(version) + " is not supported (this natlab reads version " +
+                std::to_string(kDatasetVersion) + ")");
+  Dataset ds;
+  try {
+    ds.fps = meta.at("fps").get<double>();
+    ds.window = meta.at("window").get<int>();
+    ds.dims = meta.at("dims").get<int>();
+    ds.skeleton.names = meta.at("skeleton").at("names").get<std::vector<std::string>>();
+    ds.skeleton.parents = meta.at("skeleton").at("parents").get<std::vector<int>>();
+    ds.label_names = meta.at("label_names").get<std::vector<std::string>>();
+    ds.sources = meta.at("sources").get<std::vector<std::string>>();
+    for (const auto& row : meta.at("clips").at("rows"))
+      ds.provenance.push_back({row.at(0).get<int>(), row.at(1).get<int>(), row.at(2).get<int>(), row.at(3).get<int>() != 0});
+    ds.build = meta.value("build", nlohmann::json::object());
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": meta.json: " + e.what());
+  }
+  const auto& clips = member(a, "clips", path);
+  if (clips.shape.size() != 3) throw Error(path + ": member 'clips' must be N × window × dims");
+  std::int64_t n = clips.shape[0];
+  expect_shape(clips, {n, ds.window, ds.dims}, path, "clips");
+  ds.clips = npy::to_f32(clips, path + ": clips");
+  const auto& labels = member(a, "labels", path);
+  expect_shape(labels, {n}, path, "labels");
+  ds.labels = npy::to_i32(labels, path + ": labels");
+  const auto& split = member(a, "split", path);
+  expect_shape(split, {n}, path, "split");
+  for (auto v : npy::to_i32(split, path + ": split")) ds.is_test.push_back(v != 0);
+  const auto& origins = member(a, "origins", path);
+  expect_shape(origins, {n, 3}, path, "origins");
+  ds.origins = npy::to_f32(origins, path + ": origins");
+  expect_shape(member(a, "mean", path), {ds.dims}, path, "mean");
+  expect_shape(member(a, "std", path), {ds.dims}, path, "std");
+  ds.mean = npy::to_f32(a.arrays.at("mean"), path + ": mean");
+  ds.std = npy::to_f32(a.arrays.at("std"), path + ": std");
+  if (static_cast<std::int64_t>(ds.provenance.size()) != n) throw Error(path + ": meta.json lists a different number of clips than 'clips' holds");
+  for (auto l : ds.labels)
+    if (l < 0 || l >= static_cast<int>(ds.label_names.size())) throw Error(path + ": label index " + std::to_string(l) + " out of range");
+  return ds;
+}
+
+}  // namespace natlab
+
+namespace natlab {
+
+std::string describe_dataset(const Dataset& ds) {
+  std::string out;
+  char buf[256];
+  auto line = [&](const char* fmt, auto... args) {
+    std::snprintf(buf, sizeof buf, fmt, args...);
+    out += buf;
+    out += '\n';
+  };
+  int n_test = static_cast<int>(ds.indices(true).size());
+  long take_frames = 0;
+  // Duration of the takes the clips came from: the union of their frame ranges per take.
+  std::vector<int> take_end(ds.sources.size(), 0);
+  for (const auto& p : ds.provenance) take_end[static_cast<std::size_t>(p.source)] = std::max(take_end[static_cast<std::size_t>(p.source)], p.end);
+  for (int e : take_end) take_frames += e;
+  line("natlab dataset, format %s v%d, fingerprint %s", kDatasetFormat, kDatasetVersion, ds.fingerprint().c_str());
+  line("%d clips of %d frames × %d channels at %.0f fps (%.1f min of clips) from %zu takes (%.1f min)", ds.size(), ds.window,
+       ds.dims, ds.fps, ds.size() * ds.window / ds.fps / 60.0, ds.sources.size(), take_frames / ds.fps / 60.0);
+  line("split: %d train, %d test (%.1f %%)", ds.size() - n_test, n_test, ds.size() ? 100.0 * n_test / ds.size() : 0.0);
+  line("");
+  line("%-22s %7s %7s %7s", "class", "train", "test", "total");
+  for (std::size_t c = 0; c < ds.label_names.size(); ++c) {
+    int train = 0, test = 0;
+    for (int i = 0; i < ds.size(); ++i)
+      if (ds.labels[static_cast<std::size_t>(i)] == static_cast<int>(c)) (ds.is_test[static_cast<std::size_t>(i)] ? test : train)++;
+    line("%-22s %7d %7d %7d", ds.label_names[c].c_str(), train, test, train + test);
+  }
+  line("");
+  line("channel statistics of the training part (local positions in m, velocities per frame):");
+  line("%-14s %22s   %22s", "joint", "mean x / y / z", "std x / y / z");
+  for (int j = 0; j < ds.dims / 3 && j < ds.skeleton.size(); ++j) {
+    const float* m = &ds.mean[static_cast<std::size_t>(3 * j)];
+    const float* s = &ds.std[static_cast<std::size_t>(3 * j)];
+    line("%-14s %7.3f %7.3f %7.3f   %7.3f %7.3f %7.3f", ds.skeleton.names[static_cast<std::size_t>(j)].c_str(), m[0], m[1], m[2],
+         s[0], s[1], s[2]);
+  }
+  if (ds.dims == kRepresentationDims) {
+    line("%-14s %7.4f %7.4f %7.4f   %7.4f %7.4f %7.4f", "root vx/vz/ω", ds.mean[63], ds.mean[64], ds.mean[65], ds.std[63],
+         ds.std[64], ds.std[65]);
+  }
+  return out;
+}
+
+}  // namespace natlab

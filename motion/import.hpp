@@ -1,0 +1,19 @@
+#pragma once
+// The whole import path for one take: BVH → forward kinematics → standard skeleton (metres,
+// Y up) → 60 fps.
+#include <optional>
+#include <string>
+
+#include "motion/motion.hpp"
+#include "motion/retarget.hpp"
+
+namespace natlab {
+
+struct ImportOptions {
+  std::optional<JointMap> joint_map;  // none: detect a built-in map from the joint names
+  double fps = 60.0;
+};
+
+Motion import_bvh(const std::string& path, const ImportOptions& options = {});
+
+}  // namespace natlab
