@@ -1,6 +1,7 @@
 #include "generator/stimulus_set.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -52,7 +53,33 @@ Stimulus make_stimulus(std::string category, std::vector<float> rep, int frames,
   return s;
 }
 
+// Which source frames a dataset clip shows: the take, its frame range at 60 fps and whether
+// it was padded.
+nlohmann::json shown_frames(const Dataset& ds, int clip) {
+  const ClipProvenance& pr = ds.provenance[static_cast<std::size_t>(clip)];
+  return {{"clip", clip},
+          {"source", ds.sources[static_cast<std::size_t>(pr.source)]},
+          {"frames_60fps", {pr.start, pr.end}},
+          {"padded", pr.padded}};
+}
+
+// A test clip may become an Orig stimulus (or part of a Bln one) only when it was not padded and
+// shows no frozen frames once decoded as the stimulus would be.
+bool is_clean_orig(const Dataset& ds, int clip) {
+  if (ds.provenance[static_cast<std::size_t>(clip)].padded) return false;
+  const Motion m = decode_motion(ds.clip(clip), ds.window, ds.fps, RootState{});
+  return measure_cues(m).frozen_frames == 0;
+}
+
 }  // namespace
+
+std::map<std::string, double> category_spread(const StimulusSet& set) {
+  std::map<std::string, std::vector<const Motion*>> by;
+  for (const auto& s : set.stimuli) by[s.category].push_back(&s.motion);
+  std::map<std::string, double> spread;
+  for (const auto& [category, motions] : by) spread[category] = mean_pairwise_distance_mm(motions);
+  return spread;
+}
 
 StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& src, std::uint64_t seed) {
   const StimulusProtocol& p = protocol.stimuli;
@@ -81,11 +108,17 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
     }
     wanted.insert(static_cast<int>(it - ds.label_names.begin()));
   }
-  for (int i : ds.indices(true))
-    if (wanted.empty() || wanted.count(ds.labels[static_cast<std::size_t>(i)])) pool.push_back(i);
+  // Only clean clips: never padded, and no frozen frames once decoded (what participants see).
+  std::size_t in_classes = 0;
+  for (int i : ds.indices(true)) {
+    if (!wanted.empty() && !wanted.count(ds.labels[static_cast<std::size_t>(i)])) continue;
+    ++in_classes;
+    if (is_clean_orig(ds, i)) pool.push_back(i);
+  }
   if (p.orig > static_cast<int>(pool.size()))
     throw Error("asked for " + std::to_string(p.orig) + " Orig clips but the dataset's test split has only " +
-                std::to_string(pool.size()) + (wanted.empty() ? "" : " of the requested classes"));
+                std::to_string(pool.size()) + " clean clips (not padded, no frozen frames)" +
+                (wanted.empty() ? "" : " of the requested classes") + ", of " + std::to_string(in_classes) + " test clips");
   for (std::size_t k = 0; k < static_cast<std::size_t>(p.orig); ++k) std::swap(pool[k], pool[k + rng.below(pool.size() - k)]);
   std::vector<int> orig(pool.begin(), pool.begin() + p.orig);
 
@@ -108,7 +141,7 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
                            {"clip", i},
                            {"class", ds.label_names[static_cast<std::size_t>(ds.labels[static_cast<std::size_t>(i)])]},
                            {"source", ds.sources[static_cast<std::size_t>(pr.source)]},
-                           {"frames", {pr.start, pr.end}},
+                           {"frames_60fps", {pr.start, pr.end}},
                            {"padded", pr.padded},
                            {"source_origin", {o.x, o.z, o.heading}}};
     const float* c = ds.clip(i);
@@ -137,7 +170,8 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
       std::vector<float> rep(ds.clip_floats());
       for (std::size_t i = 0; i < rep.size(); ++i) rep[i] = w * ca[i] + (1.0f - w) * cb[i];
       nlohmann::json prov = {{"a", orig_ids[a]}, {"b", orig_ids[b]}, {"weight_a", p.bln_weight},
-                             {"clips", {orig[a], orig[b]}}};
+                             {"clips", {orig[a], orig[b]}},
+                             {"sources", {shown_frames(ds, orig[a]), shown_frames(ds, orig[b])}}};
       out.push_back(make_stimulus("Bln", std::move(rep), T, ds.fps, std::move(prov)));
       out.back().id = new_id();
     }
@@ -178,6 +212,9 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
                 {"dataset_fingerprint", ds.fingerprint()},
                 {"model", p.gen > 0 ? src.model_path : ""},
                 {"counts", {{"Gen", p.gen}, {"Orig", p.orig}, {"Bln", p.bln}}}};
+  nlohmann::json spread = nlohmann::json::object();  // null where a category has fewer than 2 stimuli
+  for (const auto& [category, mm] : category_spread(set)) spread[category] = std::isfinite(mm) ? nlohmann::json(mm) : nlohmann::json(nullptr);
+  set.header["spread_mm"] = spread;
   return set;
 }
 
@@ -235,18 +272,31 @@ void write_stimulus_set(const StimulusSet& set, const std::string& dir) {
 std::string describe_cues(const StimulusSet& set) {
   std::map<std::string, std::vector<const Stimulus*>> by;
   for (const auto& s : set.stimuli) by[s.category].push_back(&s);
+  const std::map<std::string, double> spread = category_spread(set);
   std::ostringstream os;
-  char line[160];
-  std::snprintf(line, sizeof line, "%-6s %5s %18s %16s %18s\n", "median", "n", "foot skating m/s", "bone length CV", "mean jerk m/s^3");
+  char line[200];
+  std::snprintf(line, sizeof line, "%-6s %4s %16s %12s %16s %14s %13s %10s\n", "median", "n", "planted foot m/s", ">8 Hz share",
+                "root jitter m/s2", "bone length CV", "frozen frames", "spread mm");
   os << line;
   for (const char* cat : {"Orig", "Bln", "Gen"}) {
     auto it = by.find(cat);
     if (it == by.end()) continue;
-    std::vector<double> skate, cv, jerk;
-    for (const auto* s : it->second) skate.push_back(s->cues.foot_skating), cv.push_back(s->cues.bone_length_cv), jerk.push_back(s->cues.mean_jerk);
-    std::snprintf(line, sizeof line, "%-6s %5zu %18.3f %16.4f %18.1f\n", cat, it->second.size(), median(skate), median(cv), median(jerk));
+    std::vector<double> planted, high, jitter, cv;
+    long frozen = 0;
+    for (const auto* s : it->second) {
+      planted.push_back(s->cues.planted_foot_speed);
+      high.push_back(s->cues.high_frequency_share);
+      jitter.push_back(s->cues.root_jitter);
+      cv.push_back(s->cues.bone_length_cv);
+      frozen += s->cues.frozen_frames;
+    }
+    const double mm = spread.at(cat);
+    const std::string spread_text = std::isfinite(mm) ? std::to_string(std::lround(mm)) : "-";
+    std::snprintf(line, sizeof line, "%-6s %4zu %16.3f %12.3f %16.2f %14.4f %13ld %10s\n", cat, it->second.size(), median(planted),
+                  median(high), median(jitter), median(cv), frozen, spread_text.c_str());
     os << line;
   }
+  os << "(frozen frames: the sum over the category; spread: mean distance between its stimuli, body-local)\n";
   return os.str();
 }
 

@@ -7,6 +7,7 @@
 // On disk (format "natlab-stimulus-set", version 1): DIR/<id>.npy (T × 21 × 3 float32, metres,
 // Y up, 60 fps) per stimulus and DIR/manifest.json. See docs/protocol.md.
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -47,14 +48,22 @@ struct StimulusSources {
   std::string model_path;
 };
 
-// Same protocol, sources and seed → identical set. Throws natlab::Error (e.g. when more Orig clips
-// are asked for than the test split holds).
+// Same protocol, sources and seed → identical set. Orig clips (and so the clips Bln blends) come
+// only from test clips that were not padded and show no frozen frames once decoded; each
+// records the take and source frames it shows (provenance "source", "frames_60fps" [start, end),
+// "padded"). Throws natlab::Error (e.g. when more Orig clips are asked for than the test split
+// holds clean clips).
 StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& sources, std::uint64_t seed);
 
 // Writes the motion files and manifest.json (atomically) into `dir`, created if needed.
 void write_stimulus_set(const StimulusSet& set, const std::string& dir);
 
-// Per-category medians of the naturalness cues, as a small table.
+// Per-category medians of the naturalness cues (planted-foot speed, high-frequency share, root
+// jitter, bone-length CV), the category's frozen frames (sum) and its spread, as a small table.
 std::string describe_cues(const StimulusSet& set);
+
+// The spread of each category: mean_pairwise_distance_mm of its stimuli (NaN below 2 stimuli).
+// build_stimulus_set stores it in the header as "spread_mm" (null for NaN).
+std::map<std::string, double> category_spread(const StimulusSet& set);
 
 }  // namespace natlab

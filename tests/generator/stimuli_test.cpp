@@ -1,8 +1,11 @@
 // Stimulus sets and the protocol file: counts and provenance in the manifest, Bln equals the
-// blend of its sources, reproducibility, protocol errors with file:line:key, too many Orig.
+// blend of its sources, reproducibility, protocol errors with file:line:key, too many Orig,
+// Orig only from clean (unpadded, never frozen) clips, the cue summary and the category spread.
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <set>
+#include <vector>
 
 #include "core/error.hpp"
 #include "core/paths.hpp"
@@ -26,6 +29,42 @@ Protocol no_gen(int orig = 6, int bln = 4) {
   p.stimuli.orig = orig;
   p.stimuli.bln = bln;
   return p;
+}
+
+// What build_stimulus_set accepts as an Orig clip: not padded, no frozen frames once decoded.
+bool is_clean(const Dataset& ds, int clip) {
+  if (ds.provenance[static_cast<std::size_t>(clip)].padded) return false;
+  return measure_cues(decode_motion(ds.clip(clip), ds.window, ds.fps, RootState{})).frozen_frames == 0;
+}
+
+// A small dataset: the first `test` clean test clips of the default dataset and 2 training clips.
+Dataset small_dataset(int test) {
+  const Dataset& full = dataset();
+  Dataset ds;
+  ds.window = full.window;
+  ds.dims = full.dims;
+  ds.fps = full.fps;
+  ds.label_names = full.label_names;
+  ds.sources = full.sources;
+  ds.mean = full.mean;
+  ds.std = full.std;
+  auto add = [&](int i) {
+    const float* c = full.clip(i);
+    ds.clips.insert(ds.clips.end(), c, c + full.clip_floats());
+    ds.labels.push_back(full.labels[static_cast<std::size_t>(i)]);
+    ds.is_test.push_back(full.is_test[static_cast<std::size_t>(i)]);
+    for (int k = 0; k < 3; ++k) ds.origins.push_back(full.origins[static_cast<std::size_t>(i) * 3 + static_cast<std::size_t>(k)]);
+    ds.provenance.push_back(full.provenance[static_cast<std::size_t>(i)]);
+  };
+  for (int i : full.indices(true))
+    if (test > 0 && is_clean(full, i)) {
+      add(i);
+      --test;
+    }
+  int train = 2;
+  for (int i : full.indices(false))
+    if (train-- > 0) add(i);
+  return ds;
 }
 
 std::string error_of(const std::string& text) {
@@ -87,7 +126,14 @@ TEST(StimulusSet, ManifestCountsProvenanceAndHiddenCategories) {
       int clip = s.provenance["clip"];
       EXPECT_EQ(dataset().is_test[static_cast<std::size_t>(clip)], 1);
       EXPECT_TRUE(s.provenance.contains("source"));
-      EXPECT_EQ(s.provenance["frames"].size(), 2u);
+      ASSERT_EQ(s.provenance["frames_60fps"].size(), 2u);
+      const ClipProvenance& pr = dataset().provenance[static_cast<std::size_t>(clip)];
+      EXPECT_EQ(s.provenance["source"], dataset().sources[static_cast<std::size_t>(pr.source)]);
+      EXPECT_EQ(s.provenance["frames_60fps"][0], pr.start);
+      EXPECT_EQ(s.provenance["frames_60fps"][1], pr.end);
+      EXPECT_EQ(s.provenance["padded"], false);
+      EXPECT_FALSE(pr.padded);
+      EXPECT_EQ(s.cues.frozen_frames, 0);
       EXPECT_LT(s.cues.bone_length_cv, 0.01);  // captured skeletons are rigid
     } else {
       ++bln;
@@ -95,6 +141,15 @@ TEST(StimulusSet, ManifestCountsProvenanceAndHiddenCategories) {
       EXPECT_EQ(set.find(s.provenance["a"])->category, "Orig");
       EXPECT_EQ(set.find(s.provenance["b"])->category, "Orig");
       EXPECT_NE(s.provenance["a"], s.provenance["b"]);
+      ASSERT_EQ(s.provenance["sources"].size(), 2u);
+      for (int k = 0; k < 2; ++k) {
+        const auto& src = s.provenance["sources"][static_cast<std::size_t>(k)];
+        const Stimulus* o = set.find(s.provenance[k == 0 ? "a" : "b"]);
+        EXPECT_EQ(src["clip"], s.provenance["clips"][static_cast<std::size_t>(k)]);
+        EXPECT_EQ(src["source"], o->provenance["source"]);
+        EXPECT_EQ(src["frames_60fps"], o->provenance["frames_60fps"]);
+        EXPECT_EQ(src["padded"], false);
+      }
     }
   }
   EXPECT_EQ(orig, 6);
@@ -104,7 +159,16 @@ TEST(StimulusSet, ManifestCountsProvenanceAndHiddenCategories) {
   EXPECT_EQ(m["format"], "natlab-stimulus-set");
   EXPECT_EQ(m["version"], 1);
   EXPECT_EQ(m["stimuli"].size(), 10u);
-  EXPECT_TRUE(m["stimuli"][0]["cues"].contains("foot_skating_m_per_s"));
+  for (const char* key : {"planted_foot_speed_m_per_s", "high_frequency_share", "root_jitter_m_per_s2", "bone_length_cv",
+                          "frozen_frames"})
+    EXPECT_TRUE(m["stimuli"][0]["cues"].contains(key)) << key;
+  ASSERT_TRUE(m.contains("spread_mm"));
+  EXPECT_GT(m["spread_mm"]["Orig"].get<double>(), 20.0);  // distinct real clips differ by centimetres
+  EXPECT_GT(m["spread_mm"]["Bln"].get<double>(), 0.0);
+  std::vector<const Motion*> origs;
+  for (const auto& s : set.stimuli)
+    if (s.category == "Orig") origs.push_back(&s.motion);
+  EXPECT_DOUBLE_EQ(m["spread_mm"]["Orig"].get<double>(), mean_pairwise_distance_mm(origs));
 }
 
 TEST(StimulusSet, BlnIsTheBlendOfItsSourcesDecoded) {
@@ -131,12 +195,18 @@ TEST(StimulusSet, SameSeedSameSetOtherSeedOtherSet) {
 }
 
 TEST(StimulusSet, TooManyOrigSaysHowManyThereAre) {
-  int test_clips = static_cast<int>(dataset().indices(true).size());
+  const int test_clips = static_cast<int>(dataset().indices(true).size());
+  int clean = 0;
+  for (int i : dataset().indices(true)) clean += is_clean(dataset(), i);
+  ASSERT_GT(clean, 15);  // enough for the thesis study
   try {
-    build_stimulus_set(no_gen(test_clips + 1, 0), {&dataset(), "d", nullptr, ""}, 1);
+    build_stimulus_set(no_gen(clean + 1, 0), {&dataset(), "d", nullptr, ""}, 1);
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("has only " + std::to_string(test_clips)), std::string::npos) << e.what();
+    const std::string what = e.what();
+    EXPECT_NE(what.find("asked for " + std::to_string(clean + 1) + " Orig clips"), std::string::npos) << what;
+    EXPECT_NE(what.find("has only " + std::to_string(clean) + " clean clips"), std::string::npos) << what;
+    EXPECT_NE(what.find("of " + std::to_string(test_clips) + " test clips"), std::string::npos) << what;
   }
   Protocol p = no_gen(2, 0);
   p.stimuli.orig_classes = {"no-such-class"};
@@ -146,12 +216,65 @@ TEST(StimulusSet, TooManyOrigSaysHowManyThereAre) {
   EXPECT_THROW(build_stimulus_set(g, {&dataset(), "d", nullptr, ""}, 1), Error);  // no model given
 }
 
+TEST(StimulusSet, OrigNeverShowsPaddedOrFrozenFrames) {
+  Dataset ds = small_dataset(10);
+  std::vector<int> test = ds.indices(true);
+  ASSERT_EQ(test.size(), 10u);
+  // Two test clips are marked padded; a third holds its pose for its first 31 frames (zero
+  // velocities, the body-local pose of frame 30), as padding with repeated frames does.
+  ds.provenance[static_cast<std::size_t>(test[1])].padded = true;
+  ds.provenance[static_cast<std::size_t>(test[4])].padded = true;
+  float* frozen = ds.clips.data() + static_cast<std::size_t>(test[7]) * ds.clip_floats();
+  for (int f = 0; f < 30; ++f)
+    for (int k = 0; k < ds.dims; ++k)
+      frozen[static_cast<std::size_t>(f * ds.dims + k)] = k < 63 ? frozen[static_cast<std::size_t>(30 * ds.dims + k)] : 0.0f;
+  EXPECT_EQ(measure_cues(decode_motion(frozen, ds.window, ds.fps, RootState{})).frozen_frames, 31);
+  const std::set<int> excluded{test[1], test[4], test[7]};
+  // All 7 clean clips, blended in 6 pairs: none of the excluded three appears anywhere.
+  StimulusSet set = build_stimulus_set(no_gen(7, 6), {&ds, "small", nullptr, ""}, 3);
+  std::set<int> shown;
+  for (const auto& s : set.stimuli) {
+    if (s.category == "Orig") {
+      shown.insert(s.provenance["clip"].get<int>());
+      EXPECT_EQ(s.cues.frozen_frames, 0);
+      EXPECT_EQ(s.provenance["padded"], false);
+    } else {
+      for (const auto& c : s.provenance["clips"]) EXPECT_FALSE(excluded.count(c.get<int>())) << c;
+      for (const auto& c : s.provenance["sources"]) EXPECT_EQ(c["padded"], false);
+    }
+  }
+  EXPECT_EQ(shown.size(), 7u);
+  for (int i : excluded) EXPECT_FALSE(shown.count(i)) << i;
+  // One more than there are clean clips: the error says how many were asked and how many exist.
+  try {
+    build_stimulus_set(no_gen(8, 0), {&ds, "small", nullptr, ""}, 3);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "asked for 8 Orig clips but the dataset's test split has only 7 clean clips (not padded, no frozen frames), of 10 test clips");
+  }
+}
+
+TEST(StimulusSet, DescribeCuesPrintsMediansFrozenFramesAndSpread) {
+  StimulusSet set = build_stimulus_set(no_gen(5, 3), {&dataset(), "d", nullptr, ""}, 9);
+  const std::string text = describe_cues(set);
+  for (const char* word : {"planted foot m/s", ">8 Hz share", "root jitter", "bone length CV", "frozen frames", "spread mm", "Orig", "Bln"})
+    EXPECT_NE(text.find(word), std::string::npos) << word << "\n" << text;
+  EXPECT_EQ(text.find("Gen"), std::string::npos) << text;  // no Gen stimuli, no row
+  auto spread = category_spread(set);
+  EXPECT_EQ(spread.size(), 2u);
+  EXPECT_GT(spread["Orig"], 0.0);
+  EXPECT_GT(spread["Bln"], 0.0);
+  StimulusSet one = build_stimulus_set(no_gen(1, 0), {&dataset(), "d", nullptr, ""}, 9);
+  EXPECT_TRUE(one.manifest()["spread_mm"]["Orig"].is_null());  // one stimulus has no spread
+}
+
 TEST(StimulusSet, CuesSeeSlidingFeetAndStretchingBones) {
   Motion m(60.0, 60, 21);
   for (int f = 0; f < 60; ++f)
     for (int j = 0; j < 21; ++j) m.set(f, j, {0.5 * f / 60.0, j == joint::LeftFoot ? 0.0 : 0.05 * j + 0.02, 0});
   NaturalnessCues c = measure_cues(m);
-  EXPECT_NEAR(c.foot_skating, 0.5, 1e-6);  // every foot joint slides at 0.5 m/s on the floor
+  EXPECT_NEAR(c.planted_foot_speed, 0.5, 1e-5);  // every foot joint slides at 0.5 m/s on the floor
   EXPECT_NEAR(c.mean_jerk, 0.0, 0.05);  // float32 rounding, amplified by fps³
   for (int f = 0; f < 60; ++f) m.set(f, joint::Head, {0.5 * f / 60.0, 0.6 + 0.2 * (f % 2), 0});
   EXPECT_GT(measure_cues(m).bone_length_cv_max, 0.1);
@@ -165,7 +288,8 @@ TEST(StimulusSet, CliBuildsWritesMotionFilesAndPrintsMedians) {
   auto r = test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "set") + " --seed 5");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("Orig"), std::string::npos);
-  EXPECT_NE(r.output.find("foot skating"), std::string::npos);
+  EXPECT_NE(r.output.find("planted foot m/s"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("spread mm"), std::string::npos) << r.output;
   std::ifstream in(dir / "set/manifest.json");
   nlohmann::json m = nlohmann::json::parse(in);
   ASSERT_EQ(m["stimuli"].size(), 5u);
