@@ -5,6 +5,8 @@ find_package(Boost 1.71 REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
 add_library(natlab_analysis STATIC
+  correlation.cpp
+  cues.cpp
   figure.cpp
   format.cpp
   ratings.cpp

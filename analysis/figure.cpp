@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <memory>
 
 #include "analysis/format.hpp"
@@ -157,27 +158,193 @@ FigureSpec figure_spec(const StudyResults& r) {
   return f;
 }
 
-void write_figure_svg(const FigureSpec& f, const std::string& path) {
-  Surface s(cairo_svg_surface_create(path.c_str(), f.width_pt, f.height_pt));
+namespace {
+
+template <class Draw>
+void write_svg(const std::string& path, double width_pt, double height_pt, Draw&& draw_on) {
+  Surface s(cairo_svg_surface_create(path.c_str(), width_pt, height_pt));
   {
     Context cr = make_context(s.get(), path);
-    draw(cr.get(), f);
+    draw_on(cr.get());
     check(cairo_status(cr.get()), "cannot draw figure '" + path + "'");
   }
   cairo_surface_finish(s.get());
   check(cairo_surface_status(s.get()), "cannot write figure '" + path + "'");
 }
 
-void write_figure_png(const FigureSpec& f, const std::string& path, double scale) {
-  Surface s(cairo_image_surface_create(CAIRO_FORMAT_RGB24, static_cast<int>(std::lround(f.width_pt * scale)),
-                                       static_cast<int>(std::lround(f.height_pt * scale))));
+template <class Draw>
+void write_png(const std::string& path, double width_pt, double height_pt, double scale, Draw&& draw_on) {
+  Surface s(cairo_image_surface_create(CAIRO_FORMAT_RGB24, static_cast<int>(std::lround(width_pt * scale)),
+                                       static_cast<int>(std::lround(height_pt * scale))));
   {
     Context cr = make_context(s.get(), path);
     cairo_scale(cr.get(), scale, scale);
-    draw(cr.get(), f);
+    draw_on(cr.get());
     check(cairo_status(cr.get()), "cannot draw figure '" + path + "'");
   }
   check(cairo_surface_write_to_png(s.get(), path.c_str()), "cannot write figure '" + path + "'");
+}
+
+// Round tick positions covering [lo, hi]: steps of 1, 2 or 5 times a power of ten.
+std::vector<double> nice_ticks(double lo, double hi, int target = 5) {
+  if (!(hi > lo)) {
+    const double pad = lo == 0 ? 1.0 : std::abs(lo) * 0.1;
+    lo -= pad, hi += pad;
+  }
+  const double raw = (hi - lo) / target, mag = std::pow(10.0, std::floor(std::log10(raw)));
+  double step = mag;
+  for (double m : {1.0, 2.0, 5.0, 10.0})
+    if (m * mag >= raw) {
+      step = m * mag;
+      break;
+    }
+  std::vector<double> t;
+  for (double v = std::floor(lo / step) * step; v <= hi + step * 1e-9; v += step) t.push_back(std::abs(v) < step * 1e-9 ? 0.0 : v);
+  if (t.empty() || t.front() > lo) t.insert(t.begin(), t.front() - step);
+  if (t.back() < hi) t.push_back(t.back() + step);
+  return t;
+}
+
+std::string tick_text(double v, double step) {
+  const int decimals = step >= 1 ? 0 : static_cast<int>(std::ceil(-std::log10(step) - 1e-9));
+  return format_fixed(v, decimals);
+}
+
+// Okabe-Ito colours.
+constexpr double palette[][3] = {{0.0, 0.447, 0.698}, {0.902, 0.624, 0.0},   {0.835, 0.369, 0.0}, {0.0, 0.620, 0.451},
+                                 {0.800, 0.475, 0.655}, {0.337, 0.706, 0.914}, {0.941, 0.894, 0.259}, {0.0, 0.0, 0.0}};
+
+void marker(cairo_t* cr, std::size_t group, double x, double y, double size) {
+  const auto& c = palette[group % std::size(palette)];
+  switch (group % 4) {
+    case 0: cairo_arc(cr, x, y, size, 0, 2 * M_PI); break;
+    case 1: cairo_rectangle(cr, x - size * 0.88, y - size * 0.88, size * 1.76, size * 1.76); break;
+    case 2:
+      cairo_move_to(cr, x, y - size * 1.15);
+      cairo_line_to(cr, x + size * 1.05, y + size * 0.75);
+      cairo_line_to(cr, x - size * 1.05, y + size * 0.75);
+      cairo_close_path(cr);
+      break;
+    default:
+      cairo_move_to(cr, x, y - size * 1.2);
+      cairo_line_to(cr, x + size * 1.0, y);
+      cairo_line_to(cr, x, y + size * 1.2);
+      cairo_line_to(cr, x - size * 1.0, y);
+      cairo_close_path(cr);
+  }
+  cairo_set_source_rgba(cr, c[0], c[1], c[2], 0.85);
+  cairo_fill_preserve(cr);
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  cairo_set_line_width(cr, 0.6);
+  cairo_stroke(cr);
+}
+
+void draw_scatter(cairo_t* cr, const ScatterSpec& f) {
+  const double W = f.width_pt, H = f.height_pt;
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_paint(cr);
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  const double legend_w = 70;
+  const double left = 52, right = 12 + legend_w, top = f.title.empty() ? 10 : 26, bottom = 46;
+  const double pw = W - left - right, ph = H - top - bottom;
+  double xlo = 0, xhi = 1, ylo = 0, yhi = 1;
+  if (!f.points.empty()) {
+    xlo = xhi = f.points.front().x;
+    ylo = yhi = f.points.front().y;
+    for (const auto& p : f.points) xlo = std::min(xlo, p.x), xhi = std::max(xhi, p.x), ylo = std::min(ylo, p.y), yhi = std::max(yhi, p.y);
+  }
+  const auto xt = nice_ticks(xlo, xhi), yt = nice_ticks(ylo, yhi);
+  const double x0 = xt.front(), x1 = xt.back(), y0 = yt.front(), y1 = yt.back();
+  const double inset = 6;  // points on the lowest tick stay off the axis line
+  auto X = [&](double v) { return left + inset + (pw - inset) * (v - x0) / (x1 - x0); };
+  auto Y = [&](double v) { return top + (ph - inset) * (1.0 - (v - y0) / (y1 - y0)); };
+
+  cairo_set_line_width(cr, 1.0);
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_SQUARE);
+  line(cr, left, top + ph, left + pw, top + ph);
+  line(cr, left, top, left, top + ph);
+  for (double v : xt) {
+    line(cr, X(v), top + ph, X(v), top + ph + 4);
+    text_at(cr, tick_text(v, xt.size() > 1 ? xt[1] - xt[0] : 1), X(v), top + ph + 7, 9.5, 0.5, 0.0);
+  }
+  for (double v : yt) {
+    line(cr, left - 4, Y(v), left, Y(v));
+    text_at(cr, tick_text(v, yt.size() > 1 ? yt[1] - yt[0] : 1), left - 7, Y(v), 9.5, 1.0, 0.5);
+  }
+  text_at(cr, f.x_label, left + pw / 2, H - 8, 11, 0.5, 1.0);
+  cairo_save(cr);
+  cairo_translate(cr, 14, top + ph / 2);
+  cairo_rotate(cr, -M_PI / 2);
+  text_at(cr, f.y_label, 0, 0, 11, 0.5, 0.5);
+  cairo_restore(cr);
+  if (!f.title.empty()) text_at(cr, f.title, left + pw / 2, 6, 10.5, 0.5, 0.0);
+
+  // Least-squares line over the points' x range, dashed grey.
+  if (f.points.size() >= 2) {
+    double mx = 0, my = 0;
+    for (const auto& p : f.points) mx += p.x, my += p.y;
+    mx /= static_cast<double>(f.points.size()), my /= static_cast<double>(f.points.size());
+    double sxy = 0, sxx = 0;
+    for (const auto& p : f.points) sxy += (p.x - mx) * (p.y - my), sxx += (p.x - mx) * (p.x - mx);
+    if (sxx > 0) {
+      const double b = sxy / sxx;
+      cairo_save(cr);
+      cairo_rectangle(cr, left, top, pw, ph);
+      cairo_clip(cr);
+      const double dash[] = {4.0, 3.0};
+      cairo_set_dash(cr, dash, 2, 0);
+      cairo_set_source_rgb(cr, 0.45, 0.45, 0.45);
+      cairo_set_line_width(cr, 1.0);
+      line(cr, X(xlo), Y(my + b * (xlo - mx)), X(xhi), Y(my + b * (xhi - mx)));
+      cairo_restore(cr);
+    }
+  }
+  for (const auto& p : f.points) marker(cr, p.group, X(p.x), Y(p.y), 3.2);
+
+  // Legend.
+  const double lx = left + pw + 16;
+  for (std::size_t g = 0; g < f.groups.size(); ++g) {
+    const double ly = top + 8 + 16.0 * static_cast<double>(g);
+    marker(cr, g, lx, ly, 3.2);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    text_at(cr, f.groups[g], lx + 9, ly, 10, 0.0, 0.5);
+  }
+}
+
+}  // namespace
+
+void write_figure_svg(const FigureSpec& f, const std::string& path) {
+  write_svg(path, f.width_pt, f.height_pt, [&](cairo_t* cr) { draw(cr, f); });
+}
+
+void write_figure_png(const FigureSpec& f, const std::string& path, double scale) {
+  write_png(path, f.width_pt, f.height_pt, scale, [&](cairo_t* cr) { draw(cr, f); });
+}
+
+std::optional<ScatterSpec> cue_figure_spec(const StudyResults& r) {
+  if (!r.cues || !r.cues->strongest) return std::nullopt;
+  const CueAnalysis& a = *r.cues;
+  const CueRelation& c = a.cues[*a.strongest];
+  ScatterSpec f;
+  f.groups = a.categories;
+  f.x_label = c.label;
+  f.y_label = "Mean rating per stimulus";
+  for (const auto& s : a.stimuli) {
+    auto it = s.cues.find(c.name);
+    if (it == s.cues.end() || !std::isfinite(it->second)) continue;
+    const auto g = std::find(f.groups.begin(), f.groups.end(), s.category);
+    f.points.push_back({it->second, s.mean_rating, static_cast<std::size_t>(g - f.groups.begin())});
+  }
+  f.title = "r = " + format_fixed(c.pearson.r, 2) + ", \u03C1 = " + format_fixed(c.spearman.r, 2) + ", n = " + std::to_string(c.pearson.n);
+  return f;
+}
+
+void write_scatter_svg(const ScatterSpec& f, const std::string& path) {
+  write_svg(path, f.width_pt, f.height_pt, [&](cairo_t* cr) { draw_scatter(cr, f); });
+}
+
+void write_scatter_png(const ScatterSpec& f, const std::string& path, double scale) {
+  write_png(path, f.width_pt, f.height_pt, scale, [&](cairo_t* cr) { draw_scatter(cr, f); });
 }
 
 }  // namespace natlab::analysis

@@ -1,7 +1,9 @@
 #pragma once
 // The study's figure: mean per level with standard-error bars, and brackets with asterisks over
 // the pairs that Tukey's HSD finds different (* p < .05, ** p < .01, *** p < .001). Black, white
-// and grey only, DejaVu Sans, drawn once by cairo onto an SVG or a PNG surface.
+// and grey only, DejaVu Sans, drawn once by cairo onto an SVG or a PNG surface. And the cue
+// figure of the section on ratings and motion cues (a scatter plot, below).
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,5 +31,26 @@ struct FigureSpec {
 FigureSpec figure_spec(const StudyResults& r);  // y_max: the largest rating seen, rounded up
 void write_figure_svg(const FigureSpec& f, const std::string& path);
 void write_figure_png(const FigureSpec& f, const std::string& path, double scale = 3.0);  // 3x: ~216 dpi
+
+// The cue figure: one point per stimulus, mean rating against a motion cue, coloured (and shaped,
+// so that it prints in grey) by category, with the least-squares line and a legend. Colours are
+// the Okabe-Ito palette, safe for colour-blind readers.
+struct ScatterPoint {
+  double x = 0, y = 0;
+  std::size_t group = 0;  // index into ScatterSpec::groups
+};
+struct ScatterSpec {
+  std::vector<std::string> groups;
+  std::vector<ScatterPoint> points;
+  std::string x_label;
+  std::string y_label = "Mean rating";
+  std::string title;  // above the plot, e.g. "r = -0.95, n = 45"
+  double width_pt = 380, height_pt = 300;
+};
+
+// Mean rating against the cue with the largest |r|; nullopt when r.cues has none.
+std::optional<ScatterSpec> cue_figure_spec(const StudyResults& r);
+void write_scatter_svg(const ScatterSpec& f, const std::string& path);
+void write_scatter_png(const ScatterSpec& f, const std::string& path, double scale = 3.0);
 
 }  // namespace natlab::analysis

@@ -112,6 +112,44 @@ bool literal_star(const std::string& t, std::size_t i) {
   return !(i > 0 && alnum(i - 1)) && !(i + 1 < t.size() && alnum(i + 1));
 }
 
+json correlation_json(const Correlation& c) {
+  return {{"n", c.n}, {"r", num(c.r)}, {"t", num(c.t)}, {"df", c.df}, {"p", num(c.p)}, {"p_text", format_p(c.p)}};
+}
+
+json cues_json(const CueAnalysis& a) {
+  json cues = json::array();
+  for (const auto& c : a.cues) {
+    json med = json::object();
+    for (const auto& [cat, v] : c.medians) med[cat] = num(v);
+    cues.push_back({{"name", c.name}, {"label", c.label}, {"pearson", correlation_json(c.pearson)},
+                    {"spearman", correlation_json(c.spearman)}, {"medians", med}});
+  }
+  json stimuli = json::array();
+  for (const auto& s : a.stimuli) {
+    json cv = json::object();
+    for (const auto& [k, v] : s.cues) cv[k] = num(v);
+    stimuli.push_back({{"id", s.id}, {"category", s.category}, {"n_ratings", s.n_ratings}, {"mean_rating", s.mean_rating}, {"cues", cv}});
+  }
+  json spread = json::object();
+  for (const auto& [cat, v] : a.spread_mm) spread[cat] = num(v);
+  return {{"stimuli_dir", a.stimuli_dir},
+          {"manifest", a.manifest_path},
+          {"categories", a.categories},
+          {"n_stimuli", a.stimuli.size()},
+          {"unmatched_stimuli", a.unmatched},
+          {"cues", cues},
+          {"strongest", a.strongest ? json(a.cues[*a.strongest].name) : json(nullptr)},
+          {"figure", a.strongest ? json("cues.svg") : json(nullptr)},
+          {"spread_mm", spread},
+          {"stimuli", stimuli}};
+}
+
+// The cue table's medians: 3 significant digits, whole numbers from 100 on.
+std::string cue_value(double x) {
+  if (std::isnan(x)) return "NA";
+  return std::abs(x) >= 100 ? format_fixed(x, 0) : format_number(x, 3);
+}
+
 }  // namespace
 
 json to_json(const StudyResults& r) {
@@ -172,6 +210,7 @@ json to_json(const StudyResults& r) {
   } else {
     j["friedman"] = nullptr;
   }
+  j["motion_cues"] = r.cues ? cues_json(*r.cues) : json(nullptr);
   j["notes"] = r.notes;
   return j;
 }
@@ -287,6 +326,47 @@ std::vector<ReportBlock> report_document(const StudyResults& r) {
   doc.push_back({K::image, "Mean rating per " + by, "figure.svg", {}});
   para("Mean rating per " + by + " (" + unit_phrase(r.config.unit) + ") with standard-error bars; brackets mark the pairs "
        "that Tukey's HSD finds different (* *p* < .05, ** *p* < .01, *** *p* < .001).");
+  if (r.cues) {
+    const CueAnalysis& c = *r.cues;
+    heading("Ratings and motion cues");
+    std::string text = "Each stimulus's mean rating (over all its ratings) against the motion cues that the stimulus set's manifest (" +
+                       c.manifest_path + ") records for it, across the " + std::to_string(c.stimuli.size()) +
+                       " rated stimuli: Pearson's *r* with a two-sided *p* (*t* distribution, *n* \u2212 2 *df*) and Spearman's \u03C1; "
+                       "then each cue's median per category.";
+    if (c.strongest) {
+      const CueRelation& s = c.cues[*c.strongest];
+      text += " The strongest linear relation: " + s.label + ", *r* = " + format_fixed(s.pearson.r, 2) + ", *p*" +
+              apa_p(s.pearson.p).substr(1) + ".";
+    } else {
+      text += " No cue varies across the stimuli, so no correlation is defined.";
+    }
+    para(text);
+    ReportTable t;
+    t.header = {"Cue", "*n*", "*r*", "*p*", "\u03C1"};
+    t.align = "lrrrr";
+    for (const auto& cat : c.categories) {
+      t.header.push_back("*Mdn* " + cat);
+      t.align += 'r';
+    }
+    for (const auto& q : c.cues) {
+      std::vector<std::string> row{q.label, std::to_string(q.pearson.n), format_fixed(q.pearson.r, 3), format_p(q.pearson.p),
+                                   format_fixed(q.spearman.r, 3)};
+      for (const auto& [cat, v] : q.medians) row.push_back(cue_value(v));
+      t.rows.push_back(row);
+    }
+    table(t);
+    if (!c.spread_mm.empty()) {
+      std::string sp;
+      for (const auto& [cat, v] : c.spread_mm) sp += (sp.empty() ? "" : ", ") + cat + " " + format_fixed(v, 0) + " mm";
+      para("Spread of each category (mean distance between its stimuli's body-local joint positions): " + sp + ".");
+    }
+    if (c.strongest) {
+      const CueRelation& s = c.cues[*c.strongest];
+      doc.push_back({K::image, "Mean rating per stimulus against " + s.label, "cues.svg", {}});
+      para("Mean rating of each stimulus against " + s.label + ", the cue with the largest |*r*|, by category; dashed: "
+           "the least-squares line.");
+    }
+  }
   if (!r.notes.empty()) {
     heading("Notes");
     for (const auto& n : r.notes) para(n);
@@ -437,6 +517,24 @@ std::vector<std::string> write_report(const StudyResults& r, const fs::path& dir
   written.push_back((dir / "figure.svg").string());
   write_figure_png(f, (dir / "figure.png").string());
   written.push_back((dir / "figure.png").string());
+  if (r.cues) {
+    const CueAnalysis& c = *r.cues;
+    std::vector<std::vector<std::string>> cc{{"cue", "n", "r", "p", "rho", "p_rho"}};
+    for (const auto& cat : c.categories) cc.front().push_back("median_" + cat);
+    for (const auto& q : c.cues) {
+      std::vector<std::string> row{q.name, std::to_string(q.pearson.n), cell(q.pearson.r), pcell(q.pearson.p), cell(q.spearman.r),
+                                   pcell(q.spearman.p)};
+      for (const auto& [cat, v] : q.medians) row.push_back(cell(v));
+      cc.push_back(row);
+    }
+    write_text(dir / "cues.csv", csv(cc), written);
+    if (auto sc = cue_figure_spec(r)) {
+      write_scatter_svg(*sc, (dir / "cues.svg").string());
+      written.push_back((dir / "cues.svg").string());
+      write_scatter_png(*sc, (dir / "cues.png").string());
+      written.push_back((dir / "cues.png").string());
+    }
+  }
   return written;
 }
 

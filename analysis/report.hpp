@@ -2,7 +2,8 @@
 // The files of an analysis, all from one StudyResults:
 //   results.json (format "natlab-analysis-results", version 1; schema in docs/analysis.md),
 //   descriptives.csv, anova.csv, tukey.csv, repeated_measures.csv, nonparametric.csv,
-//   report.md and report.html (tables as a paper writes them), figure.svg and figure.png.
+//   report.md and report.html (tables as a paper writes them), figure.svg and figure.png; with the
+//   stimulus set's cues also cues.csv (one row per cue) and cues.svg, cues.png (the cue figure).
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>

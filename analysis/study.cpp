@@ -55,7 +55,7 @@ Cells cell_sums(const RatingTable& t, const std::map<std::string, std::size_t>& 
 
 }  // namespace
 
-StudyResults analyze_study(const RatingTable& table, const StudyConfig& config) {
+StudyResults analyze_study(const RatingTable& table, const StudyConfig& config, const CueManifest* cues) {
   StudyResults res;
   res.config = config;
   res.files = table.files;
@@ -126,6 +126,14 @@ StudyResults analyze_study(const RatingTable& table, const StudyConfig& config) 
     res.friedman = friedman(y);
   } else {
     res.notes.push_back("fewer than 2 participants rated every level: no repeated-measures ANOVA or Friedman test");
+  }
+  if (cues) {
+    res.cues = relate_cues(table, *cues, config.by == "category" ? res.levels : std::vector<std::string>{});
+    if (!res.cues->unmatched.empty())
+      res.notes.push_back(std::to_string(res.cues->unmatched.size()) + " rated stimulus/stimuli not in " + cues->path +
+                          " are left out of the section on ratings and motion cues");
+  } else {
+    res.notes.push_back("no stimulus set given (--stimuli DIR) or found through the session files: the section on ratings and motion cues is omitted");
   }
   if (res.n_missing > 0)
     res.notes.push_back(std::to_string(res.n_missing) + " rating(s) were n/a (no response) and are left out");

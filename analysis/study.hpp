@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "analysis/anova.hpp"
+#include "analysis/cues.hpp"
 #include "analysis/descriptives.hpp"
 #include "analysis/nonparametric.hpp"
 #include "analysis/ratings.hpp"
@@ -46,10 +47,13 @@ struct StudyResults {
   std::optional<RepeatedMeasuresAnova> repeated;
   std::optional<RankTest> friedman;
   std::vector<std::string> excluded_participants;  // lacking some level, left out of the above
+  // Per-stimulus mean ratings against the stimulus set's motion cues; absent without a manifest.
+  std::optional<CueAnalysis> cues;
   std::vector<std::string> notes;
 };
 
-// Throws natlab::Error (an unknown level, fewer than 2 levels, too few observations).
-StudyResults analyze_study(const RatingTable& table, const StudyConfig& config);
+// Throws natlab::Error (an unknown level, fewer than 2 levels, too few observations, a manifest
+// that lists none of the rated stimuli). Without `cues` the results say so in a note.
+StudyResults analyze_study(const RatingTable& table, const StudyConfig& config, const CueManifest* cues = nullptr);
 
 }  // namespace natlab::analysis

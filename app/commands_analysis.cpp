@@ -5,8 +5,10 @@
 #include <iostream>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <sstream>
 
+#include "analysis/cues.hpp"
 #include "analysis/format.hpp"
 #include "analysis/ratings.hpp"
 #include "analysis/report.hpp"
@@ -27,6 +29,7 @@ struct AnalyzeOptions {
   std::string unit = "rating";
   std::vector<std::string> levels;
   double conf_level = 0.95;
+  std::string stimuli;  // the stimulus set folder (manifest.json); empty: the one the session files name
 };
 
 double parse_number(const std::string& s, const std::string& what) {
@@ -64,7 +67,16 @@ void run_analyze(const AnalyzeOptions& o) {
   config.unit = an::parse_unit(o.unit);
   config.levels = o.levels;
   config.conf_level = o.conf_level;
-  const an::StudyResults r = an::analyze_study(table, config);
+  std::optional<an::CueManifest> manifest;
+  std::vector<std::string> cue_notes;
+  if (!o.stimuli.empty()) {
+    manifest = an::read_cue_manifest(o.stimuli);
+  } else if (auto dir = an::recorded_stimuli_dir(o.inputs, &cue_notes)) {
+    manifest = an::read_cue_manifest(*dir);
+    std::cout << "motion cues from " << manifest->path << " (named by the session files)\n";
+  }
+  an::StudyResults r = an::analyze_study(table, config, manifest ? &*manifest : nullptr);
+  r.notes.insert(r.notes.end(), cue_notes.begin(), cue_notes.end());
   an::write_report(r, o.out);
 
   const auto& a = r.anova;
@@ -78,8 +90,16 @@ void run_analyze(const AnalyzeOptions& o) {
   for (const auto& p : r.tukey.pairs)
     std::cout << "  Tukey " << r.levels[p.a] << "-" << r.levels[p.b] << ": diff = " << an::format_fixed(p.diff, 3)
               << ", p adj = " << an::format_p(p.p_adj) << " " << an::stars(p.p_adj) << "\n";
+  if (r.cues) {
+    const auto& c = *r.cues;
+    std::cout << "motion cues of " << c.stimuli.size() << " stimuli against their mean rating:\n";
+    for (const auto& q : c.cues)
+      std::cout << "  " << q.label << ": r = " << an::format_fixed(q.pearson.r, 3) << ", p = " << an::format_p(q.pearson.p)
+                << ", rho = " << an::format_fixed(q.spearman.r, 3) << "\n";
+  }
   for (const auto& n : r.notes) std::cout << "note: " << n << "\n";
-  std::cout << "wrote " << o.out << "/results.json, *.csv, report.md, report.html, figure.svg, figure.png\n";
+  std::cout << "wrote " << o.out << "/results.json, *.csv, report.md, report.html, figure.svg, figure.png"
+            << (r.cues && r.cues->strongest ? ", cues.svg, cues.png" : "") << "\n";
 }
 
 }  // namespace
@@ -96,7 +116,9 @@ void add_analysis_commands(CLI::App& app) {
       "TSV/CSV (.csv is comma-separated) with the columns participant, stimulus, category (or the --by column)\n"
       "and rating, in any order; extra columns are ignored. A rating of n/a (or NA) is no response: it is left\n"
       "out and counted. Folders are searched recursively; *_events.tsv and files without those columns are\n"
-      "skipped there, with a note. See docs/analysis.md for the results.json schema and the methods.");
+      "skipped there, with a note. With --stimuli DIR (or a stimulus set named in the session files) the report\n"
+      "adds \"Ratings and motion cues\": each cue of DIR/manifest.json against the stimuli's mean ratings.\n"
+      "See docs/analysis.md for the results.json schema and the methods.");
   analyze->add_option("data", opts->inputs, "TSV/CSV files or folders of them")->required();
   analyze->add_option("--out,-o", opts->out, "output folder (created if needed)")->required();
   analyze->add_option("--by", opts->by, "grouping column")->capture_default_str();
@@ -110,6 +132,9 @@ void add_analysis_commands(CLI::App& app) {
   analyze->add_option("--conf-level", opts->conf_level, "confidence level of Tukey's intervals")
       ->check(CLI::Range(0.5, 0.9999))
       ->capture_default_str();
+  analyze->add_option("--stimuli", opts->stimuli,
+                      "the stimulus set folder (with manifest.json) whose motion cues the report relates to the ratings "
+                      "(default: the one the session files name, when it exists here)");
   analyze->callback([opts] { run_analyze(*opts); });
 
   CLI::App* stats = app.add_subcommand("stats", "Distributions used by the analysis, for use outside a study");

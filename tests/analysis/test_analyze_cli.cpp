@@ -81,6 +81,74 @@ TEST(AnalyzeCli, ErrorsNameFileAndLine) {
   EXPECT_THROW(an::parse_ratings("a\tb\n", "x.tsv", '\t'), natlab::Error);
 }
 
+TEST(AnalyzeCli, StimuliAddsTheRatingsAndMotionCuesSection) {
+  // A made-up stimulus set of 6 stimuli and two participants' ratings: the faster the planted
+  // foot, the lower the rating. R: x <- c(0.01, 0.02, 0.05, 0.06, 0.3, 0.4); y <- c(4.5, 4, 4, 3.5, 2, 1.5)
+  //   cor.test(x, y): r = -0.98273102786948907, p = 0.0004447511436952597 (R 4.2.2, digits = 17)
+  //   cor.test(x, y, method = "spearman", exact = FALSE): rho = -0.98561076060916231
+  TempDir d;
+  const double x[] = {0.01, 0.02, 0.05, 0.06, 0.3, 0.4};
+  const int a[] = {5, 4, 4, 3, 2, 1}, b[] = {4, 4, 4, 4, 2, 2};
+  const char* cat[] = {"Orig", "Orig", "Bln", "Bln", "Gen", "Gen"};
+  nlohmann::json m = {{"format", "natlab-stimulus-set"}, {"stimuli", nlohmann::json::array()}, {"spread_mm", {{"Orig", 150.0}, {"Gen", 60.0}}}};
+  std::string tsv = "participant\tstimulus\tcategory\trating\n";
+  for (int i = 0; i < 6; ++i) {
+    const std::string id = "st" + std::to_string(i);
+    m["stimuli"].push_back({{"id", id}, {"category", cat[i]}, {"cues", {{"planted_foot_speed_m_per_s", x[i]}, {"frozen_frames", 0}}}});
+    tsv += "p1\t" + id + "\t" + cat[i] + "\t" + std::to_string(a[i]) + "\n";
+    tsv += "p2\t" + id + "\t" + cat[i] + "\t" + std::to_string(b[i]) + "\n";
+  }
+  write(d / "set/manifest.json", m.dump(2));
+  write(d / "data/sub-01/beh/sub-01_task-naturalness_beh.tsv", tsv);
+  TempDir out;
+  auto r = run_natlab("analyze " + (d / "data") + " --stimuli " + (d / "set") + " --out " + out.path.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("Planted-foot speed (m/s): r = -0.983"), std::string::npos) << r.output;
+  for (const char* f : {"cues.csv", "cues.svg", "cues.png"}) EXPECT_TRUE(std::filesystem::file_size(out / f) > 100) << f;
+  std::ifstream in(out / "results.json");
+  const auto j = nlohmann::json::parse(in);
+  const auto& c = j["motion_cues"];
+  ASSERT_TRUE(c.is_object()) << j.dump(2);
+  EXPECT_EQ(c["n_stimuli"], 6);
+  EXPECT_EQ(c["strongest"], "planted_foot_speed_m_per_s");
+  EXPECT_EQ(c["figure"], "cues.svg");
+  EXPECT_NEAR(c["cues"][0]["pearson"]["r"].get<double>(), -0.98273102786948907, 1e-12);
+  EXPECT_NEAR(c["cues"][0]["pearson"]["p"].get<double>(), 0.0004447511436952597, 1e-12);
+  EXPECT_NEAR(c["cues"][0]["spearman"]["r"].get<double>(), -0.98561076060916231, 1e-12);
+  EXPECT_TRUE(c["cues"][1]["pearson"]["r"].is_null());  // frozen frames never vary here
+  EXPECT_DOUBLE_EQ(c["cues"][0]["medians"]["Gen"].get<double>(), 0.35);
+  EXPECT_DOUBLE_EQ(c["spread_mm"]["Orig"].get<double>(), 150.0);
+  for (const char* report : {"report.md", "report.html"}) {
+    std::ifstream rin(out / report);
+    const std::string text((std::istreambuf_iterator<char>(rin)), {});
+    EXPECT_NE(text.find("Ratings and motion cues"), std::string::npos) << report;
+    EXPECT_NE(text.find("Planted-foot speed (m/s)"), std::string::npos) << report;
+    EXPECT_NE(text.find("cues.svg"), std::string::npos) << report;
+    EXPECT_NE(text.find("Orig 150 mm"), std::string::npos) << report;
+  }
+  // The session file names the set: found without --stimuli.
+  write(d / "data/sub-01/beh/sub-01_task-naturalness_run-1_session.json", nlohmann::json{{"stimuli_dir", d / "set"}}.dump());
+  TempDir out2;
+  r = run_natlab("analyze " + (d / "data") + " --out " + out2.path.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("named by the session files"), std::string::npos) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(out2 / "cues.svg"));
+  // Without a stimulus set: no section, a one-line note.
+  std::filesystem::remove(d / "data/sub-01/beh/sub-01_task-naturalness_run-1_session.json");
+  TempDir out3;
+  r = run_natlab("analyze " + (d / "data") + " --out " + out3.path.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream rin(out3 / "report.md");
+  const std::string text((std::istreambuf_iterator<char>(rin)), {});
+  EXPECT_EQ(text.find("## Ratings and motion cues"), std::string::npos);
+  EXPECT_NE(text.find("the section on ratings and motion cues is omitted"), std::string::npos) << text;
+  EXPECT_FALSE(std::filesystem::exists(out3 / "cues.svg"));
+  // A wrong folder is an error.
+  r = run_natlab("analyze " + (d / "data") + " --stimuli " + (d / "nowhere") + " --out " + out3.path.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("manifest"), std::string::npos) << r.output;
+}
+
 TEST(StatsCli, PtukeyAndQtukey) {
   // R: ptukey(3.5, 3, 10) = 0.92289668916, qtukey(0.95, 3, Inf) = 3.3144981, ptukey(8, 3, 27, lower = FALSE) = 1.5299290e-05
   auto r = run_natlab("stats ptukey 3.5 3 10");
