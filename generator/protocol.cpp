@@ -137,6 +137,30 @@ class Section {
   std::set<std::string> used_;
 };
 
+// stimuli.foot_lock: true/false, or a table with `enabled` (default true) and the options.
+void read_foot_lock(Section& sec, StimulusProtocol& s) {
+  const toml::node* n = sec.find("foot_lock");
+  if (!n) return;
+  if (n->is_boolean()) {
+    s.foot_lock = *n->value_exact<bool>();
+    return;
+  }
+  if (!n->is_table()) throw sec.error(*n, "foot_lock", "expected true, false or a table [stimuli.foot_lock]");
+  Section fs(*n->as_table(), sec.file(), sec.full("foot_lock"));
+  FootLockOptions& o = s.foot_lock_options;
+  s.foot_lock = true;
+  fs.boolean("enabled", s.foot_lock);
+  fs.number("contact_height", o.contact_height, 0.0, 1.0);
+  fs.number("contact_speed", o.contact_speed, 0.0, 100.0, true);
+  fs.integer("speed_smoothing", o.speed_smoothing, 1, 61);
+  fs.integer("min_gap_frames", o.min_gap_frames, 0, 1000);
+  fs.integer("min_contact_frames", o.min_contact_frames, 1, 1000);
+  fs.integer("blend_frames", o.blend_frames, 0, 1000);
+  fs.boolean("root_correction", o.root_correction);
+  fs.number("root_smoothing", o.root_smoothing, 0.0, 60.0);
+  fs.finish();
+}
+
 void read_stimuli(Section& top, StimulusProtocol& s) {
   const toml::table* t = top.table("stimuli");
   if (!t) return;
@@ -163,6 +187,7 @@ void read_stimuli(Section& top, StimulusProtocol& s) {
     bs.number("weight", s.bln_weight, 0.0, 1.0);
     bs.finish();
   }
+  read_foot_lock(sec, s);
   sec.finish();
 }
 

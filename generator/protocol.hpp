@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "motion/foot_lock.hpp"
 #include "stimuli/render.hpp"
 #include "stimuli/video.hpp"
 
@@ -26,6 +27,10 @@ struct StimulusProtocol {
   std::vector<std::string> orig_classes;  // [stimuli.orig] classes; empty: any class
   int bln = 15;         // [stimuli.bln] count
   double bln_weight = 0.5;  // [stimuli.bln] weight of the first clip of each pair
+  // foot_lock = true, or a [stimuli.foot_lock] table (enabled + the options): lock_feet on
+  // every stimulus of every category, with the same options (motion/foot_lock.hpp).
+  bool foot_lock = false;
+  FootLockOptions foot_lock_options;
 };
 
 struct RenderProtocol {

@@ -197,6 +197,15 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
     }
   }
 
+  // Foot lock (issue 9, stimuli.foot_lock): the same step on every category; cues are measured after it.
+  if (p.foot_lock)
+    for (Stimulus& s : out) {
+      FootLockResult locked = lock_feet(s.motion, p.foot_lock_options);
+      s.foot_lock = {{"options", p.foot_lock_options.to_json()}, {"report", locked.report.to_json()}, {"cues_unlocked", s.cues.to_json()}};
+      s.motion = std::move(locked.motion);
+      s.cues = measure_cues(s.motion);
+    }
+
   shuffle(out, rng);
   set.header = {{"format", kStimulusSetFormat},
                 {"version", kStimulusSetVersion},
@@ -215,6 +224,8 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
   nlohmann::json spread = nlohmann::json::object();  // null where a category has fewer than 2 stimuli
   for (const auto& [category, mm] : category_spread(set)) spread[category] = std::isfinite(mm) ? nlohmann::json(mm) : nlohmann::json(nullptr);
   set.header["spread_mm"] = spread;
+  set.header["foot_lock"] = p.foot_lock ? nlohmann::json{{"enabled", true}, {"options", p.foot_lock_options.to_json()}}
+                                        : nlohmann::json{{"enabled", false}};
   return set;
 }
 
@@ -229,6 +240,8 @@ nlohmann::json StimulusSet::manifest() const {
                             {"frames", s.motion.frames},
                             {"provenance", s.provenance},
                             {"cues", s.cues.to_json()}});
+  for (std::size_t i = 0; i < stimuli.size(); ++i)  // issue 9: options and report where foot lock was applied
+    if (!stimuli[i].foot_lock.is_null()) m["stimuli"][i]["foot_lock"] = stimuli[i].foot_lock;
   return m;
 }
 

@@ -32,6 +32,7 @@ struct Stimulus {
   std::vector<float> representation;  // frames × 66, what was decoded
   nlohmann::json provenance;
   NaturalnessCues cues;
+  nlohmann::json foot_lock;  // null, or the options, report and unlocked cues of the foot lock (issue 9)
 };
 
 struct StimulusSet {

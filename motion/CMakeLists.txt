@@ -14,6 +14,7 @@ add_library(natlab_motion
   dataset.cpp
   dataset_builder.cpp
   naturalness_cues.cpp
+  foot_lock.cpp
 )
 add_library(natlab::motion ALIAS natlab_motion)
 find_package(tomlplusplus REQUIRED)

@@ -299,5 +299,58 @@ TEST(StimulusSet, CliBuildsWritesMotionFilesAndPrintsMedians) {
   EXPECT_EQ(bad.exit_code, 1);
 }
 
+// Issue 9: foot lock, off by default; on, applied to every stimulus and recorded in the manifest.
+TEST(Protocol, FootLockIsOffByDefaultTrueOrATable) {
+  EXPECT_FALSE(parse_protocol("", "p.toml").stimuli.foot_lock);
+  EXPECT_FALSE(load_protocol(paths::home() + "/protocols/naturalness.toml").stimuli.foot_lock);
+  EXPECT_TRUE(parse_protocol("[stimuli]\nfoot_lock = true\n", "p.toml").stimuli.foot_lock);
+  Protocol t = parse_protocol("[stimuli.foot_lock]\ncontact_speed = 0.8\nroot_correction = false\n", "p.toml");
+  EXPECT_TRUE(t.stimuli.foot_lock);
+  EXPECT_DOUBLE_EQ(t.stimuli.foot_lock_options.contact_speed, 0.8);
+  EXPECT_FALSE(t.stimuli.foot_lock_options.root_correction);
+  EXPECT_EQ(t.stimuli.foot_lock_options.blend_frames, FootLockOptions{}.blend_frames);
+  EXPECT_FALSE(parse_protocol("[stimuli.foot_lock]\nenabled = false\n", "p.toml").stimuli.foot_lock);
+  EXPECT_EQ(error_of("[stimuli]\nfoot_lock = 1\n"), "study.toml:2: stimuli.foot_lock: expected true, false or a table [stimuli.foot_lock]");
+  EXPECT_EQ(error_of("[stimuli.foot_lock]\nblend = 3\n"), "study.toml:2: stimuli.foot_lock.blend: unknown key");
+  EXPECT_EQ(error_of("[stimuli.foot_lock]\ncontact_speed = 0\n"), "study.toml:2: stimuli.foot_lock.contact_speed: must be in (0, 100], not 0");
+}
+
+TEST(StimulusSet, FootLockIsAppliedToEveryStimulusAndRecorded) {
+  test::TempDir dir;
+  {
+    std::ofstream(dir / "p.toml") << "[stimuli]\nfoot_lock = true\n[stimuli.gen]\ncount = 4\n[stimuli.orig]\ncount = 3\n[stimuli.bln]\ncount = 2\n";
+  }
+  auto r = test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "set") + " --seed 3");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(dir / "set/manifest.json");
+  nlohmann::json m = nlohmann::json::parse(in);
+  EXPECT_EQ(m["foot_lock"]["enabled"], true);
+  EXPECT_EQ(m["foot_lock"]["options"], FootLockOptions{}.to_json());
+  ASSERT_EQ(m["stimuli"].size(), 9u);
+  std::vector<double> gen_before, gen_after;
+  for (const auto& s : m["stimuli"]) {
+    ASSERT_TRUE(s.contains("foot_lock")) << s["id"];
+    EXPECT_EQ(s["foot_lock"]["options"], m["foot_lock"]["options"]);
+    EXPECT_TRUE(s["foot_lock"]["report"].contains("mean_correction_m"));
+    double before = s["foot_lock"]["cues_unlocked"]["planted_foot_speed_m_per_s"], after = s["cues"]["planted_foot_speed_m_per_s"];
+    if (s["category"] == "Gen") {
+      EXPECT_LE(after, before + 1e-9) << s["id"];
+      gen_before.push_back(before), gen_after.push_back(after);
+    }
+  }
+  ASSERT_EQ(gen_before.size(), 4u);
+  double sum_before = 0, sum_after = 0;
+  for (std::size_t i = 0; i < gen_before.size(); ++i) sum_before += gen_before[i], sum_after += gen_after[i];
+  EXPECT_LE(sum_after, sum_before);
+  if (sum_before > 0.1 * 4) {
+    EXPECT_LT(sum_after, 0.8 * sum_before);  // feet that slide visibly: a clear fall
+  }
+  // Off (the default): recorded as off, no stimulus carries a foot_lock entry.
+  StimulusSet off = build_stimulus_set(no_gen(3, 2), {&dataset(), "d", nullptr, ""}, 3);
+  nlohmann::json mo = off.manifest();
+  EXPECT_EQ(mo["foot_lock"]["enabled"], false);
+  for (const auto& s : mo["stimuli"]) EXPECT_FALSE(s.contains("foot_lock"));
+}
+
 }  // namespace
 }  // namespace natlab

@@ -1,0 +1,306 @@
+#include "motion/foot_lock.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "core/error.hpp"
+#include "motion/skeleton.hpp"
+#include "motion/vec3.hpp"
+
+namespace natlab {
+
+namespace {
+
+constexpr int kHip[2] = {joint::LeftUpLeg, joint::RightUpLeg};
+constexpr int kKnee[2] = {joint::LeftLeg, joint::RightLeg};
+constexpr int kAnkle[2] = {joint::LeftFoot, joint::RightFoot};
+constexpr int kToe[2] = {joint::LeftToeBase, joint::RightToeBase};
+
+void check(const Motion& m, const FootLockOptions& o) {
+  if (m.joints != joint::count) throw Error("foot lock needs the 21-joint standard skeleton, not " + std::to_string(m.joints) + " joints");
+  if (!(m.fps > 0)) throw Error("foot lock needs a positive frame rate");
+  if (!(o.contact_height >= 0)) throw Error("foot lock: contact_height must not be negative");
+  if (!(o.contact_speed > 0)) throw Error("foot lock: contact_speed must be positive");
+  if (o.speed_smoothing < 1) throw Error("foot lock: speed_smoothing must be at least 1 frame");
+  if (!(o.root_smoothing >= 0)) throw Error("foot lock: root_smoothing must not be negative");
+  if (o.min_gap_frames < 0 || o.min_contact_frames < 1 || o.blend_frames < 0)
+    throw Error("foot lock: min_gap_frames >= 0, min_contact_frames >= 1 and blend_frames >= 0 are required");
+}
+
+// Horizontal speed (m/s) of one joint per frame: central differences, one-sided at the ends,
+// then a centred moving average of `window` frames (truncated at the ends).
+std::vector<double> smoothed_speed(const Motion& m, int j, int window) {
+  const int n = m.frames;
+  std::vector<double> v(static_cast<std::size_t>(n), 0.0);
+  if (n < 2) return v;
+  for (int f = 0; f < n; ++f) {
+    int a = std::max(0, f - 1), b = std::min(n - 1, f + 1);
+    const float* p = m.at(a, j);
+    const float* q = m.at(b, j);
+    v[static_cast<std::size_t>(f)] = std::hypot(double(q[0]) - p[0], double(q[2]) - p[2]) * m.fps / (b - a);
+  }
+  const int half = window / 2;
+  if (half == 0) return v;
+  std::vector<double> s(v.size());
+  for (int f = 0; f < n; ++f) {
+    double sum = 0;
+    int k = 0;
+    for (int g = std::max(0, f - half); g <= std::min(n - 1, f + half); ++g) sum += v[static_cast<std::size_t>(g)], ++k;
+    s[static_cast<std::size_t>(f)] = sum / k;
+  }
+  return s;
+}
+
+// The per-joint contact test and, per foot, which joint carries the contact in each frame.
+struct FootState {
+  std::vector<bool> ankle, toe;          // raw per-joint contact (low and slow)
+  std::vector<double> ankle_speed, toe_speed;
+  std::vector<bool> contact;             // after filling and dropping
+  int contact_joint(int foot, int f) const {
+    auto i = static_cast<std::size_t>(f);
+    if (toe[i]) return kToe[foot];
+    if (ankle[i]) return kAnkle[foot];
+    return toe_speed[i] <= ankle_speed[i] ? kToe[foot] : kAnkle[foot];
+  }
+};
+
+std::vector<bool> joint_contact(const Motion& m, int j, const std::vector<double>& speed, const FootLockOptions& o) {
+  double floor = 1e30;
+  for (int f = 0; f < m.frames; ++f) floor = std::min(floor, static_cast<double>(m.at(f, j)[1]));
+  std::vector<bool> c(static_cast<std::size_t>(m.frames));
+  for (int f = 0; f < m.frames; ++f)
+    c[static_cast<std::size_t>(f)] = m.at(f, j)[1] <= floor + o.contact_height && speed[static_cast<std::size_t>(f)] < o.contact_speed;
+  return c;
+}
+
+// Runs [first, last] of true values.
+std::vector<std::pair<int, int>> runs_of(const std::vector<bool>& c) {
+  std::vector<std::pair<int, int>> r;
+  const int n = static_cast<int>(c.size());
+  for (int f = 0; f < n;) {
+    if (!c[static_cast<std::size_t>(f)]) { ++f; continue; }
+    int g = f;
+    while (g + 1 < n && c[static_cast<std::size_t>(g + 1)]) ++g;
+    r.emplace_back(f, g);
+    f = g + 1;
+  }
+  return r;
+}
+
+void clean(std::vector<bool>& c, const FootLockOptions& o) {
+  auto r = runs_of(c);
+  for (std::size_t k = 0; k + 1 < r.size(); ++k)  // gaps between two runs only, not at the clip's ends
+    if (r[k + 1].first - r[k].second - 1 < o.min_gap_frames)
+      for (int f = r[k].second + 1; f < r[k + 1].first; ++f) c[static_cast<std::size_t>(f)] = true;
+  for (auto [a, b] : runs_of(c))
+    if (b - a + 1 < o.min_contact_frames)
+      for (int f = a; f <= b; ++f) c[static_cast<std::size_t>(f)] = false;
+}
+
+std::array<FootState, 2> detect(const Motion& m, const FootLockOptions& o) {
+  std::array<FootState, 2> s;
+  for (int foot = 0; foot < 2; ++foot) {
+    FootState& st = s[static_cast<std::size_t>(foot)];
+    st.ankle_speed = smoothed_speed(m, kAnkle[foot], o.speed_smoothing);
+    st.toe_speed = smoothed_speed(m, kToe[foot], o.speed_smoothing);
+    st.ankle = joint_contact(m, kAnkle[foot], st.ankle_speed, o);
+    st.toe = joint_contact(m, kToe[foot], st.toe_speed, o);
+    st.contact.resize(static_cast<std::size_t>(m.frames));
+    for (std::size_t f = 0; f < st.contact.size(); ++f) st.contact[f] = st.ankle[f] || st.toe[f];
+    clean(st.contact, o);
+  }
+  return s;
+}
+
+// Horizontal step (x, z) of the foot's contact joint from frame f - 1 to f.
+std::pair<double, double> step(const Motion& m, const FootState& st, int foot, int f) {
+  int j = st.contact_joint(foot, f);
+  const float* p = m.at(f - 1, j);
+  const float* q = m.at(f, j);
+  return {double(q[0]) - p[0], double(q[2]) - p[2]};
+}
+
+// Two-bone IK: the knee and ankle that put the ankle at `target` (or as near as the leg
+// reaches) with the frame's own thigh and shin lengths, the knee in the plane through the hip,
+// the target and the original knee. Returns how far the ankle stays from the target (> 0 when
+// the target is out of reach and the leg is stretch-limited towards it).
+double leg_ik(const Vec3& hip, const Vec3& knee0, const Vec3& ankle0, const Vec3& target, const Vec3& forward,
+            Vec3& knee, Vec3& ankle) {
+  const double l1 = (knee0 - hip).norm(), l2 = (ankle0 - knee0).norm();
+  Vec3 v = target - hip;
+  double d = v.norm();
+  if (d < 1e-9) {  // target on the hip: keep the leg's direction, shortest reach
+    v = ankle0 - hip;
+    d = v.norm();
+    if (d < 1e-9) {
+      knee = knee0, ankle = ankle0;
+      return (target - ankle0).norm();
+    }
+  }
+  const Vec3 u = v * (1.0 / d);
+  const double hi = l1 + l2, lo = std::abs(l1 - l2);
+  d = std::clamp(d, lo, hi);
+  const double a = d > 1e-12 ? (l1 * l1 - l2 * l2 + d * d) / (2 * d) : 0.0;
+  const double h = std::sqrt(std::max(0.0, l1 * l1 - a * a));
+  Vec3 pole = knee0 - hip;
+  pole = pole - u * pole.dot(u);
+  if (pole.norm() < 1e-6 * std::max(l1, 1e-3)) pole = forward - u * forward.dot(u);  // a straight leg: bend forward
+  double pn = pole.norm();
+  Vec3 n = pn > 1e-12 ? pole * (1.0 / pn) : Vec3{};
+  knee = hip + u * a + n * h;
+  ankle = hip + u * d;
+  return (target - ankle).norm();
+}
+
+constexpr double kReachTolerance = 1e-3;  // metres: a shorter miss is not counted as out of reach
+
+// Gaussian smoothing (sigma in frames; 0: none) that keeps the sum: a step near the clip's
+// ends is spread over the frames that exist.
+std::vector<double> gaussian(const std::vector<double>& v, double sigma) {
+  if (sigma <= 0 || v.size() < 2) return v;
+  const int n = static_cast<int>(v.size()), r = static_cast<int>(std::ceil(3 * sigma));
+  std::vector<double> out(v.size(), 0.0);
+  for (int g = 0; g < n; ++g) {
+    if (v[static_cast<std::size_t>(g)] == 0) continue;
+    double total = 0;
+    for (int f = std::max(1, g - r); f <= std::min(n - 1, g + r); ++f) total += std::exp(-0.5 * (f - g) * (f - g) / (sigma * sigma));
+    for (int f = std::max(1, g - r); f <= std::min(n - 1, g + r); ++f)
+      out[static_cast<std::size_t>(f)] += v[static_cast<std::size_t>(g)] * std::exp(-0.5 * (f - g) * (f - g) / (sigma * sigma)) / total;
+  }
+  return out;
+}
+
+double smoothstep(double t) { return t * t * (3 - 2 * t); }
+
+}  // namespace
+
+nlohmann::json FootLockOptions::to_json() const {
+  return {{"algorithm", "contacts + root correction + two-bone leg IK (natlab foot_lock 1)"},
+          {"contact_height", contact_height},
+          {"contact_speed", contact_speed},
+          {"speed_smoothing", speed_smoothing},
+          {"min_gap_frames", min_gap_frames},
+          {"min_contact_frames", min_contact_frames},
+          {"blend_frames", blend_frames},
+          {"root_correction", root_correction},
+          {"root_smoothing", root_smoothing}};
+}
+
+nlohmann::json FootLockReport::to_json() const {
+  return {{"contact_frames", {{"left", contact_frames[0]}, {"right", contact_frames[1]}}},
+          {"contact_runs", {{"left", contact_runs[0]}, {"right", contact_runs[1]}}},
+          {"mean_correction_m", mean_correction},
+          {"max_correction_m", max_correction},
+          {"root_offset_max_m", root_offset_max},
+          {"foot_correction_max_m", foot_correction_max},
+          {"out_of_reach_frames", out_of_reach_frames}};
+}
+
+int FootContacts::frames(int foot) const {
+  const auto& c = contact.at(static_cast<std::size_t>(foot));
+  return static_cast<int>(std::count(c.begin(), c.end(), true));
+}
+
+int FootContacts::runs(int foot) const { return static_cast<int>(runs_of(contact.at(static_cast<std::size_t>(foot))).size()); }
+
+FootContacts detect_foot_contacts(const Motion& m, const FootLockOptions& o) {
+  check(m, o);
+  auto s = detect(m, o);
+  FootContacts c;
+  for (std::size_t k = 0; k < 2; ++k) c.contact[k] = std::move(s[k].contact);
+  return c;
+}
+
+FootLockResult lock_feet(const Motion& m, const FootLockOptions& o) {
+  check(m, o);
+  FootLockResult r{m, {}};
+  Motion& out = r.motion;
+  FootLockReport& rep = r.report;
+  const int n = m.frames;
+  const auto st = detect(m, o);
+  for (int foot = 0; foot < 2; ++foot) {
+    const auto& c = st[static_cast<std::size_t>(foot)].contact;
+    rep.contact_frames[static_cast<std::size_t>(foot)] = static_cast<int>(std::count(c.begin(), c.end(), true));
+    rep.contact_runs[static_cast<std::size_t>(foot)] = static_cast<int>(runs_of(c).size());
+  }
+  auto planted = [&](int foot, int f) {  // planted from frame f - 1 to f
+    const auto& c = st[static_cast<std::size_t>(foot)].contact;
+    return c[static_cast<std::size_t>(f - 1)] && c[static_cast<std::size_t>(f)];
+  };
+
+  // Step 2: the shared slide out of the whole body: per frame the mean step of the planted
+  // feet (0 where none is planted), smoothed, accumulated.
+  if (o.root_correction) {
+    std::vector<double> sx(static_cast<std::size_t>(n), 0.0), sz(static_cast<std::size_t>(n), 0.0);
+    for (int f = 1; f < n; ++f) {
+      int k = 0;
+      for (int foot = 0; foot < 2; ++foot)
+        if (planted(foot, f)) {
+          auto [dx, dz] = step(m, st[static_cast<std::size_t>(foot)], foot, f);
+          sx[static_cast<std::size_t>(f)] += dx, sz[static_cast<std::size_t>(f)] += dz, ++k;
+        }
+      if (k) sx[static_cast<std::size_t>(f)] /= k, sz[static_cast<std::size_t>(f)] /= k;
+    }
+    sx = gaussian(sx, o.root_smoothing), sz = gaussian(sz, o.root_smoothing);
+    double ox = 0, oz = 0;
+    for (int f = 1; f < n; ++f) {
+      ox -= sx[static_cast<std::size_t>(f)], oz -= sz[static_cast<std::size_t>(f)];
+      rep.root_offset_max = std::max(rep.root_offset_max, std::hypot(ox, oz));
+      if (ox == 0 && oz == 0) continue;
+      for (int j = 0; j < out.joints; ++j) {
+        float* p = out.at(f, j);
+        p[0] = static_cast<float>(p[0] + ox);
+        p[2] = static_cast<float>(p[2] + oz);
+      }
+    }
+  }
+
+  // Step 3: each foot's remaining slide, undone by the leg IK, released smoothly after its run.
+  for (int foot = 0; foot < 2; ++foot) {
+    const FootState& fs = st[static_cast<std::size_t>(foot)];
+    std::vector<double> cx(static_cast<std::size_t>(n), 0.0), cz(static_cast<std::size_t>(n), 0.0);
+    auto runs = runs_of(fs.contact);
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      auto [a, b] = runs[k];
+      for (int f = a + 1; f <= b; ++f) {
+        auto [dx, dz] = step(out, fs, foot, f);
+        cx[static_cast<std::size_t>(f)] = cx[static_cast<std::size_t>(f - 1)] - dx;
+        cz[static_cast<std::size_t>(f)] = cz[static_cast<std::size_t>(f - 1)] - dz;
+      }
+      const int next = k + 1 < runs.size() ? runs[k + 1].first : n;
+      const int blend = std::min(o.blend_frames, next - b - 1);
+      for (int i = 1; i <= blend; ++i) {
+        double w = 1.0 - smoothstep(static_cast<double>(i) / (blend + 1));
+        cx[static_cast<std::size_t>(b + i)] = w * cx[static_cast<std::size_t>(b)];
+        cz[static_cast<std::size_t>(b + i)] = w * cz[static_cast<std::size_t>(b)];
+      }
+    }
+    for (int f = 0; f < n; ++f) {
+      const double dx = cx[static_cast<std::size_t>(f)], dz = cz[static_cast<std::size_t>(f)];
+      if (dx == 0 && dz == 0) continue;
+      rep.foot_correction_max = std::max(rep.foot_correction_max, std::hypot(dx, dz));
+      const Vec3 hip = out.position(f, kHip[foot]), knee0 = out.position(f, kKnee[foot]);
+      const Vec3 ankle0 = out.position(f, kAnkle[foot]), toe0 = out.position(f, kToe[foot]);
+      const Vec3 lateral = out.position(f, kHip[0]) - out.position(f, kHip[1]);  // towards the left
+      const Vec3 forward = lateral.cross({0, 1, 0});
+      Vec3 knee, ankle;
+      if (leg_ik(hip, knee0, ankle0, ankle0 + Vec3{dx, 0, dz}, forward, knee, ankle) > kReachTolerance) ++rep.out_of_reach_frames;
+      out.set(f, kKnee[foot], knee);
+      out.set(f, kAnkle[foot], ankle);
+      out.set(f, kToe[foot], toe0 + (ankle - ankle0));
+    }
+  }
+
+  double sum = 0;
+  for (std::size_t i = 0; i < out.xyz.size(); i += 3) {
+    double e = std::sqrt(std::pow(double(out.xyz[i]) - m.xyz[i], 2) + std::pow(double(out.xyz[i + 1]) - m.xyz[i + 1], 2) +
+                         std::pow(double(out.xyz[i + 2]) - m.xyz[i + 2], 2));
+    sum += e;
+    rep.max_correction = std::max(rep.max_correction, e);
+  }
+  rep.mean_correction = out.xyz.empty() ? 0 : sum / static_cast<double>(out.xyz.size() / 3);
+  return r;
+}
+
+}  // namespace natlab

@@ -1,0 +1,69 @@
+#pragma once
+// Foot lock (issue 9): planted feet held still on global joint positions of the standard
+// skeleton (metres, Y up). Three steps, all horizontal (x, z); heights are kept:
+//
+//  1. contacts: per foot (ankle + toe), a frame is in contact when the toe or the ankle is
+//     within `contact_height` of that joint's lowest height in the clip and its (smoothed)
+//     horizontal speed is below `contact_speed`; short gaps are filled, short runs dropped;
+//  2. root correction: the slide that the planted feet share is taken out of the whole body
+//     (every joint shifted by the accumulated mean slide of the planted feet; the offset is
+//     carried on unchanged while no foot is planted). The per-frame slide is smoothed first
+//     (Gaussian, `root_smoothing`), so frame-to-frame jitter of the feet is not handed on to
+//     the whole body; the leg IK of step 3 takes up what the smoothing leaves;
+//  3. per-foot lock: what is left of a planted foot's slide is undone by moving the foot
+//     (ankle and toe rigidly) back to where its contact joint was when the run began, with a
+//     two-bone IK of the leg (hip → knee → ankle, bone lengths kept, knee in the plane of the
+//     original knee) and a smooth release over `blend_frames` after the run.
+//
+// No learning, no change to frames far from contacts other than the root offset of step 2.
+#include <array>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "motion/motion.hpp"
+
+namespace natlab {
+
+struct FootLockOptions {
+  double contact_height = 0.03;  // metres above the joint's lowest height in the clip
+  double contact_speed = 0.5;    // m/s, horizontal, on the smoothed speed
+  int speed_smoothing = 3;       // frames of the moving average over the central-difference speed (1: none)
+  int min_gap_frames = 3;        // gaps in contact shorter than this are filled
+  int min_contact_frames = 4;    // contact runs shorter than this (after filling) are dropped
+  int blend_frames = 5;          // frames over which a foot is released after its run
+  bool root_correction = true;   // step 2; off: every planted foot is fixed by the leg IK alone
+  double root_smoothing = 3.0;   // frames: sigma of the Gaussian over the root correction's steps (0: none)
+
+  nlohmann::json to_json() const;
+};
+
+// Per foot (0 left, 1 right): whether each frame is in contact, after filling and dropping.
+struct FootContacts {
+  std::array<std::vector<bool>, 2> contact;
+  int frames(int foot) const;  // frames in contact
+  int runs(int foot) const;    // contact runs
+};
+
+struct FootLockReport {
+  std::array<int, 2> contact_frames{0, 0};  // left, right
+  std::array<int, 2> contact_runs{0, 0};
+  double mean_correction = 0;      // metres: mean displacement over all joints and frames
+  double max_correction = 0;       // metres: largest displacement of any joint in any frame
+  double root_offset_max = 0;      // metres: largest horizontal root offset of step 2
+  double foot_correction_max = 0;  // metres: largest horizontal ankle correction of step 3
+  int out_of_reach_frames = 0;     // leg-IK frames whose target was out of reach by more than 1 mm
+
+  nlohmann::json to_json() const;
+};
+
+struct FootLockResult {
+  Motion motion;
+  FootLockReport report;
+};
+
+// Needs the 21-joint standard skeleton (natlab::Error otherwise); any frame count and rate.
+FootContacts detect_foot_contacts(const Motion& motion, const FootLockOptions& options = {});
+FootLockResult lock_feet(const Motion& motion, const FootLockOptions& options = {});
+
+}  // namespace natlab
