@@ -68,7 +68,7 @@ nlohmann::json shown_frames(const Dataset& ds, int clip) {
 bool is_clean_orig(const Dataset& ds, int clip) {
   if (ds.provenance[static_cast<std::size_t>(clip)].padded) return false;
   const Motion m = decode_motion(ds.clip(clip), ds.window, ds.fps, RootState{});
-  return measure_cues(m).frozen_frames == 0;
+  return count_frozen_frames(m) == 0;
 }
 
 }  // namespace

@@ -138,11 +138,14 @@ void jerk(const Motion& m, NaturalnessCues& c) {
   c.mean_jerk = n ? sum / static_cast<double>(n) : 0;
 }
 
-void frozen(const Motion& m, const CueOptions& o, NaturalnessCues& c) {
+}  // namespace
+
+int count_frozen_frames(const Motion& m, const CueOptions& o) {
   const double limit2 = o.frozen_step * o.frozen_step;
+  int frames = 0;
   int run = 0;  // consecutive frozen steps so far
   auto close_run = [&] {
-    if (run >= o.frozen_min_steps) c.frozen_frames += run + 1;
+    if (run >= o.frozen_min_steps) frames += run + 1;
     run = 0;
   };
   for (int f = 0; f + 1 < m.frames; ++f) {
@@ -164,9 +167,8 @@ void frozen(const Motion& m, const CueOptions& o, NaturalnessCues& c) {
     }
   }
   close_run();
+  return frames;
 }
-
-}  // namespace
 
 nlohmann::json NaturalnessCues::to_json() const {
   return {{"planted_foot_speed_m_per_s", planted_foot_speed},
@@ -188,7 +190,7 @@ NaturalnessCues measure_cues(const Motion& m, const CueOptions& o) {
   root_acceleration(m, c);
   bone_lengths(m, c);
   jerk(m, c);
-  frozen(m, o, c);
+  c.frozen_frames = count_frozen_frames(m, o);
   return c;
 }
 

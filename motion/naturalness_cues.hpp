@@ -59,6 +59,9 @@ struct CueOptions {
 // Throws natlab::Error when the motion is not on the 21-joint standard skeleton.
 NaturalnessCues measure_cues(const Motion& motion, const CueOptions& options = {});
 
+// NaturalnessCues::frozen_frames alone (cheap: no spectrum), for any skeleton.
+int count_frozen_frames(const Motion& motion, const CueOptions& options = {});
+
 // The spread of a category: each motion is encoded with encode_motion (motion/representation.hpp)
 // and, over all unordered pairs, the mean over frames and joints of the Euclidean distance
 // between the body-local joint positions (channels 0..62) is averaged; in millimetres. Pairs of

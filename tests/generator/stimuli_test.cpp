@@ -34,7 +34,7 @@ Protocol no_gen(int orig = 6, int bln = 4) {
 // What build_stimulus_set accepts as an Orig clip: not padded, no frozen frames once decoded.
 bool is_clean(const Dataset& ds, int clip) {
   if (ds.provenance[static_cast<std::size_t>(clip)].padded) return false;
-  return measure_cues(decode_motion(ds.clip(clip), ds.window, ds.fps, RootState{})).frozen_frames == 0;
+  return count_frozen_frames(decode_motion(ds.clip(clip), ds.window, ds.fps, RootState{})) == 0;
 }
 
 // A small dataset: the first `test` clean test clips of the default dataset and 2 training clips.

@@ -160,6 +160,7 @@ TEST(NaturalnessCues, FrozenFramesCountRunsOfRepeatedPoses) {
     });
   };
   EXPECT_EQ(measure_cues(held(50, 10)).frozen_frames, 11);
+  EXPECT_EQ(count_frozen_frames(held(50, 10)), 11);
   EXPECT_EQ(measure_cues(held(50, 5)).frozen_frames, 6);   // 5 steps: the shortest run
   EXPECT_EQ(measure_cues(held(50, 4)).frozen_frames, 0);   // 4 steps: not a run
   EXPECT_EQ(measure_cues(held(0, 42)).frozen_frames, 43);  // padding at the start
