@@ -26,7 +26,7 @@ void add_dataset_commands(CLI::App& app) {
 
   struct BuildArgs {
     std::vector<std::string> inputs;
-    std::string out, joint_map, label = "auto", label_regex;
+    std::string out, joint_map, label = "auto", label_regex, split_by = "take", bone_lengths = "standard";
     double test_fraction = 0.1;
     std::uint64_t seed = 1;
     int window = 240, hop = 120;
@@ -37,8 +37,8 @@ void add_dataset_commands(CLI::App& app) {
   auto* build = dataset->add_subcommand(
       "build",
       "Turn BVH takes into a dataset: import (any rig, via a joint map), retarget to the 21-joint standard skeleton "
-      "in metres, resample to 60 fps, cut 240-frame windows with hop 120, encode (D = 66), label, split 10 % per "
-      "class for testing, and store normalisation statistics. Writes one .npz readable by numpy.");
+      "in metres with the standard character's bone lengths, resample to 60 fps, cut 240-frame windows with hop 120, encode (D = 66), label, split 10 % of each "
+      "class's takes for testing, and store normalisation statistics. Writes one .npz readable by numpy.");
   build->add_option("inputs", args->inputs, "BVH files or folders (searched recursively)")->required();
   build->add_option("--out,-o", args->out, "output dataset file (.npz)")->required();
   build->add_option("--joint-map", args->joint_map,
@@ -47,6 +47,12 @@ void add_dataset_commands(CLI::App& app) {
       ->check(CLI::IsMember({"auto", "bandai-json", "filename", "regex", "folder"}));
   build->add_option("--label-regex", args->label_regex, "with --label regex: pattern whose first group is the label");
   build->add_option("--test-fraction", args->test_fraction, "fraction of each class set aside for testing")->check(CLI::Range(0.0, 0.99));
+  build->add_option("--split-by", args->split_by,
+                    "take: whole takes go to the test split (default; honest test figures); clip: the thesis's rule")
+      ->check(CLI::IsMember({"take", "clip"}));
+  build->add_option("--bone-lengths", args->bone_lengths,
+                    "standard: conform every take to the standard character (default); source: keep each performer's")
+      ->check(CLI::IsMember({"standard", "source"}));
   build->add_option("--seed", args->seed, "seed of the test split");
   build->add_option("--window", args->window, "clip length in frames")->check(CLI::PositiveNumber);
   build->add_option("--hop", args->hop, "frames between window starts")->check(CLI::PositiveNumber);
@@ -61,6 +67,8 @@ void add_dataset_commands(CLI::App& app) {
     if (args->label == "regex" && args->label_regex.empty()) throw Error("--label regex needs --label-regex PATTERN");
     options.test_fraction = args->test_fraction;
     options.seed = args->seed;
+    options.split_by = args->split_by;
+    if (args->bone_lengths == "source") options.import.reference.reset();
     options.threads = args->threads;
     options.quantize = args->quantize;
     if (!args->joint_map.empty()) options.import.joint_map = resolve_joint_map(args->joint_map);

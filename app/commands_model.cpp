@@ -98,6 +98,12 @@ void add_model_commands(CLI::App& app) {
                         "continue the run saved in this file (usually MODEL.last.pt) exactly; its config wins");
   train_cmd->add_option("--batch", ta->train.batch, "clips per batch")->capture_default_str()->check(CLI::Range(2, 100000));
   train_cmd->add_option("--lr", ta->train.learning_rate, "Adam learning rate")->capture_default_str();
+  train_cmd->add_option("--lr-schedule", ta->train.lr_schedule, "constant, or cosine (decays to 0 over --epochs)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"constant", "cosine"}));
+  train_cmd->add_option("--clip-grad", ta->train.clip_grad, "largest global gradient norm per batch (0: off)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   train_cmd->add_option("--weight-decay", ta->train.weight_decay, "L2 weight penalty λ")->capture_default_str();
   train_cmd->add_option("--warmup", ta->train.alpha.warmup, "epochs with α = 0")->capture_default_str();
   train_cmd->add_option("--ramp", ta->train.alpha.ramp, "epochs over which α rises linearly to --alpha-max")
@@ -109,7 +115,16 @@ void add_model_commands(CLI::App& app) {
       ->capture_default_str();
   train_cmd->add_option("--noise", ta->model.input_noise, "std of the additive input noise (normalised units)")
       ->capture_default_str();
+  train_cmd->add_option("--upsample", ta->model.upsample,
+                         "decoder up-sampling: transposed (the thesis) or linear (interpolate, then a k3 convolution)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"transposed", "linear"}));
+  train_cmd->add_option("--velocity-weight", ta->model.velocity_weight,
+                         "weight of an L2 loss on frame-to-frame differences (0: the thesis's loss)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   train_cmd->add_flag("!--no-augment", ta->train.augment, "do not add time-reversed copies");
+  train_cmd->add_flag("!--no-mirror", ta->train.mirror, "do not add left-right mirrored copies");
   train_cmd->add_option("--threads", ta->train.threads, "torch threads (default: all cores)");
   train_cmd->callback([ta] {
     Dataset ds = load_dataset(or_default(ta->dataset, paths::default_dataset()));

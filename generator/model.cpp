@@ -21,7 +21,8 @@ nlohmann::json ModelConfig::to_json() const {
   return {{"window", window},          {"dims", dims},
           {"latent", latent},          {"channels", channels},
           {"final_channels", final_channels}, {"final_kernel", final_kernel},
-          {"input_noise", input_noise}};
+          {"input_noise", input_noise}, {"upsample", upsample},
+          {"velocity_weight", velocity_weight}};
 }
 
 ModelConfig ModelConfig::from_json(const nlohmann::json& j) {
@@ -34,6 +35,9 @@ ModelConfig ModelConfig::from_json(const nlohmann::json& j) {
     c.final_channels = j.at("final_channels").get<int>();
     c.final_kernel = j.at("final_kernel").get<int>();
     c.input_noise = j.at("input_noise").get<double>();
+    // Models written before these options existed are the thesis's network and loss.
+    c.upsample = j.value("upsample", std::string("transposed"));
+    c.velocity_weight = j.value("velocity_weight", 0.0);
   } catch (const nlohmann::json::exception& e) {
     throw Error(std::string("bad model config: ") + e.what());
   }
@@ -50,7 +54,10 @@ void ModelConfig::validate() const {
     if (c <= 0) throw Error("model channel widths must be positive");
   if (final_channels <= 0) throw Error("model final channel width must be positive");
   if (final_kernel <= 0 || final_kernel % 2 == 0) throw Error("model final kernel must be odd");
-  if (input_noise < 0) throw Error("model input noise must be >= 0");
+  if (!(input_noise >= 0)) throw Error("model input noise must be >= 0");
+  if (upsample != "transposed" && upsample != "linear")
+    throw Error("model upsample must be \"transposed\" or \"linear\", got \"" + upsample + "\"");
+  if (!(velocity_weight >= 0) || !std::isfinite(velocity_weight)) throw Error("model velocity weight must be >= 0");
 }
 
 double AlphaSchedule::at(double epoch) const {
@@ -160,7 +167,10 @@ std::vector<float> Model::normalise(const float* clips, int n) const {
   const std::size_t d = impl_->mean.size();
   const std::size_t total = static_cast<std::size_t>(n) * static_cast<std::size_t>(impl_->config.window) * d;
   std::vector<float> out(total);
-  for (std::size_t i = 0; i < total; ++i) out[i] = (clips[i] - impl_->mean[i % d]) / impl_->std[i % d];
+  for (std::size_t i = 0; i < total; ++i) {
+    const float sd = impl_->std[i % d];
+    out[i] = sd > 0 ? (clips[i] - impl_->mean[i % d]) / sd : 0.0f;  // std 0: a constant channel
+  }
   return out;
 }
 

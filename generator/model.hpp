@@ -34,6 +34,13 @@ struct ModelConfig {
   int final_channels = 32;
   int final_kernel = 25;
   double input_noise = 0.1;  // std of the additive Gaussian input noise (normalised units), training only
+  // How the decoder doubles the time axis: "transposed" (the thesis: ConvTranspose1d k4 s2 p1)
+  // or "linear" (linear interpolation ×2, then Conv1d k3 p1: no checkerboard pattern, so no
+  // frame-to-frame jitter from the up-sampling; issue 9).
+  std::string upsample = "transposed";
+  // Weight of an extra L2 loss on the first time difference of the clip (frame-to-frame
+  // velocity, normalised units): 0 is the thesis's loss; > 0 penalises jitter directly.
+  double velocity_weight = 0.0;
 
   nlohmann::json to_json() const;
   static ModelConfig from_json(const nlohmann::json& j);
@@ -53,10 +60,17 @@ struct TrainConfig {
   int epochs = 400;  // total epochs (a resumed run trains until this count)
   int batch = 256;
   double learning_rate = 2e-3;
-  double weight_decay = 1e-4;  // L2 weight penalty λ·Σw² (conv and dense weights), in the loss
+  // "constant", or "cosine": the rate falls from learning_rate to 0 along half a cosine over
+  // the run's epochs (per batch), so the last epochs settle instead of bouncing.
+  std::string lr_schedule = "constant";
+  double weight_decay = 1e-4;
+  // Largest global gradient norm per batch (0: no clipping). Guards against the VAE's rare
+  // runaway batches (latent means blowing up the KL term) without touching ordinary steps.
+  double clip_grad = 0;  // L2 weight penalty λ·Σw² (conv and dense weights), in the loss
   AlphaSchedule alpha;
   std::uint64_t seed = 1;
   bool augment = true;  // add time-reversed copies of the training clips
+  bool mirror = true;   // add left–right mirrored copies too (of the reversed ones as well)
   int threads = 0;      // 0: all cores
 };
 

@@ -36,7 +36,11 @@ nlohmann::json train_json(const TrainConfig& c) {
           {"weight_decay", c.weight_decay},
           {"alpha", {{"warmup", c.alpha.warmup}, {"ramp", c.alpha.ramp}, {"alpha_max", c.alpha.alpha_max}}},
           {"seed", c.seed},
-          {"augment", c.augment}};
+          {"augment", c.augment},
+          {"mirror", c.mirror},
+          {"lr_schedule", c.lr_schedule},
+          {"clip_grad", c.clip_grad},
+          {"epochs", c.epochs}};
 }
 
 TrainConfig train_from_json(const nlohmann::json& j, TrainConfig base) {
@@ -48,6 +52,9 @@ TrainConfig train_from_json(const nlohmann::json& j, TrainConfig base) {
   base.alpha.alpha_max = j.at("alpha").at("alpha_max").get<double>();
   base.seed = j.at("seed").get<std::uint64_t>();
   base.augment = j.at("augment").get<bool>();
+  base.mirror = j.value("mirror", false);  // files from before mirroring existed
+  base.lr_schedule = j.value("lr_schedule", std::string("constant"));
+  base.clip_grad = j.value("clip_grad", 0.0);
   return base;
 }
 
@@ -89,15 +96,24 @@ void write_log(const std::string& path, const std::vector<std::string>& rows) {
   std::filesystem::rename(tmp, path);
 }
 
-std::vector<float> gather(const Dataset& ds, const std::vector<int>& idx, bool reversed_copies) {
+// The clips, then (augment) their time-reversed copies, then (mirror) mirrored copies of all
+// of those: 1, 2 or 4 clips per dataset clip.
+std::vector<float> gather(const Dataset& ds, const std::vector<int>& idx, bool reversed_copies, bool mirrored_copies = false) {
   std::vector<float> out;
-  out.reserve(idx.size() * ds.clip_floats() * (reversed_copies ? 2 : 1));
+  out.reserve(idx.size() * ds.clip_floats() * (reversed_copies ? 2 : 1) * (mirrored_copies ? 2 : 1));
   for (int i : idx) out.insert(out.end(), ds.clip(i), ds.clip(i) + ds.clip_floats());
   if (reversed_copies)
     for (int i : idx) {
       auto r = time_reversed_clip(ds.clip(i), ds.window, ds.origin(i), ds.fps);
       out.insert(out.end(), r.begin(), r.end());
     }
+  if (mirrored_copies) {
+    const std::size_t n = out.size() / ds.clip_floats();
+    for (std::size_t k = 0; k < n; ++k) {
+      auto m = mirrored_clip(out.data() + k * ds.clip_floats(), ds.window);
+      out.insert(out.end(), m.begin(), m.end());
+    }
+  }
   return out;
 }
 
@@ -152,6 +168,10 @@ TrainResult train(const Dataset& ds, const ModelConfig& model_config, const Trai
     }
   }
   if (config.batch < 2) throw Error("train: batch size must be >= 2");
+  if (config.lr_schedule != "constant" && config.lr_schedule != "cosine")
+    throw Error("train: learning-rate schedule must be constant or cosine, got '" + config.lr_schedule + "'");
+  if (!(config.learning_rate > 0) || !std::isfinite(config.learning_rate))
+    throw Error("train: learning rate must be a positive number");
   if (config.epochs < 0) throw Error("train: epochs must be >= 0");
   if (config.threads > 0) torch::set_num_threads(config.threads);
   auto& net = impl.net;
@@ -164,9 +184,9 @@ TrainResult train(const Dataset& ds, const ModelConfig& model_config, const Trai
   auto train_idx = ds.indices(false), test_idx = ds.indices(true);
   if (train_idx.size() < 2) throw Error("train: the dataset has fewer than 2 training clips");
   const auto& mc = impl.config;
-  const int n_train = static_cast<int>(train_idx.size()) * (config.augment ? 2 : 1);
+  const int n_train = static_cast<int>(train_idx.size()) * (config.augment ? 2 : 1) * (config.mirror ? 2 : 1);
   const int n_test = static_cast<int>(test_idx.size());
-  auto train_raw = gather(ds, train_idx, config.augment);
+  auto train_raw = gather(ds, train_idx, config.augment, config.mirror);
   torch::Tensor train_x = to_tensor(model.normalise(train_raw.data(), n_train), {n_train, mc.window, mc.dims});
   auto test_raw = gather(ds, test_idx, false);
   torch::Tensor test_x = n_test ? to_tensor(model.normalise(test_raw.data(), n_test), {n_test, mc.window, mc.dims})
@@ -222,13 +242,20 @@ TrainResult train(const Dataset& ds, const ModelConfig& model_config, const Trai
       int lo = b * config.batch, hi = std::min(n_train, lo + config.batch);
       auto x = train_x.index_select(0, perm_t.slice(0, lo, hi));
       alpha = config.alpha.at(epoch + static_cast<double>(b) / batches);
+      if (config.lr_schedule == "cosine") {
+        const double progress = (epoch + static_cast<double>(b) / batches) / std::max(1, config.epochs);
+        const double lr = config.learning_rate * 0.5 * (1 + std::cos(M_PI * std::min(1.0, progress)));
+        for (auto& group : impl.optimizer->param_groups())
+          static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+      }
       auto o = net->forward(x, mc.input_noise, true);
-      auto terms = detail::loss_terms(x, o.recon, o.mu, o.logvar, alpha);
+      auto terms = detail::loss_terms(x, o.recon, o.mu, o.logvar, alpha, mc.velocity_weight);
       auto penalty = torch::zeros({}, torch::kFloat32);
       for (const auto& w : net->penalised_weights()) penalty = penalty + w.pow(2).sum();
       auto loss = terms.total + config.weight_decay * penalty;
       impl.optimizer->zero_grad();
       loss.backward();
+      if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(net->parameters(), config.clip_grad);
       impl.optimizer->step();
       const double m = hi - lo;
       part_loss += loss.item<double>() * m;

@@ -36,17 +36,20 @@ class VaeImpl : public torch::nn::Module {
   torch::nn::Linear mu_{nullptr}, logvar_{nullptr};
   torch::nn::Linear dec_fc_{nullptr};
   torch::nn::BatchNorm1d dec_bn0_{nullptr}, dec_bn1_{nullptr}, dec_bn2_{nullptr}, dec_bn3_{nullptr};
+  // One of the two up-sampling kinds is used (config.upsample); the other stays empty.
   torch::nn::ConvTranspose1d dec1_{nullptr}, dec2_{nullptr}, dec3_{nullptr};
+  torch::nn::Conv1d dec1c_{nullptr}, dec2c_{nullptr}, dec3c_{nullptr};
+  torch::Tensor up(int layer, const torch::Tensor& h);
   torch::nn::Conv1d out_{nullptr};
 };
 TORCH_MODULE(Vae);
 
 // Loss terms per clip, averaged over the batch (see vae_loss in model.hpp).
 struct LossTensors {
-  torch::Tensor total, recon, kl;
+  torch::Tensor total, recon, kl, velocity;  // velocity: Σ over (T−1)×D of (Δx − Δx̂)², per clip
 };
 LossTensors loss_terms(const torch::Tensor& x, const torch::Tensor& recon, const torch::Tensor& mu,
-                       const torch::Tensor& logvar, double alpha);
+                       const torch::Tensor& logvar, double alpha, double velocity_weight = 0.0);
 
 }  // namespace natlab::detail
 

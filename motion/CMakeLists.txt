@@ -6,6 +6,7 @@ add_library(natlab_motion
   bvh.cpp
   kinematics.cpp
   retarget.cpp
+  reference_skeleton.cpp
   resample.cpp
   representation.cpp
   windowing.cpp

@@ -79,8 +79,32 @@ void compute_normalisation(Dataset& ds) {
     double m = sum[d] / static_cast<double>(count);
     double var = std::max(0.0, sq[d] / static_cast<double>(count) - m * m);
     ds.mean[d] = static_cast<float>(m);
-    ds.std[d] = var > 1e-12 ? static_cast<float>(std::sqrt(var)) : 1.0f;
+    ds.std[d] = var > 1e-12 ? static_cast<float>(std::sqrt(var)) : 0.0f;  // 0: constant channel
   }
+}
+
+std::vector<float> mirrored_clip(const float* clip, int window) {
+  using namespace joint;
+  static const int partner[count] = {Hips,          RightUpLeg,    RightLeg,     RightFoot,     RightToeBase, LeftUpLeg,
+                                     LeftLeg,       LeftFoot,      LeftToeBase,  Spine,         Spine1,       Neck1,
+                                     Head,          RightShoulder, RightArm,     RightForeArm,  RightHand,    LeftShoulder,
+                                     LeftArm,       LeftForeArm,   LeftHand};
+  constexpr int D = kRepresentationDims;
+  std::vector<float> out(static_cast<std::size_t>(window) * D);
+  for (int t = 0; t < window; ++t) {
+    const float* in = clip + static_cast<std::size_t>(t) * D;
+    float* o = out.data() + static_cast<std::size_t>(t) * D;
+    for (int j = 0; j < count; ++j) {
+      const float* p = in + 3 * partner[j];
+      o[3 * j] = -p[0];
+      o[3 * j + 1] = p[1];
+      o[3 * j + 2] = p[2];
+    }
+    o[63] = -in[63];
+    o[64] = in[64];
+    o[65] = -in[65];
+  }
+  return out;
 }
 
 std::vector<float> time_reversed_clip(const float* clip, int window, const RootState& origin, double fps) {

@@ -56,12 +56,18 @@ struct Dataset {
 void save_dataset(const std::string& path, const Dataset& dataset, bool compress = true);
 Dataset load_dataset(const std::string& path);
 
-// Per-channel mean and standard deviation over all frames of the given clips. A channel that
-// never varies (e.g. the root's own local x and z) gets std 1, so normalising leaves it at 0.
+// Per-channel mean and standard deviation over all frames of the training clips. A channel that
+// never varies (the root's own body-local x and z) gets std 0: normalised it is 0, and
+// un-normalised it is its mean exactly, whatever the network outputs there (std 1 would let
+// the decoder's noise through as metres of spurious hip motion; issue 9).
 void compute_normalisation(Dataset& dataset);
 
 // The clip played backwards, re-encoded so its velocities are those of the reversed motion
 // (time-reversal augmentation of SPEC §1).
+// The clip mirrored left–right (the body's sagittal plane): left and right joints swap, body-
+// local x and the sideways root velocity change sign, and so does the turning rate.
+std::vector<float> mirrored_clip(const float* clip, int window);
+
 std::vector<float> time_reversed_clip(const float* clip, int window, const RootState& origin, double fps);
 
 }  // namespace natlab

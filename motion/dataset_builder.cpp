@@ -212,7 +212,16 @@ Dataset build_dataset(const std::vector<std::string>& inputs, const DatasetBuild
   }
   if (ds.size() == 0) throw Error("no clips: every take was empty");
   if (options.quantize) quantize_clips(ds);
-  ds.is_test = stratified_split(ds.labels, options.test_fraction, options.seed);
+  if (options.split_by == "clip") {
+    ds.is_test = stratified_split(ds.labels, options.test_fraction, options.seed);
+  } else if (options.split_by == "take") {
+    std::vector<std::int32_t> take_labels;
+    for (const auto& t : takes) take_labels.push_back(label_index.at(t.label));
+    auto take_is_test = stratified_split(take_labels, options.test_fraction, options.seed);
+    for (const auto& p : ds.provenance) ds.is_test.push_back(take_is_test[static_cast<std::size_t>(p.source)]);
+  } else {
+    throw Error("unknown split rule '" + options.split_by + "' (expected take or clip)");
+  }
   compute_normalisation(ds);
   ds.build = {{"natlab_version", build_info::version},
               {"inputs", inputs.size()},
@@ -222,6 +231,8 @@ Dataset build_dataset(const std::vector<std::string>& inputs, const DatasetBuild
               {"window", options.window.length},
               {"hop", options.window.hop},
               {"test_fraction", options.test_fraction},
+              {"split_by", options.split_by},
+              {"reference_skeleton", options.import.reference ? options.import.reference->to_json() : nlohmann::json()},
               {"split_seed", options.seed},
               {"quantized", options.quantize}};
   return ds;

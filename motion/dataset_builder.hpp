@@ -31,6 +31,10 @@ struct DatasetBuildOptions {
   ImportOptions import;
   LabelRule label;
   double test_fraction = 0.1;
+  // "take": whole takes go to the test split (10 % of each class's takes), so test figures are
+  // about motion the model never saw; "clip": 10 % of each class's clips (the thesis's rule;
+  // neighbouring windows of one take can then land on both sides).
+  std::string split_by = "take";
   std::uint64_t seed = 1;
   unsigned threads = 0;  // 0: all cores
   // Round stored values to a binary grid (positions 2^-12 m ≈ 0.24 mm, velocities 2^-20 per

@@ -1,10 +1,11 @@
 #pragma once
 // The whole import path for one take: BVH → forward kinematics → standard skeleton (metres,
-// Y up) → 60 fps.
+// Y up) → the standard character's bone lengths → 60 fps.
 #include <optional>
 #include <string>
 
 #include "motion/motion.hpp"
+#include "motion/reference_skeleton.hpp"
 #include "motion/retarget.hpp"
 
 namespace natlab {
@@ -12,6 +13,9 @@ namespace natlab {
 struct ImportOptions {
   std::optional<JointMap> joint_map;  // none: detect a built-in map from the joint names
   double fps = 60.0;
+  // Conform every take to this standard character (bone lengths, floor height); none keeps
+  // each performer's own proportions.
+  std::optional<ReferenceSkeleton> reference = standard_reference();
 };
 
 Motion import_bvh(const std::string& path, const ImportOptions& options = {});

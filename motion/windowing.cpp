@@ -22,19 +22,18 @@ std::vector<Window> make_windows(int frames, const WindowSpec& spec) {
     }
     return out;
   }
-  // Forward, reversed, forward, … while a whole copy fits.
-  std::vector<int> seq;
-  for (int i = 0; i < frames; ++i) seq.push_back(i);
-  bool forward = false;
-  while (static_cast<int>(seq.size()) + frames <= spec.length) {
-    for (int i = 0; i < frames; ++i) seq.push_back(forward ? i : frames - 1 - i);
-    forward = !forward;
-  }
-  int missing = spec.length - static_cast<int>(seq.size());
+  // Forward, reversed, forward, … cut at the window length: a padded clip turns back at each
+  // end of the take instead of standing still there. A one-frame take has nothing else to show.
   Window w{0, frames, true, {}};
-  w.frame_indices.assign(static_cast<std::size_t>(missing / 2), seq.front());
-  w.frame_indices.insert(w.frame_indices.end(), seq.begin(), seq.end());
-  w.frame_indices.resize(static_cast<std::size_t>(spec.length), seq.back());
+  bool forward = true;
+  int t = 0;
+  while (static_cast<int>(w.frame_indices.size()) < spec.length) {
+    w.frame_indices.push_back(t);
+    if (frames == 1) continue;
+    if (forward && t == frames - 1) forward = false;
+    else if (!forward && t == 0) forward = true;
+    t += forward ? 1 : -1;
+  }
   out.push_back(std::move(w));
   return out;
 }

@@ -1,8 +1,8 @@
 #pragma once
 // Cutting takes into fixed-length training windows (SPEC §1): T = 240 frames, hop 120.
-// A take shorter than T is padded by appending its time-reversed copy, again as long as a
-// whole copy still fits; if still short, its first and last frames are repeated (half the
-// missing frames before, half after) until it reaches T.
+// A take shorter than T is padded by appending its time-reversed copy, then a forward copy,
+// and so on, the last copy cut at T (the thesis's rule without its final repeated frames, so
+// no window holds frozen frames; issue 9).
 #include <vector>
 
 #include "motion/motion.hpp"

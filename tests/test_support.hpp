@@ -23,6 +23,17 @@ inline std::string shared_data() {
     if (::natlab::test::shared_data().empty()) GTEST_SKIP() << "../shared/data is absent"; \
   } while (0)
 
+// The message of the natlab::Error (or other std::exception) that `f` throws, or "(no error)".
+template <class F>
+std::string thrown_message(F&& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
 // A fresh empty directory under the system temp dir, removed by the destructor.
 struct TempDir {
   std::filesystem::path path;

@@ -10,6 +10,7 @@
 #include "core/npz.hpp"
 #include "motion/dataset_builder.hpp"
 #include "motion/import.hpp"
+#include "motion/reference_skeleton.hpp"
 #include "test_support.hpp"
 
 using namespace natlab;
@@ -40,12 +41,19 @@ double max_clip_error(const Dataset& ds, const std::vector<std::string>& roots, 
   return worst;
 }
 
+// The default split is by take: every clip of a take is on one side, and round(fraction · n)
+// of each class's n takes are on the test side.
 void check_split(const Dataset& ds, double fraction) {
-  std::map<int, int> total, test;
+  std::map<int, int> take_side, take_label;
   for (int i = 0; i < ds.size(); ++i) {
-    total[ds.labels[static_cast<std::size_t>(i)]]++;
-    test[ds.labels[static_cast<std::size_t>(i)]] += ds.is_test[static_cast<std::size_t>(i)];
+    int take = ds.provenance[static_cast<std::size_t>(i)].source;
+    int side = ds.is_test[static_cast<std::size_t>(i)];
+    auto [it, fresh] = take_side.emplace(take, side);
+    ASSERT_TRUE(fresh || it->second == side) << "take " << ds.sources[static_cast<std::size_t>(take)] << " is on both sides";
+    take_label[take] = ds.labels[static_cast<std::size_t>(i)];
   }
+  std::map<int, int> total, test;
+  for (auto [take, label] : take_label) total[label]++, test[label] += take_side[take];
   for (auto [label, n] : total)
     EXPECT_EQ(test[label], static_cast<int>(std::floor(fraction * n + 0.5))) << ds.label_names[static_cast<std::size_t>(label)];
 }
@@ -96,7 +104,7 @@ TEST(Dataset, NormalisationIsThatOfTheTrainingPart) {
   for (int i : ds.indices(false))
     for (int t = 0; t < 240; ++t, ++n) sum += ds.clip(i)[t * 66 + 64];
   EXPECT_NEAR(ds.mean[64], sum / static_cast<double>(n), 1e-6);
-  EXPECT_FLOAT_EQ(ds.std[0], 1.0f);  // Hips local x never varies
+  EXPECT_FLOAT_EQ(ds.std[0], 0.0f);  // Hips local x never varies: a constant channel
   EXPECT_GT(ds.std[3 * joint::LeftHand + 1], 0.01f);
 }
 
@@ -172,10 +180,43 @@ TEST(Dataset, SharedBandaiDataFollowsTheWindowingRuleForEveryTake) {
 }
 
 TEST(Dataset, ShippedDefaultDatasetIsTheBandaiBuild) {
+  // natlab dataset build ../shared/data/bandai-namco ../shared/data/bandai-namco-extra --quantize
   Dataset ds = load_dataset(std::string(NATLAB_TEST_DATA) + "/../../data/bandai-namco.npz");
-  EXPECT_EQ(ds.size(), 879);
+  EXPECT_EQ(ds.sources.size(), 1431u);
+  EXPECT_EQ(ds.size(), 2236);
   EXPECT_EQ(ds.label_names.size(), 24u);
   check_split(ds, 0.1);
+  EXPECT_EQ(ds.build.value("split_by", std::string()), "take");
+  EXPECT_EQ(ReferenceSkeleton::from_json(ds.build.at("reference_skeleton")).bone_length, standard_reference().bone_length);
   NATLAB_REQUIRE_SHARED_DATA();
-  EXPECT_LT(max_clip_error(ds, {test::shared_data() + "/bandai-namco"}, 29), 1e-3);
+  EXPECT_LT(max_clip_error(ds, {test::shared_data() + "/bandai-namco", test::shared_data() + "/bandai-namco-extra"}, 29), 1e-3);
+}
+
+TEST(Dataset, SplitByClipIsTheThesisRule) {
+  DatasetBuildOptions by_clip;
+  by_clip.split_by = "clip";
+  Dataset ds = build_dataset({fixtures()}, by_clip);
+  std::map<int, int> total, test;
+  for (int i = 0; i < ds.size(); ++i)
+    total[ds.labels[static_cast<std::size_t>(i)]]++, test[ds.labels[static_cast<std::size_t>(i)]] += ds.is_test[static_cast<std::size_t>(i)];
+  for (auto [label, n] : total) EXPECT_EQ(test[label], static_cast<int>(std::floor(0.1 * n + 0.5)));
+  by_clip.split_by = "takes";
+  EXPECT_EQ(test::thrown_message([&] { build_dataset({fixtures()}, by_clip); }), "unknown split rule 'takes' (expected take or clip)");
+}
+
+TEST(Dataset, MirroredClipSwapsSidesAndMirrorsThePath) {
+  Dataset ds = build_dataset({fixtures()}, {});
+  const float* clip = ds.clip(0);
+  std::vector<float> m = mirrored_clip(clip, ds.window);
+  EXPECT_EQ(mirrored_clip(m.data(), ds.window), std::vector<float>(clip, clip + ds.clip_floats()));  // twice: itself
+  Motion a = decode_motion(clip, ds.window, ds.fps), b = decode_motion(m.data(), ds.window, ds.fps);
+  const int pairs[][2] = {{joint::Hips, joint::Hips}, {joint::LeftFoot, joint::RightFoot}, {joint::LeftHand, joint::RightHand},
+                          {joint::Head, joint::Head}, {joint::RightToeBase, joint::LeftToeBase}};
+  for (int t = 0; t < ds.window; t += 7)
+    for (auto [j, k] : pairs) {
+      Vec3 p = a.position(t, j), q = b.position(t, k);
+      ASSERT_NEAR(q.x, -p.x, 1e-3) << t;  // the whole path is the mirror image, not just the pose
+      ASSERT_NEAR(q.y, p.y, 1e-6);
+      ASSERT_NEAR(q.z, p.z, 1e-3);
+    }
 }

@@ -66,9 +66,14 @@ TEST(Retarget, CmuCharacterCreatorTakeImportsWithAJointMapFile) {
   Motion m = import_bvh(test::fixture("bvh/cmu-cc-rig/002_03.bvh"), options);
   EXPECT_EQ(m.joints, 21);
   EXPECT_EQ(m.frames, 86);  // already 60 fps
+  // Conformed to the standard character: its bones have the reference lengths in every frame.
+  const auto& ref = standard_reference();
+  for (int f = 0; f < m.frames; f += 5)
+    for (auto [child, parent] : standard_skeleton().bones())
+      ASSERT_NEAR((m.position(f, child) - m.position(f, parent)).norm(), ref.bone_length[static_cast<std::size_t>(child)], 1e-5);
   double height = m.position(0, joint::Head).y - std::min(m.position(0, joint::LeftToeBase).y, m.position(0, joint::RightToeBase).y);
-  EXPECT_GT(height, 1.3);
-  EXPECT_LT(height, 1.9);
+  EXPECT_GT(height, 1.1);  // a jogging pose of a 1.6 m character
+  EXPECT_LT(height, 1.6);
 }
 
 TEST(Retarget, UnmappedRigIsAClearError) {

@@ -19,22 +19,24 @@ TEST(Windowing, LongTakesGiveHalfOverlappingWindows) {
   EXPECT_EQ(w[1].frame_indices.back(), 359);
 }
 
-TEST(Windowing, ShortTakesArePaddedWithReversedCopiesThenEndFrames) {
-  // 3 frames into 10: forward, reversed, forward (9 frames), then one copy of the last frame.
+TEST(Windowing, ShortTakesArePaddedByTurningBackAtEachEndNeverStandingStill) {
+  // 3 frames into 10: forward, reversed, forward, … cut at 10; the turning frame is not doubled.
   auto w = make_windows(3, {10, 5});
   ASSERT_EQ(w.size(), 1u);
   EXPECT_TRUE(w[0].padded);
-  EXPECT_EQ(w[0].frame_indices, (std::vector<int>{0, 1, 2, 2, 1, 0, 0, 1, 2, 2}));
-  // 4 frames into 10: forward + reversed (8), then one first frame before and one last after.
-  EXPECT_EQ(make_windows(4, {10, 5})[0].frame_indices, (std::vector<int>{0, 0, 1, 2, 3, 3, 2, 1, 0, 0}));
-  // 200 frames into 240: no whole reversed copy fits; 20 repeats at each end.
+  EXPECT_EQ(w[0].frame_indices, (std::vector<int>{0, 1, 2, 1, 0, 1, 2, 1, 0, 1}));
+  // 200 frames into 240: the take, then 40 frames of it played backwards from its end.
   auto p = make_windows(200)[0].frame_indices;
   ASSERT_EQ(p.size(), 240u);
-  EXPECT_EQ(p[19], 0);
-  EXPECT_EQ(p[20], 0);
-  EXPECT_EQ(p[21], 1);
-  EXPECT_EQ(p[219], 199);
-  EXPECT_EQ(p[239], 199);
+  EXPECT_EQ(p[0], 0);
+  EXPECT_EQ(p[199], 199);
+  EXPECT_EQ(p[200], 198);
+  EXPECT_EQ(p[239], 159);
+  // No two neighbouring window frames show the same take frame: nothing freezes.
+  for (int frames : {2, 3, 7, 100, 239})
+    for (std::size_t i = 1; i < 240; ++i) ASSERT_NE(make_windows(frames)[0].frame_indices[i], make_windows(frames)[0].frame_indices[i - 1]) << frames;
+  // A single frame is all a one-frame take has.
+  EXPECT_EQ(make_windows(1, {4, 2})[0].frame_indices, (std::vector<int>{0, 0, 0, 0}));
 }
 
 TEST(Windowing, EmptyTakeHasNoWindows) { EXPECT_TRUE(make_windows(0).empty()); }
