@@ -1,33 +1,22 @@
 // natlab: psychophysics of the naturalness of human motion, from motion capture to report.
-#include <iostream>
-
+// The commands that need libtorch or the study app's libraries run in natlab-model and
+// natlab-study (app/dispatch.hpp), so that these start without them.
 #include "app/commands.hpp"
+#include "app/dispatch.hpp"
 #include "core/build_info.hpp"
-#include "core/error.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"natlab: naturalness studies of human motion — datasets, a generative model, stimuli, "
-               "a study app and its statistics"};
+  using namespace natlab::cli;
+  if (const HelperCommand* c = find_helper_command(argc, argv)) return exec_helper(c->program, argv);
+
+  CLI::App app{kDescription};
   app.set_version_flag("--version", natlab::build_info::version);
   app.require_subcommand(1);
-
-  natlab::cli::add_dataset_commands(app);
-  natlab::cli::add_model_commands(app);
-  natlab::cli::add_run_command(app);
-  natlab::cli::add_analysis_commands(app);
-  natlab::cli::add_stimuli_commands(app);
-  natlab::cli::add_demo_command(app);
-
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  } catch (const natlab::Error& e) {
-    std::cerr << "natlab: error: " << e.what() << "\n";
-    return 1;
-  } catch (const std::exception& e) {
-    std::cerr << "natlab: unexpected error: " << e.what() << "\n";
-    return 2;
-  }
-  return 0;
+  add_dataset_commands(app);
+  add_helper_commands(app, "model", argv);  // train, sample, encode, interpolate, evaluate
+  add_helper_commands(app, "study", argv);  // run
+  add_analysis_commands(app);
+  add_helper_commands(app, "stimuli", argv);  // stimuli build, render, figure
+  add_demo_command(app);
+  return run_app(app, argc, argv);
 }

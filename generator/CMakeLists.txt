@@ -1,18 +1,23 @@
 find_package(Torch REQUIRED)
+find_package(tomlplusplus REQUIRED)
+
+# The protocol file's stimulus and render tables: plain C++ (TOML), no torch, so the commands
+# that only read a protocol (natlab run, render) stay free of libtorch.
+add_library(natlab_protocol protocol.cpp)
+add_library(natlab::protocol ALIAS natlab_protocol)
+target_link_libraries(natlab_protocol PUBLIC natlab::stimuli natlab::motion natlab::core PRIVATE tomlplusplus::tomlplusplus)
+natlab_warnings(natlab_protocol)
 
 add_library(natlab_generator
   model.cpp
   vae.cpp
   training.cpp
-  protocol.cpp
   stimulus_set.cpp
 )
 add_library(natlab::generator ALIAS natlab_generator)
-target_link_libraries(natlab_generator PUBLIC natlab::stimuli natlab::motion natlab::core)
+target_link_libraries(natlab_generator PUBLIC natlab::protocol natlab::stimuli natlab::motion natlab::core)
 # libtorch stays private to generator/: its headers only appear in generator/*.cpp and vae.hpp.
+# Only natlab-model, the generator tests and the benchmarks link it (app/CMakeLists.txt).
 target_link_libraries(natlab_generator PRIVATE ${TORCH_LIBRARIES})
 target_include_directories(natlab_generator SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
-# The protocol parser (protocol.cpp) reads TOML.
-find_package(tomlplusplus REQUIRED)
-target_link_libraries(natlab_generator PRIVATE tomlplusplus::tomlplusplus)
 natlab_warnings(natlab_generator)

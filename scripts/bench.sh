@@ -2,6 +2,28 @@
 # Runs every benchmark program built into BUILD/bench and prints their figures.
 set -euo pipefail
 build=${1:-build}
+
+# Start-up (app/dispatch.hpp): natlab's own commands and every --help start without libtorch,
+# SDL or FFmpeg (goals of issue 10: stats ≤ 50 ms, --help ≤ 30 ms); `run` starts natlab-study
+# and the model commands natlab-model (libtorch).
+echo "== start-up"
+startup=("$build/natlab stats ptukey 3 4 10" "$build/natlab --help" "$build/natlab run --help"
+         "$build/natlab train --help")
+if command -v hyperfine >/dev/null; then
+  hyperfine -N --style basic --warmup 3 --runs 20 "${startup[@]}" 2>&1 | grep -E '^Benchmark|Time|Range'
+else  # hyperfine is in Debian (apt-get install hyperfine); else bash's clock, 20 runs each
+  for cmd in "${startup[@]}"; do
+    times=()
+    for _ in $(seq 20); do
+      t0=$EPOCHREALTIME
+      $cmd >/dev/null 2>&1
+      t1=$EPOCHREALTIME
+      times+=("$(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.2f", (b - a) * 1000 }')")
+    done
+    printf '%-40s median %6.1f ms\n' "$cmd" "$(printf '%s\n' "${times[@]}" | sort -g | sed -n 10p)"
+  done
+fi
+
 for b in "$build"/bench/bench_*; do
   [[ -x "$b" ]] || continue
   echo "== $(basename "$b")"

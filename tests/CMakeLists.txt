@@ -36,3 +36,6 @@ file(GLOB EXPERIMENT_TESTS CONFIGURE_DEPENDS experiment/*.cpp)
 if(EXPERIMENT_TESTS)
   natlab_add_test(test_experiment LIBS natlab::experiment SOURCES ${EXPERIMENT_TESTS})
 endif()
+
+file(GLOB APP_TESTS CONFIGURE_DEPENDS app/*.cpp)
+natlab_add_test(test_app LIBS natlab::core SOURCES ${APP_TESTS})

@@ -53,9 +53,9 @@ struct CommandResult {
   std::string output;  // stdout and stderr together
 };
 
-// Runs the natlab executable with `args` (shell-quoted by the caller).
-inline CommandResult run_natlab(const std::string& args) {
-  std::string cmd = std::string(NATLAB_BINARY) + " " + args + " 2>&1";
+// Runs a shell command line, its stderr with its stdout.
+inline CommandResult run_shell(const std::string& command) {
+  std::string cmd = command + " 2>&1";
   CommandResult r{-1, {}};
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return r;
@@ -65,5 +65,8 @@ inline CommandResult run_natlab(const std::string& args) {
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
 }
+
+// Runs the natlab executable with `args` (shell-quoted by the caller).
+inline CommandResult run_natlab(const std::string& args) { return run_shell(std::string(NATLAB_BINARY) + " " + args); }
 
 }  // namespace natlab::test
