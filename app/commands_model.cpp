@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "app/commands.hpp"
@@ -185,6 +186,7 @@ void add_model_commands(CLI::App& app) {
     std::string model, out;
     int n = 15;
     std::uint64_t seed = 1;
+    std::string sampling = "prior", dataset;
   };
   auto sa = std::make_shared<SampleArgs>();
   auto* sample = app.add_subcommand(
@@ -194,12 +196,21 @@ void add_model_commands(CLI::App& app) {
   sample->add_option("--model,-m", sa->model, "model file (default: the shipped model)");
   sample->add_option("--n,-n", sa->n, "number of motions")->capture_default_str()->check(CLI::Range(1, 100000));
   sample->add_option("--seed", sa->seed, "seed of the latent draws")->capture_default_str();
+  sample->add_option("--sampling", sa->sampling,
+                     "prior: z ~ N(0, I) (the thesis); aggregate: z from a Gaussian fitted to the training clips' "
+                     "latent means (livelier, but only what the training set spans)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"prior", "aggregate"}));
+  sample->add_option("--dataset,-d", sa->dataset, "with --sampling aggregate: the training dataset (default: the shipped one)");
   sample->add_option("--out,-o", sa->out, "output directory")->required();
   sample->callback([sa] {
     std::string path = or_default(sa->model, paths::default_model());
     Model model = Model::load(path);
-    auto z = model.sample_latents(sa->n, sa->seed);
-    write_motions(model, z, sa->n, sa->out, "sample", {{"model", path}, {"seed", sa->seed}, {"kind", "sample"}});
+    std::optional<Dataset> ds;
+    if (sa->sampling == "aggregate") ds = load_dataset(or_default(sa->dataset, paths::default_dataset()));
+    auto z = draw_latents(model, sa->sampling, sa->n, sa->seed, ds ? &*ds : nullptr);
+    write_motions(model, z, sa->n, sa->out, "sample",
+                  {{"model", path}, {"seed", sa->seed}, {"kind", "sample"}, {"sampling", sa->sampling}});
     std::cout << "wrote " << sa->n << " motions to " << sa->out << "\n";
   });
 
@@ -277,6 +288,7 @@ void add_model_commands(CLI::App& app) {
   struct EvalArgs {
     std::string model, dataset;
     int k = 1;
+    bool all_clips = false;
   };
   auto va = std::make_shared<EvalArgs>();
   auto* eval = app.add_subcommand(
@@ -286,11 +298,15 @@ void add_model_commands(CLI::App& app) {
   eval->add_option("--model,-m", va->model, "model file (default: the shipped model)");
   eval->add_option("--dataset,-d", va->dataset, "dataset .npz (default: the shipped dataset)");
   eval->add_option("--k", va->k, "neighbours for k-NN")->capture_default_str()->check(CLI::Range(1, 1000));
+  eval->add_flag("--all-clips", va->all_clips,
+                 "reconstruct every clip of the dataset, not only its test split (e.g. takes from another rig); "
+                 "prints reconstruction figures only");
   eval->callback([va] {
     std::string mpath = or_default(va->model, paths::default_model());
     std::string dpath = or_default(va->dataset, paths::default_dataset());
     Model model = Model::load(mpath);
     Dataset ds = load_dataset(dpath);
+    if (va->all_clips) ds.is_test.assign(ds.is_test.size(), 1);
     auto ev = evaluate(model, ds, va->k);
     auto j = ev.to_json();
     j["model"] = mpath;

@@ -24,7 +24,8 @@ inline constexpr int kModelVersion = 1;
 
 // Architecture. Encoder: 3 × Conv1d(k4, s2, p1) over time (T → T/2 → T/4 → T/8) with widths
 // channels[0..2], BN + ReLU each; two dense heads to the latent mean and log-variance.
-// Decoder: dense z → (T/8) × channels[2] (BN, ReLU); 3 × ConvTranspose1d(k4, s2, p1) with widths
+// Decoder: dense z → (T/8) × channels[2] (BN, ReLU); 3 up-sampling layers that double the time
+// axis (ConvTranspose1d(k4, s2, p1) as in the thesis, or linear ×2 + Conv1d(k3, p1)) with widths
 // channels[1], channels[0], final_channels (BN, ReLU); Conv1d(k25, p12) to D, no BN.
 struct ModelConfig {
   int window = 240;  // T, must be divisible by 8
@@ -37,10 +38,14 @@ struct ModelConfig {
   // How the decoder doubles the time axis: "transposed" (the thesis: ConvTranspose1d k4 s2 p1)
   // or "linear" (linear interpolation ×2, then Conv1d k3 p1: no checkerboard pattern, so no
   // frame-to-frame jitter from the up-sampling; issue 9).
-  std::string upsample = "transposed";
   // Weight of an extra L2 loss on the first time difference of the clip (frame-to-frame
   // velocity, normalised units): 0 is the thesis's loss; > 0 penalises jitter directly.
-  double velocity_weight = 0.0;
+  // Defaults: "linear" and 1, because trained side by side on the same data they took the
+  // share of motion power above 8 Hz of prior samples from 0.40 to 0.010 (real clips: 0.009)
+  // at the same reconstruction error (docs/model.md). The thesis's network and loss:
+  // upsample = "transposed", velocity_weight = 0.
+  std::string upsample = "linear";
+  double velocity_weight = 1.0;
 
   nlohmann::json to_json() const;
   static ModelConfig from_json(const nlohmann::json& j);
@@ -96,8 +101,18 @@ struct Evaluation {
   double knn_accuracy = 0;   // of test latent means against training latent means
   double chance_majority = 0;  // test accuracy of always answering the most frequent training class
   double chance_uniform = 0;   // 1 / classes
+  // k-NN accuracy with neighbours from other takes only (equal to knn_accuracy when the split
+  // is by take; stricter for a split by clip, where a clip's neighbour may be its own take).
+  double knn_accuracy_other_takes = 0;
+  // What participants would see (issue 9): naturalness cues (motion/naturalness_cues.hpp),
+  // medians over motions, of prior samples ("gen"), aggregate-posterior samples
+  // ("gen_aggregate"), reconstructions of the test clips ("recon") and the clean test clips
+  // themselves ("orig"), each decoded to global positions; spreads (mm) and the goals of issue 9.
+  nlohmann::json motion;
   nlohmann::json to_json() const;
 };
+
+
 
 class Model {
  public:
@@ -144,13 +159,34 @@ class Model {
 // The loss of SPEC §2 on plain arrays (shape N × T × D for x and recon, N × latent for mu and
 // logvar), as training computes it: recon = Σ(x − x̂)² / N, kl = Σ −½(1 + logσ² − μ² − σ²) / N,
 // total = recon + α·kl (the weight penalty is added separately by the trainer).
+// With velocity_weight > 0 (clips of `window` frames), velocity = Σ(Δx − Δx̂)² / N over frame-to-
+// frame differences and total gains velocity_weight · velocity.
 struct LossTerms {
-  double total = 0, recon = 0, kl = 0;
+  double total = 0, recon = 0, kl = 0, velocity = 0;
 };
 LossTerms vae_loss(const std::vector<float>& x, const std::vector<float>& recon, const std::vector<float>& mu,
-                   const std::vector<float>& logvar, int n, double alpha);
+                   const std::vector<float>& logvar, int n, double alpha, int window = 1,
+                   double velocity_weight = 0.0);
 
 Evaluation evaluate(const Model& model, const Dataset& dataset, int knn_k = 1);
+
+// The aggregate posterior as one Gaussian: mean and covariance of the latent means of the
+// training clips. Sampling from it instead of N(0, I) draws where the encoder really puts
+// motion (the prior and the aggregate posterior of a VAE disagree when the KL term does not
+// reach 0); the trade-off is that it can only show what the training set spans.
+struct LatentGaussian {
+  int dims = 0;
+  std::vector<double> mean;      // dims
+  std::vector<double> cholesky;  // dims × dims, lower triangular, row-major: covariance = L·Lᵀ
+  nlohmann::json to_json() const;  // summary: dims, mean norm, total variance
+};
+LatentGaussian fit_aggregate_posterior(const Model& model, const Dataset& dataset);
+
+// Latents for `n` motions by a sampling rule: "prior" (z ~ N(0, I), the thesis) or
+// "aggregate" (z ~ the training set's aggregate posterior; needs `dataset`). Same seed, same
+// latents. Throws natlab::Error for another rule.
+std::vector<float> draw_latents(const Model& model, const std::string& rule, int n, std::uint64_t seed,
+                                const Dataset* dataset = nullptr);
 
 struct TrainCallbacks {
   std::function<void(int epoch, int batch, int batches, double loss, double alpha)> on_batch;

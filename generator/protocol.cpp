@@ -173,6 +173,7 @@ void read_stimuli(Section& top, StimulusProtocol& s) {
   if (const toml::table* g = sec.table("gen")) {
     Section gs(*g, top.file(), "stimuli.gen");
     gs.integer("count", s.gen, 0, 10000);
+    gs.choice("sampling", s.gen_sampling, {"prior", "aggregate"});
     gs.finish();
   }
   if (const toml::table* o = sec.table("orig")) {

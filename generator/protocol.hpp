@@ -23,6 +23,9 @@ struct StimulusProtocol {
   int fps = 60;
   std::uint64_t seed = 1;
   int gen = 15;         // [stimuli.gen] count
+  // [stimuli.gen] sampling: "prior" (z ~ N(0, I), the thesis) or "aggregate" (z from a Gaussian
+  // fitted to the training clips' latent means; see draw_latents in generator/model.hpp).
+  std::string gen_sampling = "prior";
   int orig = 15;        // [stimuli.orig] count
   std::vector<std::string> orig_classes;  // [stimuli.orig] classes; empty: any class
   int bln = 15;         // [stimuli.bln] count

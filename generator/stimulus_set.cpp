@@ -177,19 +177,19 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
     }
   }
 
-  // Gen: z ~ N(0, I) through the model's decoder.
+  // Gen: z from the sampling rule (the thesis: N(0, I)) through the model's decoder.
   if (p.gen > 0) {
     if (!src.model) throw Error("the protocol asks for " + std::to_string(p.gen) + " Gen stimuli but no model was given");
     const Model& model = *src.model;
     model.check_compatible(ds);
     const int latent = model.config().latent;
-    std::vector<float> z = model.sample_latents(p.gen, gen_seed);
+    std::vector<float> z = draw_latents(model, p.gen_sampling, p.gen, gen_seed, &ds);
     std::vector<float> clips = model.unnormalise(model.decode(z, p.gen));
     const std::size_t per = static_cast<std::size_t>(T) * D;
     if (clips.size() != per * static_cast<std::size_t>(p.gen)) throw Error("the model decoded clips of an unexpected size");
     for (int k = 0; k < p.gen; ++k) {
       std::vector<float> zk(z.begin() + static_cast<std::ptrdiff_t>(k) * latent, z.begin() + static_cast<std::ptrdiff_t>(k + 1) * latent);
-      nlohmann::json prov = {{"model", src.model_path}, {"seed", gen_seed}, {"index", k}, {"latent", zk}};
+      nlohmann::json prov = {{"model", src.model_path}, {"seed", gen_seed}, {"sampling", p.gen_sampling}, {"index", k}, {"latent", zk}};
       if (model.info().is_object()) prov["model_info"] = model.info();
       std::vector<float> rep(clips.begin() + static_cast<std::ptrdiff_t>(per * k), clips.begin() + static_cast<std::ptrdiff_t>(per * (k + 1)));
       out.push_back(make_stimulus("Gen", std::move(rep), T, ds.fps, std::move(prov)));

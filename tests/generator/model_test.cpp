@@ -21,6 +21,8 @@ ModelConfig tiny_config(int window = 240, int dims = 66) {
   c.latent = 8;
   c.channels = {6, 8, 10};
   c.final_channels = 6;
+  c.upsample = "transposed";  // the thesis's network: the training mechanics are the same for both
+  c.velocity_weight = 0;
   return c;
 }
 
@@ -43,7 +45,8 @@ Dataset small_real_dataset(int train, int test) {
   ds.clips.clear(), ds.labels.clear(), ds.is_test.clear(), ds.origins.clear(), ds.provenance.clear();
   auto take = [&](const std::vector<int>& idx, int count) {
     for (int k = 0; k < count && k < static_cast<int>(idx.size()); ++k) {
-      int i = idx[static_cast<std::size_t>(k * 7 % static_cast<int>(idx.size()))];
+      // Spread over the whole split, so the subset is as varied as the data its statistics are of.
+      int i = idx[static_cast<std::size_t>(k) * idx.size() / static_cast<std::size_t>(count)];
       ds.clips.insert(ds.clips.end(), full.clip(i), full.clip(i) + full.clip_floats());
       ds.labels.push_back(full.labels[static_cast<std::size_t>(i)]);
       ds.is_test.push_back(full.is_test[static_cast<std::size_t>(i)]);
@@ -78,9 +81,12 @@ TEST(ModelTest, ShapesThroughTheNetwork) {
 }
 
 TEST(ModelTest, DefaultArchitectureParameterCount) {
-  // 32/48/64 channels, final 32, latent 100, T 240, D 66: the count docs/model.md states.
-  Model m;
-  EXPECT_EQ(m.parameter_count(), 681290);
+  // 32/48/64 channels, final 32, latent 100, T 240, D 66: the counts docs/model.md states, for
+  // the thesis's decoder (transposed convolutions) and the default one (linear up-sampling).
+  ModelConfig thesis;
+  thesis.upsample = "transposed";
+  EXPECT_EQ(Model(thesis).parameter_count(), 681290);
+  EXPECT_EQ(Model().parameter_count(), 681290 - 64 * 48 - 48 * 32 - 32 * 32);
 }
 
 TEST(ModelTest, LossOnAHandCheckedCase) {
@@ -98,6 +104,37 @@ TEST(ModelTest, LossOnAHandCheckedCase) {
   EXPECT_NEAR(t2.kl, 0.25, 1e-9);
   EXPECT_NEAR(t2.total, 7.25, 1e-9);
   EXPECT_THROW(vae_loss({1}, {1, 2}, {0}, {0}, 1, 1.0), Error);
+}
+
+TEST(ModelTest, VelocityLossPenalisesJitterNotOffsets) {
+  // One clip of 4 frames × 1 channel. x = 0; x̂ = (1, 1, 1, 1) is a constant offset: recon 4,
+  // velocity 0. x̂ = (1, −1, 1, −1) jitters: recon 4 too, but Δx̂ = (−2, 2, −2) → velocity 12.
+  auto offset = vae_loss({0, 0, 0, 0}, {1, 1, 1, 1}, {0}, {0}, 1, 1.0, 4, 0.5);
+  auto jitter = vae_loss({0, 0, 0, 0}, {1, -1, 1, -1}, {0}, {0}, 1, 1.0, 4, 0.5);
+  EXPECT_NEAR(offset.recon, 4.0, 1e-12);
+  EXPECT_NEAR(jitter.recon, 4.0, 1e-12);
+  EXPECT_NEAR(offset.velocity, 0.0, 1e-12);
+  EXPECT_NEAR(jitter.velocity, 12.0, 1e-12);
+  EXPECT_NEAR(jitter.total, 4.0 + 0.5 * 12.0, 1e-12);
+  // Weight 0 is the thesis's loss: the velocity term is left out of the total.
+  EXPECT_NEAR(vae_loss({0, 0, 0, 0}, {1, -1, 1, -1}, {0}, {0}, 1, 1.0, 4, 0.0).total, 4.0, 1e-12);
+}
+
+TEST(ModelTest, LinearUpsamplingDecoderAndOldConfigs) {
+  ModelConfig linear;  // the default
+  Model m(linear);
+  // k3 convolutions instead of k4 transposed ones: 48·64·(3−4) + 32·48·(3−4) + 32·32·(3−4) weights fewer.
+  EXPECT_EQ(m.parameter_count(), 681290 - 64 * 48 - 48 * 32 - 32 * 32);
+  auto back = ModelConfig::from_json(linear.to_json());
+  EXPECT_EQ(back.upsample, "linear");
+  // A config written before the option existed is the thesis's network and loss.
+  auto old = ModelConfig{}.to_json();
+  old.erase("upsample");
+  old.erase("velocity_weight");
+  EXPECT_EQ(ModelConfig::from_json(old).upsample, "transposed");
+  EXPECT_EQ(ModelConfig::from_json(old).velocity_weight, 0.0);
+  linear.upsample = "nearest";
+  EXPECT_EQ(test::thrown_message([&] { linear.validate(); }), "model upsample must be \"transposed\" or \"linear\", got \"nearest\"");
 }
 
 TEST(ModelTest, AlphaSchedule) {
@@ -225,12 +262,19 @@ TEST(ModelTraining, ShortRealRunLowersTheLoss) {
   EXPECT_FALSE(r.interrupted);
   auto rows = read_log(log_path(out));
   ASSERT_EQ(rows.size(), 8u);
-  EXPECT_LT(rows.back()[3], 0.7 * rows.front()[3]);  // train recon
+  EXPECT_LT(rows.back()[3], 0.85 * rows.front()[3]);  // train recon (12 varied real clips: slow)
   EXPECT_LT(rows.back()[2], rows.front()[2]);        // train loss
   EXPECT_TRUE(std::isfinite(rows.back()[5]));        // test recon (4 clips: too few to expect a drop)
   Model m = Model::load(out);
   EXPECT_EQ(m.info().at("dataset_fingerprint"), ds.fingerprint());
   EXPECT_TRUE(std::filesystem::exists(last_path(out)));
+  // The default decoder (linear up-sampling, velocity loss) learns too.
+  ModelConfig smooth = tiny_config();
+  smooth.upsample = "linear";
+  smooth.velocity_weight = 1;
+  train(ds, smooth, tiny_train(8), dir / "smooth.pt");
+  auto smooth_rows = read_log(log_path(dir / "smooth.pt"));
+  EXPECT_LT(smooth_rows.back()[2], 0.85 * smooth_rows.front()[2]);  // train loss
   auto ev = evaluate(m, ds, 1);
   EXPECT_EQ(ev.test_clips, 4);
   EXPECT_EQ(ev.train_clips, 12);

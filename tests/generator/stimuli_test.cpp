@@ -68,12 +68,8 @@ Dataset small_dataset(int test) {
 }
 
 std::string error_of(const std::string& text) {
-  try {
-    parse_protocol(text, "study.toml");
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
+  std::string message = test::thrown_message([&] { parse_protocol(text, "study.toml"); });
+  return message == "(no error)" ? "no error" : message;
 }
 
 TEST(Protocol, ShippedProtocolIsTheThesisStudy) {
@@ -299,10 +295,13 @@ TEST(StimulusSet, CliBuildsWritesMotionFilesAndPrintsMedians) {
   EXPECT_EQ(bad.exit_code, 1);
 }
 
-// Issue 9: foot lock, off by default; on, applied to every stimulus and recorded in the manifest.
+// Issue 9: foot lock, off unless a protocol asks (the shipped one does); on, applied to every
+// stimulus and recorded in the manifest.
 TEST(Protocol, FootLockIsOffByDefaultTrueOrATable) {
   EXPECT_FALSE(parse_protocol("", "p.toml").stimuli.foot_lock);
-  EXPECT_FALSE(load_protocol(paths::home() + "/protocols/naturalness.toml").stimuli.foot_lock);
+  EXPECT_TRUE(load_protocol(paths::home() + "/protocols/naturalness.toml").stimuli.foot_lock);
+  EXPECT_EQ(load_protocol(paths::home() + "/protocols/naturalness.toml").stimuli.gen_sampling, "prior");
+  EXPECT_EQ(parse_protocol("[stimuli.gen]\nsampling = \"aggregate\"\n", "p.toml").stimuli.gen_sampling, "aggregate");
   EXPECT_TRUE(parse_protocol("[stimuli]\nfoot_lock = true\n", "p.toml").stimuli.foot_lock);
   Protocol t = parse_protocol("[stimuli.foot_lock]\ncontact_speed = 0.8\nroot_correction = false\n", "p.toml");
   EXPECT_TRUE(t.stimuli.foot_lock);
