@@ -53,24 +53,32 @@ int main(int argc, char** argv) {
 
   auto dir = std::filesystem::temp_directory_path() / ("natlab-bench-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
-  clock_type::time_point last;
-  double timed = 0;
-  int timed_clips = 0, seen = 0;
-  TrainCallbacks cb;
-  cb.on_batch = [&](int, int b, int, double, double) {
-    auto now = clock_type::now();
-    if (b >= 2) {
-      timed += std::chrono::duration<double>(now - last).count();
-      timed_clips += batch;
-    }
-    last = now;
-    ++seen;
-  };
-  last = clock_type::now();
-  train(ds, mc, tc, (dir / "bench.pt").string(), {}, cb);
-  const double cpp_rate = timed_clips / timed;
-  std::printf("training (libtorch %s): %.1f clips/s  (%.2f s per batch of %d, %d batches timed)\n", "C++",
-              cpp_rate, timed / (timed_clips / batch), batch, timed_clips / batch);
+  tc.mirror = false;  // (batches + 1) batches, as sized above
+  double cpp_rate = 0;
+  // The default decoder (linear up-sampling + velocity loss) and the thesis's (transposed
+  // convolutions, plain L2), which the PyTorch comparison below implements.
+  for (const char* upsample : {"linear", "transposed"}) {
+    ModelConfig variant = mc;
+    variant.upsample = upsample;
+    variant.velocity_weight = std::string(upsample) == "linear" ? 1.0 : 0.0;
+    clock_type::time_point last;
+    double timed = 0;
+    int timed_clips = 0;
+    TrainCallbacks cb;
+    cb.on_batch = [&](int, int b, int, double, double) {
+      auto now = clock_type::now();
+      if (b >= 2) {
+        timed += std::chrono::duration<double>(now - last).count();
+        timed_clips += batch;
+      }
+      last = now;
+    };
+    last = clock_type::now();
+    train(ds, variant, tc, (dir / "bench.pt").string(), {}, cb);
+    cpp_rate = timed_clips / timed;
+    std::printf("training (libtorch C++, %s decoder): %.1f clips/s  (%.2f s per batch of %d, %d batches timed)\n",
+                upsample, cpp_rate, timed / (timed_clips / batch), batch, timed_clips / batch);
+  }
 
   // Sampling latency with the shipped model when present.
   std::string model_path = paths::default_model();
