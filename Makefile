@@ -4,15 +4,18 @@ BUILD ?= build
 JOBS  ?= $(shell nproc)
 MAKEFLAGS += --no-print-directory
 
-.PHONY: all setup configure build demo test bench fuzz clean
+.PHONY: all setup configure build demo test bench fuzz sanitize clean
 
 all: build
 
 setup:
 	@scripts/setup-debian.sh
 
+# NATLAB_WERROR (warnings are errors) is on for `make test` and CI, and left as it is otherwise,
+# so a user's `make demo` with a newer compiler never fails on a new warning.
+WERROR ?=
 configure: setup
-	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release >/dev/null
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(if $(WERROR),-DNATLAB_WERROR=$(WERROR)) >/dev/null
 
 build: configure
 	@cmake --build $(BUILD) -j$(JOBS)
@@ -20,6 +23,7 @@ build: configure
 demo: build
 	$(BUILD)/natlab demo
 
+test: WERROR = ON
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
 
@@ -28,6 +32,10 @@ bench: build
 
 fuzz: setup
 	@scripts/fuzz-bvh.sh
+
+# The test suite under ASan + UBSan (build-asan/) and the threaded tests under TSan (build-tsan/).
+sanitize: setup
+	@scripts/sanitize.sh all
 
 clean:
 	rm -rf $(BUILD)
