@@ -167,12 +167,7 @@ void Overlay::outline(float x, float y, float w, float h, float t, const Rgba& c
   rect(x + w - t, y, t, h, c);
 }
 
-float Overlay::text_width(const std::string& line, int size) {
-  if (line.empty()) return 0;
-  return static_cast<float>(impl_->glyphs(line, size).width);
-}
-
-float Overlay::text(const std::string& utf8, float x, float y, int size, const Rgba& colour, Align align) {
+float Overlay::text(const std::string& utf8, float x, float y, int size, const Rgba& colour) {
   std::istringstream lines(utf8);
   std::string line;
   float top = y;
@@ -180,7 +175,7 @@ float Overlay::text(const std::string& utf8, float x, float y, int size, const R
   while (std::getline(lines, line)) {
     if (!line.empty()) {
       const Texture& t = impl_->glyphs(line, size);
-      float left = align == Align::left ? x : align == Align::centre ? x - t.width / 2.0f : x - static_cast<float>(t.width);
+      float left = x - static_cast<float>(t.width) / 2.0f;
       impl_->gl.BindTexture(GL_TEXTURE_2D, t.id);
       impl_->quad(std::round(left), std::round(top), static_cast<float>(t.width), static_cast<float>(t.height), colour, true);
     }

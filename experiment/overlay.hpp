@@ -15,8 +15,6 @@ struct Rgba {
   float r = 1, g = 1, b = 1, a = 1;
 };
 
-enum class Align { left, centre, right };
-
 class Overlay {
  public:
   // Needs a current GL context. `font_path` is a TrueType font (default: DejaVu Sans).
@@ -29,9 +27,9 @@ class Overlay {
   void clear(const Rgb& colour);
   void rect(float x, float y, float w, float h, const Rgba& colour);
   void outline(float x, float y, float w, float h, float thickness, const Rgba& colour);
-  // Draws text (lines split at '\n') with its first line's top at y; returns the height used.
-  float text(const std::string& utf8, float x, float y, int pixel_size, const Rgba& colour, Align align = Align::centre);
-  float text_width(const std::string& utf8_line, int pixel_size);
+  // Draws text (lines split at '\n'), each line centred on x, with the first line's top at y;
+  // returns the height used.
+  float text(const std::string& utf8, float x, float y, int pixel_size, const Rgba& colour);
   // Draws an RGBA8 image (rows top to bottom) into the rectangle, uploading it to a texture.
   void image(const std::uint8_t* rgba, int width, int height, float x, float y, float w, float h);
   Image read_screen(int width, int height);

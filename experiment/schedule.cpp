@@ -68,7 +68,6 @@ Schedule make_schedule(const ScheduleSpec& spec, std::uint64_t seed) {
   if (spec.repetitions > 1 && spec.stimuli < 2) throw Error("a stimulus shown more than once needs at least 2 stimuli to avoid repeats");
   std::mt19937_64 rng(seed);
   Schedule s;
-  s.break_every = spec.break_every;
 
   std::vector<int> order = random_order_without_repeats(spec.stimuli, spec.repetitions, rng);
 
@@ -94,16 +93,6 @@ Schedule make_schedule(const ScheduleSpec& spec, std::uint64_t seed) {
     s.practice.push_back(t);
   }
   return s;
-}
-
-std::vector<Trial> Schedule::remaining(int completed) const {
-  if (completed < 0 || completed > static_cast<int>(trials.size()))
-    throw Error("resume point " + std::to_string(completed) + " is outside the schedule of " + std::to_string(trials.size()) + " trials");
-  return {trials.begin() + completed, trials.end()};
-}
-
-bool Schedule::is_break_after(const Trial& t) const {
-  return !t.practice && break_after(t.number, static_cast<int>(trials.size()), break_every);
 }
 
 }  // namespace natlab::experiment

@@ -36,11 +36,6 @@ std::uint64_t participant_seed(std::uint64_t protocol_seed, const std::string& p
 struct Schedule {
   std::vector<Trial> practice;
   std::vector<Trial> trials;  // the main trials, in order
-
-  // The trials still to run when `completed` main trials have been rated.
-  std::vector<Trial> remaining(int completed) const;
-  bool is_break_after(const Trial& t) const;  // a break follows this trial
-  int break_every = 0;
 };
 
 Schedule make_schedule(const ScheduleSpec& spec, std::uint64_t seed);

@@ -34,6 +34,12 @@ std::string thrown_message(F&& f) {
   return "(no error)";
 }
 
+// Expects `statement` to throw an exception whose what() is exactly `expected_message` (as fmt's
+// EXPECT_THROW_MSG); on failure gtest prints the statement and the message it got, or "(no error)".
+#define EXPECT_THROW_MSG(statement, expected_message)                                      \
+  EXPECT_EQ(::natlab::test::thrown_message([&] { statement; }), expected_message) \
+      << "from: " #statement
+
 // A fresh empty directory under the system temp dir, removed by the destructor.
 struct TempDir {
   std::filesystem::path path;

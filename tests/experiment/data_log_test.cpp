@@ -2,9 +2,13 @@
 // at any moment, not when the disk is full.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <csignal>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -149,24 +153,104 @@ TEST(DataLog, KillAtAnyMomentLosesNoConfirmedRowAndDuplicatesNone) {
   EXPECT_GT(killed_mid_session, 10);
 }
 
-// A full disk: /dev/full fails every write with ENOSPC.
+// A write that fails (a full disk, a file-size limit) is a clear error, and the ratings table
+// keeps whole rows only: the row that could not be written is cut back, the next one appends.
 TEST(DataLog, WriteErrorIsAClearErrorAndLeavesWholeRows) {
-  if (access("/dev/full", W_OK) != 0) GTEST_SKIP() << "no /dev/full";
   natlab::test::TempDir dir;
-  EventLog log("/dev/full");
-  log.write(0.5, "flip", 1, "");
-  try {
-    log.flush();
-    FAIL() << "expected an error";
-  } catch (const natlab::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("No space left on device"), std::string::npos) << e.what();
+  if (access("/dev/full", W_OK) == 0) {  // /dev/full fails every write with ENOSPC
+    EventLog log("/dev/full");
+    log.write(0.5, "flip", 1, "");
+    EXPECT_THROW_MSG(log.flush(), "cannot write /dev/full: No space left on device");
   }
+  // A child (the limit is per process) appends three rows, lowers RLIMIT_FSIZE to 40 bytes past
+  // the end so that the fourth row is cut off half-way, then lifts it and appends a fifth.
+  const std::string path = dir / "r.tsv";
+  int pipefd[2];
+  ASSERT_EQ(pipe(pipefd), 0);
+  pid_t pid = fork();
+  if (pid == 0) {
+    close(pipefd[0]);
+    signal(SIGXFSZ, SIG_IGN);  // as natlab run does: the limit is a write error, not a signal
+    std::string message;
+    try {
+      RatingsFile f(path);
+      for (int t = 1; t <= 3; ++t) f.append(row(1, t));
+      rlimit limit{};
+      getrlimit(RLIMIT_FSIZE, &limit);
+      const rlim_t unlimited = limit.rlim_cur;
+      limit.rlim_cur = static_cast<rlim_t>(std::filesystem::file_size(path) + 40);
+      setrlimit(RLIMIT_FSIZE, &limit);
+      message = natlab::test::thrown_message([&] { f.append(row(1, 4)); });
+      limit.rlim_cur = unlimited;
+      setrlimit(RLIMIT_FSIZE, &limit);
+      f.append(row(1, 5));
+    } catch (const std::exception& e) {
+      message = std::string("unexpected: ") + e.what();
+    }
+    if (::write(pipefd[1], message.data(), message.size()) < 0) _exit(3);
+    _exit(0);
+  }
+  close(pipefd[1]);
+  std::string message;
+  char buf[512];
+  for (ssize_t n; (n = read(pipefd[0], buf, sizeof buf)) > 0;) message.append(buf, static_cast<std::size_t>(n));
+  close(pipefd[0]);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
+  EXPECT_EQ(message, "cannot write " + path + ": File too large");
+
+  auto l = lines(path);
+  ASSERT_EQ(l.size(), 5u);  // header, trials 1, 2, 3 and 5
+  for (std::size_t i = 1; i < l.size(); ++i) {
+    EXPECT_EQ(std::count(l[i].begin(), l[i].end(), '\t'), 19) << "half-written row: " << l[i];
+    EXPECT_EQ(l[i].rfind("01\t1\t" + std::to_string(i < 4 ? i : 5) + "\t", 0), 0u) << l[i];
+  }
+  RatingsFile reopened(path);
+  EXPECT_FALSE(reopened.repaired_torn_line());
+  EXPECT_EQ(reopened.rows_for_session(1), 4);
 }
 
+// A child rewrites the session JSON over and over and reports each version once
+// write_json_atomically has returned; it is SIGKILLed at a random moment, mostly while the new
+// version is being written and not yet renamed. The file always holds a whole version: the
+// confirmed one or the next, never a torn one.
 TEST(DataLog, SessionJsonIsWrittenAtomically) {
-  natlab::test::TempDir dir;
-  write_json_atomically(dir / "s.json", {{"status", "running"}});
-  write_json_atomically(dir / "s.json", {{"status", "complete"}});
-  EXPECT_EQ(read_json(dir / "s.json")["status"], "complete");
-  EXPECT_FALSE(std::filesystem::exists(dir / "s.json.partial"));
+  const std::string payload(300000, 'x');
+  int killed_before_rename = 0, round = 0;
+  for (; round < 200 && killed_before_rename < 10; ++round) {  // until 10 kills landed in the window
+    natlab::test::TempDir dir;
+    const std::string path = dir / "s.json";
+    write_json_atomically(path, {{"version", 0}, {"payload", payload}});
+    int pipefd[2];
+    ASSERT_EQ(pipe(pipefd), 0);
+    pid_t pid = fork();
+    if (pid == 0) {
+      close(pipefd[0]);
+      for (int v = 1; v <= 1000000; ++v) {
+        write_json_atomically(path, {{"version", v}, {"payload", payload}});
+        if (::write(pipefd[1], &v, sizeof v) != sizeof v) _exit(3);
+      }
+      _exit(0);
+    }
+    close(pipefd[1]);
+    usleep(static_cast<useconds_t>(3000 + 900 * (round % 20)));
+    kill(pid, SIGKILL);
+    int status;
+    waitpid(pid, &status, 0);
+    int confirmed = 0, v;
+    while (read(pipefd[0], &v, sizeof v) == sizeof v) confirmed = v;
+    close(pipefd[0]);
+
+    killed_before_rename += std::filesystem::exists(path + ".partial");
+    nlohmann::json j;
+    ASSERT_NO_THROW(j = read_json(path)) << "round " << round;  // a torn file does not parse
+    EXPECT_EQ(j["payload"], payload) << "round " << round;
+    const int version = j["version"];
+    EXPECT_TRUE(version == confirmed || version == confirmed + 1) << "round " << round << ": file has version "
+                                                                 << version << ", last confirmed " << confirmed;
+  }
+  // The kills must land between writing the temporary file and renaming it, or this test would
+  // prove nothing.
+  EXPECT_GE(killed_before_rename, 10) << "in " << round << " rounds";
 }

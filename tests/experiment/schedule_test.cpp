@@ -50,29 +50,17 @@ TEST(Schedule, SameSeedSameOrderOtherSeedOtherOrder) {
   EXPECT_NE(participant_seed(2017, "01", 1), participant_seed(2017, "01", 2));
 }
 
-TEST(Schedule, ResumeFromAnyPointContinuesWithExactlyTheRest) {
-  Schedule s = make_schedule(thesis(), 3);
-  for (int done = 0; done <= 135; ++done) {
-    auto rest = s.remaining(done);
-    ASSERT_EQ(rest.size(), static_cast<std::size_t>(135 - done));
-    if (!rest.empty()) {
-      EXPECT_EQ(rest.front().number, done + 1);
-    }
-  }
-  EXPECT_THROW(s.remaining(136), natlab::Error);
-}
-
 TEST(Schedule, BreaksFallEveryNTrialsButNotAfterTheLast) {
   Schedule s = make_schedule({45, 3, 0, 40}, 1);
   std::vector<int> breaks;
   for (const auto& t : s.trials)
-    if (s.is_break_after(t)) breaks.push_back(t.number);
+    if (break_after(t.number, static_cast<int>(s.trials.size()), 40)) breaks.push_back(t.number);
   EXPECT_EQ(breaks, (std::vector<int>{40, 80, 120}));
   EXPECT_EQ(s.trials[39].block, 1);
   EXPECT_EQ(s.trials[40].block, 2);
   Schedule exact = make_schedule({45, 3, 0, 45}, 1);
   int n = 0;
-  for (const auto& t : exact.trials) n += exact.is_break_after(t);
+  for (const auto& t : exact.trials) n += break_after(t.number, static_cast<int>(exact.trials.size()), 45);
   EXPECT_EQ(n, 2);  // after 45 and 90, not after 135
 }
 

@@ -3,17 +3,13 @@
 
 #include "core/error.hpp"
 #include "experiment/session_protocol.hpp"
+#include "test_support.hpp"
 
 using namespace natlab::experiment;
 
 namespace {
 std::string error_of(const std::string& text) {
-  try {
-    parse_session_protocol(text, "study.toml");
-  } catch (const natlab::Error& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return natlab::test::thrown_message([&] { parse_session_protocol(text, "study.toml"); });
 }
 }  // namespace
 

@@ -35,12 +35,7 @@ const char* kSmall =
     "4 5 6 90 0 0 0 0 1.5e1\n";
 
 std::string error_of(const std::string& text) {
-  try {
-    parse_bvh(text, "x.bvh");
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return test::thrown_message([&] { parse_bvh(text, "x.bvh"); });
 }
 
 std::string replace(std::string s, const std::string& from, const std::string& to) {

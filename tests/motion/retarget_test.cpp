@@ -14,15 +14,6 @@ using namespace natlab;
 
 namespace {
 
-std::string error_of(auto&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
 // True when `text` begins with `prefix` (gtest prints both when it fails).
 ::testing::AssertionResult starts_with(const std::string& text, const std::string& prefix) {
   if (text.rfind(prefix, 0) == 0) return ::testing::AssertionSuccess();
@@ -54,10 +45,10 @@ TEST(Retarget, DetectsBuiltInMapsAndNamesMissingJoints) {
   BvhClip clip = load_bvh(test::fixture("bvh/bandai-namco/dataset-1/dataset-1_bow_normal_001.bvh"));
   ASSERT_NE(detect_joint_map(clip.skeleton()), nullptr);
   EXPECT_EQ(detect_joint_map(clip.skeleton())->name, "bandai-namco");
-  EXPECT_TRUE(starts_with(error_of([&] { check_joint_map(builtin_joint_map("cmu"), clip.skeleton(), "bow.bvh"); }),
+  EXPECT_TRUE(starts_with(test::thrown_message([&] { check_joint_map(builtin_joint_map("cmu"), clip.skeleton(), "bow.bvh"); }),
                           "bow.bvh: joint map 'cmu' names joints the file does not have: LeftUpLeg (for LeftUpLeg), LeftLeg ("));
-  EXPECT_EQ(error_of([] { builtin_joint_map("vicon"); }),
-            "unknown joint map 'vicon' (built-in maps: bandai-namco, cmu; or give a .toml map file)");
+  EXPECT_THROW_MSG(builtin_joint_map("vicon"),
+                   "unknown joint map 'vicon' (built-in maps: bandai-namco, cmu; or give a .toml map file)");
 }
 
 TEST(Retarget, CmuCharacterCreatorTakeImportsWithAJointMapFile) {
@@ -77,7 +68,7 @@ TEST(Retarget, CmuCharacterCreatorTakeImportsWithAJointMapFile) {
 }
 
 TEST(Retarget, UnmappedRigIsAClearError) {
-  EXPECT_TRUE(starts_with(error_of([] { import_bvh(test::fixture("bvh/cmu-cc-rig/002_03.bvh")); }),
+  EXPECT_TRUE(starts_with(test::thrown_message([] { import_bvh(test::fixture("bvh/cmu-cc-rig/002_03.bvh")); }),
                           test::fixture("bvh/cmu-cc-rig/002_03.bvh") + ": no built-in joint map fits this rig (joints like 'RL_BoneRoot')"));
 }
 
@@ -88,17 +79,17 @@ TEST(Retarget, JointMapFileErrorsNameFileLineAndKey) {
   std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 
   write(path, "sclae = 0.01\n");
-  EXPECT_EQ(error_of([&] { load_joint_map(path); }), path + ":1: unknown key 'sclae' (expected name, scale, up, joints)");
+  EXPECT_THROW_MSG(load_joint_map(path), path + ":1: unknown key 'sclae' (expected name, scale, up, joints)");
   write(path, "scale = \"cm\"\n");
-  EXPECT_EQ(error_of([&] { load_joint_map(path); }), path + ":1: 'scale' must be a positive number (source units to metres)");
+  EXPECT_THROW_MSG(load_joint_map(path), path + ":1: 'scale' must be a positive number (source units to metres)");
   write(path, "up = \"x\"\n");
-  EXPECT_EQ(error_of([&] { load_joint_map(path); }), path + ":1: 'up' must be \"y\" or \"z\"");
+  EXPECT_THROW_MSG(load_joint_map(path), path + ":1: 'up' must be \"y\" or \"z\"");
   write(path, "[joints]\nHips = \"a\"\nLeftKnee = \"b\"\n");
-  EXPECT_EQ(error_of([&] { load_joint_map(path); }), path + ":3: 'LeftKnee' is not a standard joint (Hips, LeftUpLeg, … RightHand)");
+  EXPECT_THROW_MSG(load_joint_map(path), path + ":3: 'LeftKnee' is not a standard joint (Hips, LeftUpLeg, … RightHand)");
   write(path, "[joints]\nHips = \"a\"\n");
-  EXPECT_TRUE(starts_with(error_of([&] { load_joint_map(path); }), path + ": [joints] lacks standard joints: LeftUpLeg, LeftLeg"));
+  EXPECT_TRUE(starts_with(test::thrown_message([&] { load_joint_map(path); }), path + ": [joints] lacks standard joints: LeftUpLeg, LeftLeg"));
   write(path, "name = \"x\"\nscale = [\n");
-  EXPECT_TRUE(starts_with(error_of([&] { load_joint_map(path); }), path + ":2: "));
+  EXPECT_TRUE(starts_with(test::thrown_message([&] { load_joint_map(path); }), path + ":2: "));
 
   // A map naming joints the file lacks lists all of them.
   std::string bad = good;
@@ -107,9 +98,9 @@ TEST(Retarget, JointMapFileErrorsNameFileLineAndKey) {
   write(path, bad);
   ImportOptions options;
   options.joint_map = load_joint_map(path);
-  EXPECT_EQ(error_of([&] { import_bvh(test::fixture("bvh/cmu-cc-rig/002_03.bvh"), options); }),
-            test::fixture("bvh/cmu-cc-rig/002_03.bvh") +
-                ": joint map 'character-creator' names joints the file does not have: CC_Base_Skull (for Head), CC_Base_L_Palm (for LeftHand)");
+  EXPECT_THROW_MSG(import_bvh(test::fixture("bvh/cmu-cc-rig/002_03.bvh"), options),
+                   test::fixture("bvh/cmu-cc-rig/002_03.bvh") +
+                       ": joint map 'character-creator' names joints the file does not have: CC_Base_Skull (for Head), CC_Base_L_Palm (for LeftHand)");
 }
 
 TEST(Retarget, ZUpSourcesAreTurnedYUp) {

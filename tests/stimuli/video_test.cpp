@@ -94,11 +94,13 @@ TEST(Video, ErrorsSayWhatIsWrong) {
   EXPECT_THROW(v.validate(), Error);
   EXPECT_THROW(VideoWriter(dir / "no/such/dir/x.mp4", 32, 32), Error);
   EXPECT_THROW(probe_video(dir / "missing.mp4"), Error);
+  // A motion at another rate than the video is refused, before any file is made.
   Motion m = swaying_figure(10);
   m.fps = 30;
   RenderStyle s;
   s.width = 64, s.height = 64;
-  EXPECT_THROW(render_motion_video(m, dir / "r.mp4", {}, s, {}), Error);
+  EXPECT_THROW_MSG(render_motion_video(m, dir / "r.mp4", {}, s, {}),
+                   "motion is at 30.000000 fps but the video at 60 fps; resample it first");
   EXPECT_FALSE(std::filesystem::exists(dir / "r.mp4"));
 }
 
@@ -108,8 +110,26 @@ TEST(Video, UnfinishedFileIsRemoved) {
     std::vector<std::uint8_t> rgba(32 * 32 * 4, 0);
     VideoWriter w(dir / "u.mp4", 32, 32, {60, 23, "ultrafast", 1});
     w.write_rgba(rgba.data());
+    ASSERT_TRUE(std::filesystem::exists(dir / "u.mp4"));  // the writer made it; no finish()
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "u.mp4"));
+}
+
+TEST(Video, RenderThatFailsHalfWayRemovesItsFile) {
+  test::TempDir dir;
+  const std::string path = dir / "half.mp4";
+  RenderStyle s;
+  s.width = 64, s.height = 64;
+  VideoOptions v;
+  v.preset = "ultrafast";
+  bool existed = false;
+  auto stop_after_5 = [&](int done, int) {
+    existed = existed || std::filesystem::exists(path);
+    if (done == 5) throw Error("stopped after 5 frames");
+  };
+  EXPECT_THROW_MSG(render_motion_video(swaying_figure(20), path, {}, s, v, stop_after_5), "stopped after 5 frames");
+  EXPECT_TRUE(existed);
+  EXPECT_FALSE(std::filesystem::exists(path));
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-# Reference values for the "Ratings and motion cues" correlations (tests/analysis/test_cues.cpp),
+# Reference values for the "Ratings and motion cues" correlations (tests/analysis/cues_test.cpp),
 # produced with R 4.2.2:
 #   cd tests/data/analysis && Rscript cue_correlations.R > cue_correlations_reference.txt
 # Each data set: x = a cue per stimulus, y = the stimulus's mean rating. Printed: the data, then

@@ -1,5 +1,5 @@
 # Writes the test data sets of tests/analysis (study-app TSV layout, with extra columns) and
-# prints R's results for them as C++ initialisers for tests/analysis/test_against_r.cpp.
+# prints R's results for them as C++ initialisers for tests/analysis/against_r_test.cpp.
 #   cd tests/data/analysis && Rscript make_datasets.R > r_reference.txt
 options(digits = 17)
 source("ptukey_integrate.R")

@@ -1,4 +1,4 @@
-# Reference values for tests/analysis/test_studentized_range.cpp, produced with R 4.2.2:
+# Reference values for tests/analysis/studentized_range_test.cpp, produced with R 4.2.2:
 #   cd tests/data/analysis && Rscript ptukey_reference.R > ptukey_reference.tsv
 # Columns: k, df, q, R's ptukey (lower, upper) and the same probabilities by R's integrate() of the
 # defining double integral (lower_int, upper_int; rel.tol 1e-12), an independent check where R's
