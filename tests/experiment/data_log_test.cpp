@@ -45,6 +45,33 @@ std::vector<std::string> lines(const std::string& path) {
   return out;
 }
 
+// Forks a child that runs work(confirm), where confirm(n) tells the parent through a pipe that
+// step n is done; SIGKILLs it after `delay` µs and returns the last n confirmed (0: none, -1: no
+// child).
+template <class Work>
+int kill_after(useconds_t delay, Work work) {
+  int pipefd[2];
+  if (pipe(pipefd) != 0) return -1;
+  pid_t pid = fork();
+  if (pid < 0) return -1;
+  if (pid == 0) {
+    close(pipefd[0]);
+    work([&](int n) {
+      if (::write(pipefd[1], &n, sizeof n) != sizeof n) _exit(3);
+    });
+    _exit(0);
+  }
+  close(pipefd[1]);
+  usleep(delay);
+  kill(pid, SIGKILL);
+  int status;
+  waitpid(pid, &status, 0);
+  int confirmed = 0, n;
+  while (read(pipefd[0], &n, sizeof n) == sizeof n) confirmed = n;
+  close(pipefd[0]);
+  return confirmed;
+}
+
 }  // namespace
 
 TEST(DataLog, BidsLayoutAndLongFormatRows) {
@@ -113,26 +140,14 @@ TEST(DataLog, KillAtAnyMomentLosesNoConfirmedRowAndDuplicatesNone) {
   for (int round = 0; round < 25; ++round) {
     natlab::test::TempDir dir;
     std::string path = dir / "r.tsv";
-    int pipefd[2];
-    ASSERT_EQ(pipe(pipefd), 0);
-    pid_t pid = fork();
-    if (pid == 0) {
-      close(pipefd[0]);
+    int confirmed = kill_after(static_cast<useconds_t>(2000 + 1700 * round), [&](auto confirm) {
       RatingsFile f(path);
       for (int t = 1; t <= 100000; ++t) {
         f.append(row(1, t));
-        if (::write(pipefd[1], &t, sizeof t) != sizeof t) _exit(3);
+        confirm(t);
       }
-      _exit(0);
-    }
-    close(pipefd[1]);
-    usleep(static_cast<useconds_t>(2000 + 1700 * round));
-    kill(pid, SIGKILL);
-    int status;
-    waitpid(pid, &status, 0);
-    int confirmed = 0, t;
-    while (read(pipefd[0], &t, sizeof t) == sizeof t) confirmed = t;
-    close(pipefd[0]);
+    });
+    ASSERT_GE(confirmed, 0);
 
     RatingsFile reopened(path);
     auto l = lines(path);
@@ -222,25 +237,13 @@ TEST(DataLog, SessionJsonIsWrittenAtomically) {
     natlab::test::TempDir dir;
     const std::string path = dir / "s.json";
     write_json_atomically(path, {{"version", 0}, {"payload", payload}});
-    int pipefd[2];
-    ASSERT_EQ(pipe(pipefd), 0);
-    pid_t pid = fork();
-    if (pid == 0) {
-      close(pipefd[0]);
+    int confirmed = kill_after(static_cast<useconds_t>(3000 + 900 * (round % 20)), [&](auto confirm) {
       for (int v = 1; v <= 1000000; ++v) {
         write_json_atomically(path, {{"version", v}, {"payload", payload}});
-        if (::write(pipefd[1], &v, sizeof v) != sizeof v) _exit(3);
+        confirm(v);
       }
-      _exit(0);
-    }
-    close(pipefd[1]);
-    usleep(static_cast<useconds_t>(3000 + 900 * (round % 20)));
-    kill(pid, SIGKILL);
-    int status;
-    waitpid(pid, &status, 0);
-    int confirmed = 0, v;
-    while (read(pipefd[0], &v, sizeof v) == sizeof v) confirmed = v;
-    close(pipefd[0]);
+    });
+    ASSERT_GE(confirmed, 0);
 
     killed_before_rename += std::filesystem::exists(path + ".partial");
     nlohmann::json j;
