@@ -12,8 +12,11 @@ supp=$PWD/scripts/sanitizers
 
 # The tests that run threads of ours (ctest -R): Dataset* (natlab dataset build and the builder),
 # Video.* (render thread + encoder), StudyApp.PresentsRenderedVideos… (natlab render's pool),
-# DataLog.* (rows and session files under kills and write errors).
+# DataLog.* (rows and session files under write errors) but not its two fork-and-kill tests:
+# under TSan the forked writer confirmed nothing before the kill in any round, so they would
+# prove nothing (they run in the ordinary and the ASan suites).
 tsan_tests='^(Dataset|DatasetCli|Video|DataLog)\.|PresentsRenderedVideos'
+tsan_skip='^DataLog\.(KillAtAnyMoment|SessionJsonIsWrittenAtomically)'
 
 build_and_test() {  # build dir, sanitizer, targets ("" for all), ctest arguments...
   local dir=$1 sanitizer=$2 targets=$3
@@ -42,10 +45,10 @@ tsan_targets="test_motion test_stimuli test_experiment natlab"
 status=0
 case $what in
   address) build_and_test build-asan address "" || status=1 ;;
-  thread) build_and_test build-tsan thread "$tsan_targets" -R "$tsan_tests" || status=1 ;;
+  thread) build_and_test build-tsan thread "$tsan_targets" -R "$tsan_tests" -E "$tsan_skip" || status=1 ;;
   all)
     build_and_test build-asan address "" || status=1
-    build_and_test build-tsan thread "$tsan_targets" -R "$tsan_tests" || status=1
+    build_and_test build-tsan thread "$tsan_targets" -R "$tsan_tests" -E "$tsan_skip" || status=1
     ;;
   *) echo "usage: $0 [address|thread|all]" >&2; exit 2 ;;
 esac
