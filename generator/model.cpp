@@ -11,6 +11,7 @@
 #include <ATen/CPUGeneratorImpl.h>
 
 #include "core/error.hpp"
+#include "core/median.hpp"
 #include "generator/vae.hpp"
 #include "motion/naturalness_cues.hpp"
 
@@ -388,13 +389,11 @@ nlohmann::json LatentGaussian::to_json() const {
   return {{"dims", dims}, {"mean_norm", std::sqrt(mean_norm)}, {"total_variance", variance}};
 }
 
-LatentGaussian fit_aggregate_posterior(const Model& model, const Dataset& ds) {
-  model.check_compatible(ds);
-  auto idx = ds.indices(false);
-  if (idx.size() < 2) throw Error("the aggregate posterior needs at least 2 training clips");
-  const int n = static_cast<int>(idx.size()), L = model.config().latent;
-  std::vector<float> mu, lv;
-  model.encode(model.normalise(gather_clips(ds, idx).data(), n), n, mu, lv);
+namespace {
+
+// Mean and Cholesky factor of the covariance of n latent means (n × L).
+LatentGaussian fit_latent_gaussian(const std::vector<float>& mu, int n, int L) {
+  if (n < 2) throw Error("the aggregate posterior needs at least 2 training clips");
   LatentGaussian g;
   g.dims = L;
   g.mean.assign(static_cast<std::size_t>(L), 0.0);
@@ -419,12 +418,8 @@ LatentGaussian fit_aggregate_posterior(const Model& model, const Dataset& ds) {
   return g;
 }
 
-std::vector<float> draw_latents(const Model& model, const std::string& rule, int n, std::uint64_t seed, const Dataset* ds) {
-  std::vector<float> eps = model.sample_latents(n, seed);
-  if (rule == "prior") return eps;
-  if (rule != "aggregate") throw Error("unknown sampling rule '" + rule + "' (expected prior or aggregate)");
-  if (!ds) throw Error("sampling from the aggregate posterior needs the training dataset");
-  LatentGaussian g = fit_aggregate_posterior(model, *ds);
+// z = mean + L·ε for the n standard-normal draws of Model::sample_latents.
+std::vector<float> draw_from(const LatentGaussian& g, const std::vector<float>& eps, int n) {
   const int L = g.dims;
   std::vector<float> z(eps.size());
   for (int i = 0; i < n; ++i)
@@ -436,13 +431,27 @@ std::vector<float> draw_latents(const Model& model, const std::string& rule, int
   return z;
 }
 
-namespace {
+}  // namespace
 
-double median_of(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+LatentGaussian fit_aggregate_posterior(const Model& model, const Dataset& ds) {
+  model.check_compatible(ds);
+  auto idx = ds.indices(false);
+  const int n = static_cast<int>(idx.size());
+  if (n < 2) throw Error("the aggregate posterior needs at least 2 training clips");
+  std::vector<float> mu, lv;
+  model.encode(model.normalise(gather_clips(ds, idx).data(), n), n, mu, lv);
+  return fit_latent_gaussian(mu, n, model.config().latent);
 }
+
+std::vector<float> draw_latents(const Model& model, const std::string& rule, int n, std::uint64_t seed, const Dataset* ds) {
+  std::vector<float> eps = model.sample_latents(n, seed);
+  if (rule == "prior") return eps;
+  if (rule != "aggregate") throw Error("unknown sampling rule '" + rule + "' (expected prior or aggregate)");
+  if (!ds) throw Error("sampling from the aggregate posterior needs the training dataset");
+  return draw_from(fit_aggregate_posterior(model, *ds), eps, n);
+}
+
+namespace {
 
 // Median cues and the spread of a set of clips (un-normalised, N × T × D), each decoded from the
 // origin as a stimulus is.
@@ -464,10 +473,10 @@ nlohmann::json motion_summary(const std::vector<float>& clips, int n, const Mode
   int with_frozen = 0;
   for (double f : frozen) with_frozen += f > 0;
   return {{"motions", n},
-          {"planted_foot_speed_m_per_s", median_of(planted)},
-          {"high_frequency_share", median_of(high)},
-          {"root_jitter_m_per_s2", median_of(jitter)},
-          {"bone_length_cv", median_of(bones)},
+          {"planted_foot_speed_m_per_s", median(planted)},
+          {"high_frequency_share", median(high)},
+          {"root_jitter_m_per_s2", median(jitter)},
+          {"bone_length_cv", median(bones)},
           {"motions_with_frozen_frames", with_frozen},
           {"spread_mm", mean_pairwise_distance_mm(pointers)}};
 }
@@ -475,7 +484,8 @@ nlohmann::json motion_summary(const std::vector<float>& clips, int n, const Mode
 }  // namespace
 
 static nlohmann::json evaluate_motion(const Model& model, const Dataset& ds, const std::vector<int>& test_idx,
-                               const std::vector<float>& test_raw, const std::vector<float>& test_recon) {
+                                      const std::vector<float>& test_raw, const std::vector<float>& test_recon,
+                                      const LatentGaussian& aggregate) {
   const auto& c = model.config();
   const std::size_t clip = static_cast<std::size_t>(c.window) * static_cast<std::size_t>(c.dims);
   // Orig: the clean test clips (not padded), at most 60 of them, as the stimulus builder picks.
@@ -490,7 +500,7 @@ static nlohmann::json evaluate_motion(const Model& model, const Dataset& ds, con
   }
   const int n_gen = 60;
   auto gen = model.unnormalise(model.decode(draw_latents(model, "prior", n_gen, 1), n_gen));
-  auto gen_aggregate = model.unnormalise(model.decode(draw_latents(model, "aggregate", n_gen, 1, &ds), n_gen));
+  auto gen_aggregate = model.unnormalise(model.decode(draw_from(aggregate, model.sample_latents(n_gen, 1), n_gen), n_gen));
   nlohmann::json j;
   j["orig"] = motion_summary(orig, n_orig, c, ds.fps);
   j["recon"] = motion_summary(recon_clean, n_orig, c, ds.fps);
@@ -509,22 +519,6 @@ Evaluation evaluate(const Model& model, const Dataset& ds, int knn_k) {
   auto test_idx = ds.indices(true);
   auto train_idx = ds.indices(false);
   if (test_idx.empty()) throw Error("dataset has no test clips");
-  if (train_idx.empty()) {  // e.g. a take from another rig, all of it evaluated: reconstruction only
-    Evaluation ev;
-    ev.test_clips = static_cast<int>(test_idx.size());
-    ev.classes = static_cast<int>(ds.label_names.size());
-    auto raw = gather_clips(ds, test_idx);
-    auto x = model.normalise(raw.data(), ev.test_clips);
-    std::vector<float> mu, lv;
-    model.encode(x, ev.test_clips, mu, lv);
-    auto recon = model.decode(mu, ev.test_clips);
-    double se = 0;
-    for (std::size_t i = 0; i < x.size(); ++i) se += (recon[i] - x[i]) * (recon[i] - x[i]);
-    ev.recon_mse = se / static_cast<double>(x.size());
-    ev.recon_mm = joint_error_mm(raw, model.unnormalise(recon), ev.test_clips, c.window, c.dims);
-    ev.knn_accuracy = ev.knn_accuracy_other_takes = std::nan("");
-    return ev;
-  }
   Evaluation ev;
   ev.test_clips = static_cast<int>(test_idx.size());
   ev.train_clips = static_cast<int>(train_idx.size());
@@ -549,6 +543,10 @@ Evaluation evaluate(const Model& model, const Dataset& ds, int knn_k) {
   double kl = 0;
   for (std::size_t i = 0; i < mu.size(); ++i) kl += -0.5 * (1 + lv[i] - mu[i] * mu[i] - std::exp(lv[i]));
   ev.kl = kl / nt;
+  if (train_idx.empty()) {  // e.g. a take from another rig, all of it evaluated: reconstruction only
+    ev.knn_accuracy = ev.knn_accuracy_other_takes = std::nan("");
+    return ev;
+  }
 
   // k-NN of test means against training means.
   auto train_raw = gather_clips(ds, train_idx);
@@ -603,7 +601,7 @@ Evaluation evaluate(const Model& model, const Dataset& ds, int knn_k) {
   ev.knn_accuracy_other_takes = static_cast<double>(correct_other) / nt;
   ev.chance_majority = static_cast<double>(majority_hits) / nt;
   ev.chance_uniform = ev.classes ? 1.0 / ev.classes : 0.0;
-  ev.motion = evaluate_motion(model, ds, test_idx, raw, recon);
+  ev.motion = evaluate_motion(model, ds, test_idx, raw, recon, fit_latent_gaussian(tmu, ev.train_clips, c.latent));
   // The goals of issue 9, on the raw model output (no foot lock).
   const auto& gen = ev.motion["gen"];
   auto goal = [](double value, const char* op, double target) {

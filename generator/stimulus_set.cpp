@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/median.hpp"
 #include "generator/model.hpp"
 #include "motion/motion_io.hpp"
 #include "motion/representation.hpp"
@@ -34,13 +35,6 @@ struct Rng {
 template <class T>
 void shuffle(std::vector<T>& v, Rng& rng) {
   for (std::size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[rng.below(i)]);
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 Stimulus make_stimulus(std::string category, std::vector<float> rep, int frames, double fps, nlohmann::json provenance) {

@@ -5,22 +5,13 @@
 #include <limits>
 
 #include "core/error.hpp"
+#include "core/median.hpp"
 #include "motion/representation.hpp"
 #include "motion/skeleton.hpp"
 
 namespace natlab {
 
 namespace {
-
-double median_of(std::vector<double>& v) {
-  if (v.empty()) return 0;
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
-  double hi = v[mid];
-  if (v.size() % 2) return hi;
-  double lo = *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid));
-  return 0.5 * (lo + hi);
-}
 
 void planted_feet(const Motion& m, const CueOptions& o, NaturalnessCues& c) {
   if (m.frames < 3) return;
@@ -39,7 +30,7 @@ void planted_feet(const Motion& m, const CueOptions& o, NaturalnessCues& c) {
     }
   }
   c.planted_fraction = pairs ? static_cast<double>(speeds.size()) / static_cast<double>(pairs) : 0;
-  c.planted_foot_speed = median_of(speeds);
+  c.planted_foot_speed = speeds.empty() ? 0.0 : median(speeds);
 }
 
 // Share of joint-velocity power above the cut-off: Hann-windowed, mean-removed frame

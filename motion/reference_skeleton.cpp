@@ -5,16 +5,10 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/median.hpp"
 
 namespace natlab {
 namespace {
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
 
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
