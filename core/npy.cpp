@@ -1,6 +1,11 @@
 #include "core/npy.hpp"
 
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <sstream>
@@ -127,13 +132,29 @@ Array decode(const std::vector<std::uint8_t>& bytes, const std::string& what) {
   std::string shape = header_field(header, "shape", what);
   std::stringstream ss(shape);
   std::string item;
+  const std::size_t start = offset + header_len;
+  // The element count may be no more than the file holds, so no product can overflow.
+  const std::size_t max_elements = (bytes.size() - start) / dtype_size(a.dtype);
+  std::size_t elements = 1;
+  bool zero = false, too_many = false;
   while (std::getline(ss, item, ',')) {
     auto first = item.find_first_not_of(' ');
     if (first == std::string::npos) continue;
-    a.shape.push_back(std::stoll(item.substr(first)));
+    auto last = item.find_last_not_of(' ');
+    std::string digits = item.substr(first, last - first + 1);
+    std::int64_t dim = 0;
+    auto [ptr, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), dim);
+    if (ec != std::errc() || ptr != digits.data() + digits.size() || dim < 0)
+      throw Error(what + ": malformed npy shape (" + shape.substr(0, 80) + ")");
+    if (a.shape.size() >= 32) throw Error(what + ": npy array has more than 32 dimensions");
+    a.shape.push_back(dim);
+    if (dim == 0) zero = true;
+    else if (elements > max_elements / static_cast<std::size_t>(dim)) too_many = true;
+    else elements *= static_cast<std::size_t>(dim);
   }
+  if (!zero && too_many)
+    throw Error(what + ": .npy shape (" + shape.substr(0, 80) + ") needs more data than the file holds (truncated?)");
   std::size_t nbytes = static_cast<std::size_t>(a.size()) * dtype_size(a.dtype);
-  std::size_t start = offset + header_len;
   if (bytes.size() - start != nbytes)
     throw Error(what + ": .npy data holds " + std::to_string(bytes.size() - start) + " bytes, shape needs " +
                 std::to_string(nbytes));
@@ -150,11 +171,51 @@ void save(const std::string& path, const Array& array) {
   if (!out) throw Error("cannot write " + path + " (disk full?)");
 }
 
-Array load(const std::string& path) {
+std::vector<std::uint8_t> read_file(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (!fs::exists(st)) throw Error("cannot open " + path + ": no such file");
+  if (fs::is_directory(st)) throw Error("cannot open " + path + ": it is a folder, not a file");
+  if (!fs::is_regular_file(st)) throw Error("cannot open " + path + ": not a regular file");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("cannot open " + path);
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  return decode(bytes, path);
+  if (!in) throw Error("cannot open " + path + ": " + std::strerror(errno));
+  try {
+    return std::vector<std::uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  } catch (const std::ios_base::failure& e) {
+    throw Error("cannot read " + path + ": " + e.code().message());
+  } catch (const std::bad_alloc&) {
+    throw Error("cannot read " + path + ": not enough memory for a file of " + std::to_string(fs::file_size(path, ec)) +
+                " bytes");
+  }
+}
+
+Array load(const std::string& path) { return decode(read_file(path), path); }
+
+std::string index_string(const std::vector<std::int64_t>& shape, std::int64_t flat) {
+  std::vector<std::int64_t> index(shape.size());
+  for (std::size_t k = shape.size(); k-- > 0;) {
+    const std::int64_t extent = shape[k] > 0 ? shape[k] : 1;
+    index[k] = flat % extent;
+    flat /= extent;
+  }
+  std::string out = "[";
+  for (std::size_t k = 0; k < index.size(); ++k) out += (k ? ", " : "") + std::to_string(index[k]);
+  return out + "]";
+}
+
+void check_finite(const std::vector<float>& values, const std::vector<std::int64_t>& shape, const std::string& what,
+                  double max_magnitude) {
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const float v = values[i];
+    if (std::isfinite(v) && std::fabs(v) <= max_magnitude) continue;
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%g", static_cast<double>(v));
+    const std::string where = index_string(shape, static_cast<std::int64_t>(i));
+    if (!std::isfinite(v)) throw Error(what + ": non-finite value " + buf + " at " + where);
+    std::snprintf(buf + 32, 32, "%g", max_magnitude);
+    throw Error(what + ": value " + std::string(buf) + " at " + where + " is out of range (|value| > " + (buf + 32) + ")");
+  }
 }
 
 std::vector<float> to_f32(const Array& a, const std::string& what) {
@@ -171,7 +232,13 @@ std::vector<std::int32_t> to_i32(const Array& a, const std::string& what) {
   if (a.dtype == DType::i32) return {a.as<std::int32_t>(), a.as<std::int32_t>() + a.size()};
   if (a.dtype == DType::i64) {
     std::vector<std::int32_t> v(static_cast<std::size_t>(a.size()));
-    for (std::size_t i = 0; i < v.size(); ++i) v[i] = static_cast<std::int32_t>(a.as<std::int64_t>()[i]);
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const std::int64_t x = a.as<std::int64_t>()[i];
+      if (x < INT32_MIN || x > INT32_MAX)
+        throw Error(what + ": value " + std::to_string(x) + " at " + index_string(a.shape, static_cast<std::int64_t>(i)) +
+                    " does not fit a 32-bit integer");
+      v[i] = static_cast<std::int32_t>(x);
+    }
     return v;
   }
   if (a.dtype == DType::u8) return {a.as<std::uint8_t>(), a.as<std::uint8_t>() + a.size()};

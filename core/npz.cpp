@@ -60,19 +60,32 @@ void save(const std::string& path, const Archive& archive, bool compress) {
 }
 
 Archive load(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (!fs::exists(status)) throw Error("cannot open " + path + ": no such file");
+  if (fs::is_directory(status)) throw Error("cannot open " + path + ": it is a folder, not an .npz archive");
+  // A fifo or device would block or stream forever in zip_open.
+  if (!fs::is_regular_file(status)) throw Error("cannot open " + path + ": not a regular file");
+  const std::uintmax_t file_size = fs::file_size(path, ec);
   int err = 0;
   ZipPtr z(zip_open(path.c_str(), ZIP_RDONLY, &err));
-  if (!z) {
-    if (!std::filesystem::exists(path)) throw Error("cannot open " + path + ": no such file");
-    throw Error("cannot open " + path + ": not an .npz archive");
-  }
+  if (!z) throw Error("cannot open " + path + ": not an .npz archive");
   Archive archive;
   zip_int64_t n = zip_get_num_entries(z.get(), 0);
   for (zip_int64_t i = 0; i < n; ++i) {
     zip_stat_t st;
     if (zip_stat_index(z.get(), static_cast<zip_uint64_t>(i), 0, &st) != 0) throw Error(path + ": corrupt archive");
     std::string name = st.name;
-    std::vector<std::uint8_t> bytes(st.size);
+    // Deflate shrinks at most ~1032:1; a member claiming more is corrupt (or a zip bomb).
+    if (ec || st.size / 1100 > file_size) throw Error(path + ": corrupt archive (member " + name + " claims " +
+                                                      std::to_string(st.size) + " bytes)");
+    std::vector<std::uint8_t> bytes;
+    try {
+      bytes.resize(st.size);
+    } catch (const std::bad_alloc&) {
+      throw Error(path + ": member " + name + " (" + std::to_string(st.size) + " bytes) does not fit in memory");
+    }
     zip_file_t* f = zip_fopen_index(z.get(), static_cast<zip_uint64_t>(i), 0);
     if (!f) throw Error(path + ": cannot read member " + name);
     zip_int64_t got = zip_fread(f, bytes.data(), bytes.size());

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -14,6 +16,27 @@ namespace {
 // Bounds that keep a hostile file from exhausting memory before it is rejected.
 constexpr int kMaxJoints = 10000;
 constexpr long kMaxValues = 400'000'000;
+// The largest magnitude a value may have: 1e6 (10 km in cm, or 2778 turns in degrees) is far
+// beyond any real capture, while 1e308 would turn every later sum into inf and NaN.
+constexpr double kMaxMagnitude = 1e6;
+
+std::string format_value(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+const char* channel_name(BvhChannel c) {
+  switch (c) {
+    case BvhChannel::Xposition: return "Xposition";
+    case BvhChannel::Yposition: return "Yposition";
+    case BvhChannel::Zposition: return "Zposition";
+    case BvhChannel::Xrotation: return "Xrotation";
+    case BvhChannel::Yrotation: return "Yrotation";
+    case BvhChannel::Zrotation: return "Zrotation";
+  }
+  return "?";
+}
 
 struct Token {
   std::string_view text;
@@ -45,6 +68,15 @@ class Lexer {
   double number(const char* what) {
     Token t = next(what);
     return parse_number(t, what);
+  }
+  // A number of at most kMaxMagnitude; `what` and `owner` name it in the message.
+  double bounded_number(const char* what, const std::string& owner) {
+    Token t = next(what);
+    double v = parse_number(t, what);
+    if (std::fabs(v) > kMaxMagnitude)
+      throw error_at(source_, t.line, std::string(what) + " of joint '" + owner + "' is " + format_value(v) +
+                                          ", out of range (|value| > 1e6)");
+    return v;
   }
   double parse_number(const Token& t, const char* what) const;
   long line() const { return line_; }
@@ -138,9 +170,9 @@ class HierarchyParser {
     if (clip_.joints.size() >= kMaxJoints) throw error_at(lex_.source(), line, "too many joints");
     lex_.expect("{");
     Token t = lex_.expect("OFFSET");
-    j.offset.x = lex_.number("OFFSET x");
-    j.offset.y = lex_.number("OFFSET y");
-    j.offset.z = lex_.number("OFFSET z");
+    j.offset.x = lex_.bounded_number("OFFSET x", j.name);
+    j.offset.y = lex_.bounded_number("OFFSET y", j.name);
+    j.offset.z = lex_.bounded_number("OFFSET z", j.name);
     int index = static_cast<int>(clip_.joints.size());
     t = lex_.next(end_site ? "'}'" : "CHANNELS");
     if (!end_site) {
@@ -205,6 +237,16 @@ Skeleton BvhClip::skeleton() const {
 }
 
 BvhClip parse_bvh(std::string_view text, const std::string& source) {
+  // Lines ended by a lone '\r' (classic Mac OS) become '\n' lines, so line numbers count them.
+  std::string normalised;
+  for (std::size_t i = 0; i < text.size(); ++i)
+    if (text[i] == '\r' && (i + 1 == text.size() || text[i + 1] != '\n')) {
+      normalised.assign(text);
+      for (std::size_t k = i; k < normalised.size(); ++k)
+        if (normalised[k] == '\r' && (k + 1 == normalised.size() || normalised[k + 1] != '\n')) normalised[k] = '\n';
+      text = normalised;
+      break;
+    }
   BvhClip clip;
   clip.source = source;
   if (text.size() >= 3 && static_cast<unsigned char>(text[0]) == 0xEF && static_cast<unsigned char>(text[1]) == 0xBB &&
@@ -243,6 +285,10 @@ BvhClip parse_bvh(std::string_view text, const std::string& source) {
   // so a wrong 'Frames:' count fails with a message instead of a huge allocation.
   clip.values.reserve(std::min(static_cast<std::size_t>(clip.frames) * static_cast<std::size_t>(clip.channels_per_frame),
                                (text.size() - pos) / 2 + 1));
+  // The joint and channel of every column of a frame row, for messages.
+  std::vector<std::pair<std::string, BvhChannel>> columns;
+  for (const auto& j : clip.joints)
+    for (auto ch : j.channels) columns.emplace_back(j.name, ch);
   int frame = 0;
   std::string_view line;
   while (next_line(text, pos, line)) {
@@ -263,6 +309,11 @@ BvhClip parse_bvh(std::string_view text, const std::string& source) {
         throw error_at(source, line_no, "frame " + std::to_string(frame + 1) + ": value " + std::to_string(count + 1) +
                                             " is not a finite number: '" + std::string(word.substr(0, 40)) + "'");
       if (++count > clip.channels_per_frame) break;
+      if (std::fabs(v) > kMaxMagnitude) {
+        const auto& [joint, channel] = columns[static_cast<std::size_t>(count - 1)];
+        throw error_at(source, line_no, "frame " + std::to_string(frame + 1) + ": " + joint + " " + channel_name(channel) +
+                                            " is " + format_value(v) + ", out of range (|value| > 1e6)");
+      }
       clip.values.push_back(v);
     }
     if (count != clip.channels_per_frame)
@@ -280,6 +331,11 @@ BvhClip parse_bvh(std::string_view text, const std::string& source) {
 }
 
 BvhClip load_bvh(const std::string& path) {
+  std::error_code ec;
+  auto status = std::filesystem::status(path, ec);
+  if (std::filesystem::is_directory(status)) throw Error("cannot open " + path + ": it is a folder, not a BVH file");
+  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
+    throw Error("cannot open " + path + ": not a regular file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("cannot open " + path);
   std::ostringstream ss;

@@ -1,6 +1,7 @@
 #include "motion/dataset.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 
 #include "core/error.hpp"
@@ -154,47 +155,82 @@ Dataset load_dataset(const std::string& path) {
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": meta.json: " + e.what());
   }
-  if (meta.value("format", "") != kDatasetFormat) throw Error(path + ": not a natlab dataset (format is not 'natlab-dataset')");
-  int version = meta.value("version", 0);
-  if (version != kDatasetVersion)
-    throw Error(path + ": dataset format version " + std::to_string(version) + " is not supported (this natlab reads version " +
+  if (!meta.is_object()) throw Error(path + ": meta.json: expected an object, found " + std::string(meta.type_name()));
+  if (!meta.contains("format") || meta["format"] != kDatasetFormat)
+    throw Error(path + ": not a natlab dataset (format is not 'natlab-dataset')");
+  const auto version_node = meta.value("version", nlohmann::json());
+  if (!version_node.is_number_integer() || version_node.get<long long>() != kDatasetVersion)
+    throw Error(path + ": dataset format version " + version_node.dump() + " is not supported (this natlab reads version " +
                 std::to_string(kDatasetVersion) + ")");
   Dataset ds;
+  std::string key;  // the key being read, for messages
   try {
-    ds.fps = meta.at("fps").get<double>();
-    ds.window = meta.at("window").get<int>();
-    ds.dims = meta.at("dims").get<int>();
-    ds.skeleton.names = meta.at("skeleton").at("names").get<std::vector<std::string>>();
-    ds.skeleton.parents = meta.at("skeleton").at("parents").get<std::vector<int>>();
-    ds.label_names = meta.at("label_names").get<std::vector<std::string>>();
-    ds.sources = meta.at("sources").get<std::vector<std::string>>();
-    for (const auto& row : meta.at("clips").at("rows"))
+    key = "fps", ds.fps = meta.at("fps").get<double>();
+    key = "window", ds.window = meta.at("window").get<int>();
+    key = "dims", ds.dims = meta.at("dims").get<int>();
+    key = "skeleton.names", ds.skeleton.names = meta.at("skeleton").at("names").get<std::vector<std::string>>();
+    key = "skeleton.parents", ds.skeleton.parents = meta.at("skeleton").at("parents").get<std::vector<int>>();
+    key = "label_names", ds.label_names = meta.at("label_names").get<std::vector<std::string>>();
+    key = "sources", ds.sources = meta.at("sources").get<std::vector<std::string>>();
+    key = "clips.rows";
+    const auto& rows = meta.at("clips").at("rows");
+    if (!rows.is_array()) throw Error(path + ": meta.json: clips.rows must be an array");
+    for (const auto& row : rows)
       ds.provenance.push_back({row.at(0).get<int>(), row.at(1).get<int>(), row.at(2).get<int>(), row.at(3).get<int>() != 0});
-    ds.build = meta.value("build", nlohmann::json::object());
+    key = "build", ds.build = meta.value("build", nlohmann::json::object());
   } catch (const nlohmann::json::exception& e) {
-    throw Error(path + ": meta.json: " + e.what());
+    throw Error(path + ": meta.json: " + key + ": " + e.what());
   }
+  if (!std::isfinite(ds.fps) || ds.fps <= 0 || ds.fps > 10000)
+    throw Error(path + ": meta.json: fps must be a positive number, got " + meta["fps"].dump());
+  if (ds.window <= 0 || ds.window > 1'000'000) throw Error(path + ": meta.json: window must be a positive frame count, got " + std::to_string(ds.window));
+  if (ds.dims != kRepresentationDims)
+    throw Error(path + ": meta.json: dims is " + std::to_string(ds.dims) + ", the joint-position representation has " +
+                std::to_string(kRepresentationDims));
+  if (ds.skeleton.names.size() != ds.skeleton.parents.size())
+    throw Error(path + ": meta.json: skeleton has " + std::to_string(ds.skeleton.names.size()) + " names but " +
+                std::to_string(ds.skeleton.parents.size()) + " parents");
+  for (std::size_t j = 0; j < ds.skeleton.parents.size(); ++j)
+    if (ds.skeleton.parents[j] < -1 || ds.skeleton.parents[j] >= static_cast<int>(j))
+      throw Error(path + ": meta.json: skeleton.parents[" + std::to_string(j) + "] = " + std::to_string(ds.skeleton.parents[j]) +
+                  " is not an earlier joint");
   const auto& clips = member(a, "clips", path);
   if (clips.shape.size() != 3) throw Error(path + ": member 'clips' must be N × window × dims");
   std::int64_t n = clips.shape[0];
   expect_shape(clips, {n, ds.window, ds.dims}, path, "clips");
-  ds.clips = npy::to_f32(clips, path + ": clips");
   const auto& labels = member(a, "labels", path);
   expect_shape(labels, {n}, path, "labels");
-  ds.labels = npy::to_i32(labels, path + ": labels");
   const auto& split = member(a, "split", path);
   expect_shape(split, {n}, path, "split");
-  for (auto v : npy::to_i32(split, path + ": split")) ds.is_test.push_back(v != 0);
   const auto& origins = member(a, "origins", path);
   expect_shape(origins, {n, 3}, path, "origins");
-  ds.origins = npy::to_f32(origins, path + ": origins");
   expect_shape(member(a, "mean", path), {ds.dims}, path, "mean");
   expect_shape(member(a, "std", path), {ds.dims}, path, "std");
+  if (n > INT32_MAX) throw Error(path + ": too many clips");
+  ds.clips = npy::to_f32(clips, path + ": clips");
+  ds.labels = npy::to_i32(labels, path + ": labels");
+  for (auto v : npy::to_i32(split, path + ": split")) ds.is_test.push_back(v != 0);
+  ds.origins = npy::to_f32(origins, path + ": origins");
   ds.mean = npy::to_f32(a.arrays.at("mean"), path + ": mean");
   ds.std = npy::to_f32(a.arrays.at("std"), path + ": std");
+  // Joint positions are metres and velocities metres or radians per frame: 1e6 is far beyond
+  // any motion, while a NaN or 1e30 here would turn the model and every stimulus into NaN.
+  npy::check_finite(ds.clips, clips.shape, path + ": member 'clips' (clip, frame, channel)", 1e6);
+  npy::check_finite(ds.origins, origins.shape, path + ": member 'origins' (clip, x/z/heading)", 1e6);
+  npy::check_finite(ds.mean, {ds.dims}, path + ": member 'mean' (channel)", 1e6);
+  npy::check_finite(ds.std, {ds.dims}, path + ": member 'std' (channel)", 1e6);
+  for (std::size_t d = 0; d < ds.std.size(); ++d)
+    if (ds.std[d] < 0) throw Error(path + ": member 'std' (channel): negative value at [" + std::to_string(d) + "]");
   if (static_cast<std::int64_t>(ds.provenance.size()) != n) throw Error(path + ": meta.json lists a different number of clips than 'clips' holds");
-  for (auto l : ds.labels)
-    if (l < 0 || l >= static_cast<int>(ds.label_names.size())) throw Error(path + ": label index " + std::to_string(l) + " out of range");
+  for (std::size_t i = 0; i < ds.labels.size(); ++i)
+    if (ds.labels[i] < 0 || ds.labels[i] >= static_cast<int>(ds.label_names.size()))
+      throw Error(path + ": label index " + std::to_string(ds.labels[i]) + " of clip " + std::to_string(i) + " out of range (" +
+                  std::to_string(ds.label_names.size()) + " label names)");
+  for (std::size_t i = 0; i < ds.provenance.size(); ++i) {
+    const auto& p = ds.provenance[i];
+    if (p.source < 0 || p.source >= static_cast<int>(ds.sources.size()) || p.start < 0 || p.end < p.start)
+      throw Error(path + ": meta.json: clips.rows[" + std::to_string(i) + "] names no valid take and frame range");
+  }
   return ds;
 }
 

@@ -98,15 +98,26 @@ void quantize_clips(Dataset& ds) {
 std::vector<std::string> collect_bvh_files(const std::vector<std::string>& inputs) {
   std::vector<std::string> out;
   for (const auto& in : inputs) {
-    if (fs::is_directory(in)) {
+    std::error_code ec;
+    const fs::file_status st = fs::status(in, ec);
+    if (fs::is_directory(st)) {
       std::vector<std::string> found;
-      for (const auto& e : fs::recursive_directory_iterator(in))
-        if (e.is_regular_file() && e.path().extension() == ".bvh") found.push_back(e.path().string());
+      try {
+        for (const auto& e : fs::recursive_directory_iterator(in))
+          if (e.is_regular_file() && e.path().extension() == ".bvh") found.push_back(e.path().string());
+      } catch (const fs::filesystem_error& e) {
+        throw Error(in + ": cannot read this folder: " + e.code().message());
+      }
       if (found.empty()) throw Error(in + ": no .bvh files in this folder");
       std::sort(found.begin(), found.end());
       out.insert(out.end(), found.begin(), found.end());
-    } else if (fs::is_regular_file(in)) {
+    } else if (fs::is_regular_file(st)) {
       out.push_back(in);
+    } else if (fs::exists(st)) {
+      const char* kind = fs::is_fifo(st) ? "a fifo" : fs::is_socket(st) ? "a socket"
+                         : fs::is_character_file(st) ? "a character device" : fs::is_block_file(st) ? "a block device"
+                                                                                                    : "not a regular file";
+      throw Error(in + ": is " + std::string(kind) + ", not a BVH file or a folder of them");
     } else {
       throw Error(in + ": no such file or folder");
     }

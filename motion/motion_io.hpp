@@ -9,7 +9,8 @@
 namespace natlab {
 
 void save_motion_npy(const std::string& path, const Motion& motion);
-// Throws when the array is not frames × joints × 3 float32 (or `joints` differs, if given).
+// Throws when the array is not frames × joints × 3 float32 (or `joints` differs, if given), and
+// names the first value that is not finite or lies beyond 1e6 m.
 Motion load_motion_npy(const std::string& path, double fps = 60.0, int joints = 21);
 
 }  // namespace natlab

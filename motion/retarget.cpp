@@ -2,11 +2,20 @@
 
 #include <toml++/toml.h>
 
+#include <cmath>
+#include <cstdio>
 #include <set>
 
 #include "core/error.hpp"
 
 namespace natlab {
+namespace {
+std::string format_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+}  // namespace
 
 const std::vector<JointMap>& builtin_joint_maps() {
   static const std::vector<JointMap> maps = {
@@ -50,7 +59,11 @@ JointMap load_joint_map(const std::string& path) {
       map.name = *node.value<std::string>();
     } else if (k == "scale") {
       auto v = node.value<double>();
-      if (!v || *v <= 0) throw error_at(path, line_of(node), "'scale' must be a positive number (source units to metres)");
+      if (!v || !std::isfinite(*v) || *v <= 0)
+        throw error_at(path, line_of(node), "'scale' must be a positive number (source units to metres)");
+      // A metre is at most 1e-6 source units (µm) or at least 1e3 (km): beyond that a typo.
+      if (*v < 1e-6 || *v > 1e3)
+        throw error_at(path, line_of(node), "'scale' " + format_number(*v) + " is out of range (1e-6 to 1000 metres per source unit)");
       map.scale = *v;
     } else if (k == "up") {
       auto v = node.value<std::string>();

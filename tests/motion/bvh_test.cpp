@@ -1,6 +1,8 @@
 // BVH import: the formats real tools write, and every kind of bad input a user meets.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <cmath>
 
 #include "core/error.hpp"
@@ -145,4 +147,37 @@ TEST(Bvh, MissingFileIsAClearError) {
         }
       },
       Error);
+}
+
+// Issue 13 §4: a finite but absurd value (1e308) would overflow to inf in forward kinematics.
+TEST(Bvh, RejectsAbsurdMagnitudesNamingJointAndChannel) {
+  EXPECT_EQ(error_of(replace(kSmall, "1 2 3 0", "1 2 1e308 0")),
+            "x.bvh:19: frame 1: Hips Zposition is 1e+308, out of range (|value| > 1e6)");
+  EXPECT_EQ(error_of(replace(kSmall, "4 5 6 90 0 0 0 0 1.5e1", "4 5 6 90 0 0 0 0 -2e6")),
+            "x.bvh:20: frame 2: Chest Yrotation is -2e+06, out of range (|value| > 1e6)");
+  EXPECT_EQ(error_of(replace(kSmall, "OFFSET 0 10 0", "OFFSET 0 1e300 0")),
+            "x.bvh:8: OFFSET y of joint 'Chest' is 1e+300, out of range (|value| > 1e6)");
+  // 1e6 itself is still a value.
+  EXPECT_EQ(parse_bvh(replace(kSmall, "1 2 3 0", "1 2 1e6 0"), "x.bvh").frame(0)[2], 1e6);
+}
+
+// Issue 13 §8: lines ended by '\r' alone are lines (the error used to say line 0).
+TEST(Bvh, CountsLinesEndedByCarriageReturnOnly) {
+  std::string text = kSmall;
+  for (auto& c : text)
+    if (c == '\n') c = '\r';
+  BvhClip c = parse_bvh(text, "cr.bvh");
+  EXPECT_EQ(c.frames, 2);
+  EXPECT_DOUBLE_EQ(c.frame(1)[8], 15.0);
+  std::string truncated = text.substr(0, text.find("4 5 6"));
+  EXPECT_EQ(error_of(truncated), "x.bvh:19: file ends after 1 of the 2 frames that 'Frames:' declares (truncated?)");
+  EXPECT_EQ(error_of(replace(text, "1 2 3 0", "1 nan 3 0")), "x.bvh:19: frame 1: value 2 is not a finite number: 'nan'");
+}
+
+TEST(Bvh, FolderOrFifoIsAClearError) {
+  test::TempDir dir;
+  EXPECT_THROW_MSG(load_bvh(dir.path.string()), "cannot open " + dir.path.string() + ": it is a folder, not a BVH file");
+  const std::string fifo = dir / "take.bvh";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_THROW_MSG(load_bvh(fifo), "cannot open " + fifo + ": not a regular file");
 }

@@ -82,6 +82,15 @@ TEST(Retarget, JointMapFileErrorsNameFileLineAndKey) {
   EXPECT_THROW_MSG(load_joint_map(path), path + ":1: unknown key 'sclae' (expected name, scale, up, joints)");
   write(path, "scale = \"cm\"\n");
   EXPECT_THROW_MSG(load_joint_map(path), path + ":1: 'scale' must be a positive number (source units to metres)");
+  // Issue 13 §4: non-finite and absurd scales (TOML has nan and inf).
+  for (const char* bad_scale : {"nan", "+inf", "-nan", "0.0"}) {
+    write(path, std::string("scale = ") + bad_scale + "\n");
+    EXPECT_THROW_MSG(load_joint_map(path), path + ":1: 'scale' must be a positive number (source units to metres)");
+  }
+  write(path, "scale = 1e300\n");
+  EXPECT_THROW_MSG(load_joint_map(path), path + ":1: 'scale' 1e+300 is out of range (1e-6 to 1000 metres per source unit)");
+  write(path, "\nscale = 1e-9\n");
+  EXPECT_THROW_MSG(load_joint_map(path), path + ":2: 'scale' 1e-09 is out of range (1e-6 to 1000 metres per source unit)");
   write(path, "up = \"x\"\n");
   EXPECT_THROW_MSG(load_joint_map(path), path + ":1: 'up' must be \"y\" or \"z\"");
   write(path, "[joints]\nHips = \"a\"\nLeftKnee = \"b\"\n");
