@@ -64,6 +64,7 @@ double integrate(F&& f, const double* breaks, std::size_t nbreaks, double rel_to
 
 constexpr double inner_tolerance = 1e-10;
 constexpr double outer_tolerance = 1e-10;
+constexpr double large_df = 5e10;
 
 // Standard normal cdf and upper tail via erfc, so both are accurate deep in their tails.
 inline double Phi(double z) { return 0.5 * std::erfc(-z * M_SQRT1_2); }
@@ -94,6 +95,10 @@ inline double normal_interval(double z, double w) {
 double range_known_sigma(double w, int k, bool upper) {
   if (!(w > 0)) return upper ? 1.0 : 0.0;
   if (std::isinf(w)) return upper ? 0.0 : 1.0;
+  if (!upper && w > 10) {  // as in range_studentized: 1 minus the upper tail, found reliably
+    const double u = range_known_sigma(w, k, true);
+    if (u < 0.5) return 1.0 - u;
+  }
   const double m = k - 1;
   const double centre = -0.5 * w;
   const double half = 0.5 * w + 9.0;
@@ -125,9 +130,18 @@ double range_known_sigma(double w, int k, bool upper) {
 // f(s) = 2 df s * dchisq(df s^2, df), over [0, s_hi] with pieces split at the 1e-22 tail points
 // and around the mode.
 double range_studentized(double q, int k, double df, bool upper) {
-  if (std::isinf(df)) return range_known_sigma(q, k, upper);
+  // Beyond 5e10 degrees of freedom s = sqrt(chi^2_df / df) is 1 to within 1e-5 and the
+  // difference from df = inf shrinks as 1/df (3.9e-6 at df = 1e5, 4e-11 at 1e10); Boost's
+  // chi-squared quantile stops converging near 1e12.
+  if (std::isinf(df) || df > large_df) return range_known_sigma(q, k, upper);
   if (!(q > 0)) return upper ? 1.0 : 0.0;
   if (std::isinf(q)) return upper ? 0.0 : 1.0;
+  // Far out the lower tail is 1 minus a tiny upper tail; integrating it directly would have to
+  // find a narrow peak in a piece thousands of units wide (ptukey(1e5, 3, 27) came out 1.4e-6).
+  if (!upper && q > 10) {
+    const double u = range_studentized(q, k, df, true);
+    if (u < 0.5) return 1.0 - u;
+  }
   const boost::math::chi_squared_distribution<double> chi2(df);
   const double tail = 1e-22;
   const double s_lo = std::sqrt(boost::math::quantile(chi2, tail) / df);
@@ -135,13 +149,18 @@ double range_studentized(double q, int k, double df, bool upper) {
   const double s_mode = df > 1 ? std::sqrt((df - 1) / df) : 0.5 * (s_lo + s_hi);
   const double sd = 1.0 / std::sqrt(2.0 * df);
   // [0, s_lo] stays in: far in the upper tail (p below ~1e-20) the integrand's mass sits there.
-  const double breaks[] = {0.0, s_lo, std::max(s_lo, s_mode - 2 * sd), s_mode, std::min(s_hi, s_mode + 2 * sd), s_hi};
+  std::vector<double> breaks{0.0, s_lo, std::max(s_lo, s_mode - 2 * sd), s_mode, std::min(s_hi, s_mode + 2 * sd), s_hi};
+  // The inner probability changes from 0 to 1 where q s is a few units: for large q with few df
+  // that is a sliver near s = 0 (ptukey(3e4, 2, 3, upper) came out 1e-22 instead of 2.3e-13).
+  for (double w : {0.5, 2.0, 8.0, 32.0})
+    if (w / q > 0 && w / q < s_hi) breaks.push_back(w / q);
+  std::sort(breaks.begin(), breaks.end());
   auto f = [&](double s) {
     if (s <= 0) return 0.0;
     double density = 2.0 * df * s * boost::math::pdf(chi2, df * s * s);
     return density == 0 ? 0.0 : density * range_known_sigma(q * s, k, upper);
   };
-  return std::clamp(integrate(f, breaks, 6, outer_tolerance), 0.0, 1.0);
+  return std::clamp(integrate(f, breaks.data(), breaks.size(), outer_tolerance), 0.0, 1.0);
 }
 
 void check_probability(double p) {

@@ -109,6 +109,33 @@ TEST(Ptukey, TailsAddUpAndLimits) {
   EXPECT_LE(rel(ptukey(30, 2, 1000, false), 2 * boost::math::cdf(t, -30 / std::sqrt(2.0))), 1e-8);
 }
 
+TEST(Ptukey, FarLowerTailIsOne) {
+  // Issue 13: ptukey(1e5, 3, 27) came out 1.4e-6. k = 2 is exact through Student's t; for k = 3
+  // P(Q > q) <= 3 P(Q_2 > q) bounds the lower tail from below.
+  for (double df : {3.0, 27.0, 1e4, infinite_df})
+    for (double q : {50.0, 1e3, 3e4, 1e5, 1e9}) {
+      double upper2 = 0;
+      if (std::isinf(df)) {
+        upper2 = std::erfc(q / 2);  // 2 * (1 - Phi(q / sqrt(2)))
+      } else {
+        boost::math::students_t_distribution<double> t(df);
+        upper2 = 2 * boost::math::cdf(boost::math::complement(t, q / std::sqrt(2.0)));
+      }
+      EXPECT_NEAR(ptukey(q, 2, df), 1 - upper2, 1e-14) << q << " " << df;
+      EXPECT_GE(ptukey(q, 3, df), 1 - 3 * upper2 - 1e-14) << q << " " << df;
+      EXPECT_LE(ptukey(q, 3, df), 1.0);
+    }
+}
+
+TEST(Ptukey, HugeDegreesOfFreedomAreInfinite) {
+  // `stats ptukey 3.5 3 1e15` ended in an exception from Boost, 1e308 printed -nan.
+  const double inf_value = ptukey(3.5, 3, infinite_df);
+  for (double df : {1e10, 1e12, 1e15, 1e308}) {
+    EXPECT_NEAR(ptukey(3.5, 3, df), inf_value, 1e-10) << df;
+    EXPECT_LE(rel(ptukey(6, 10, df, false), ptukey(6, 10, infinite_df, false)), 1e-7) << df;
+  }
+}
+
 TEST(Ptukey, RejectsBadParameters) {
   EXPECT_THROW(ptukey(1, 1, 10), natlab::Error);
   EXPECT_THROW(ptukey(1, 3, 0.5), natlab::Error);
