@@ -1,6 +1,7 @@
 add_library(natlab_core
   npy.cpp
   npz.cpp
+  output_file.cpp
   paths.cpp
 )
 add_library(natlab::core ALIAS natlab_core)

@@ -39,3 +39,6 @@ endif()
 
 file(GLOB APP_TESTS CONFIGURE_DEPENDS app/*.cpp)
 natlab_add_test(test_app LIBS natlab::core SOURCES ${APP_TESTS})
+
+file(GLOB CORE_TESTS CONFIGURE_DEPENDS core/*.cpp)
+natlab_add_test(test_core LIBS natlab::core SOURCES ${CORE_TESTS})
