@@ -2,9 +2,11 @@
 #include <iostream>
 #include <optional>
 
+#include "app/cli_options.hpp"
 #include "app/commands.hpp"
 #include "app/progress.hpp"
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 #include "core/paths.hpp"
 #include "motion/dataset_builder.hpp"
 
@@ -40,7 +42,8 @@ void add_dataset_commands(CLI::App& app) {
       "in metres with the standard character's bone lengths, resample to 60 fps, cut 240-frame windows with hop 120, encode (D = 66), label, split 10 % of each "
       "class's takes for testing, and store normalisation statistics. Writes one .npz readable by numpy.");
   build->add_option("inputs", args->inputs, "BVH files or folders (searched recursively)")->required();
-  build->add_option("--out,-o", args->out, "output dataset file (.npz)")->required();
+  build->add_option("--out,-o", args->out, "output dataset file (.npz; written under a temporary name, then renamed; "
+                                         "never one of the inputs)")->required();
   build->add_option("--joint-map", args->joint_map,
                     "built-in map (bandai-namco, cmu) or a joint map .toml file; default: detect a built-in map");
   build->add_option("--label", args->label, "label rule: auto, bandai-json, filename, regex, folder")
@@ -53,7 +56,7 @@ void add_dataset_commands(CLI::App& app) {
   build->add_option("--bone-lengths", args->bone_lengths,
                     "standard: conform every take to the standard character (default); source: keep each performer's")
       ->check(CLI::IsMember({"standard", "source"}));
-  build->add_option("--seed", args->seed, "seed of the test split");
+  add_seed_option(build, args->seed, "seed of the test split (0..2^64-1)");
   build->add_option("--window", args->window, "clip length in frames")->check(CLI::PositiveNumber);
   build->add_option("--hop", args->hop, "frames between window starts")->check(CLI::PositiveNumber);
   build->add_option("--threads", args->threads, "import threads (default: all cores)");
@@ -61,6 +64,13 @@ void add_dataset_commands(CLI::App& app) {
                   "round values to a binary grid (0.24 mm) so the compressed file is half the size");
   build->add_flag("--store", args->store, "write the .npz uncompressed (faster, larger)");
   build->callback([args] {
+    // Outputs never destroy inputs: --out is none of the inputs, the takes found in them or the
+    // joint map, and no device, fifo or folder; checked before the import.
+    std::vector<output::Input> inputs;
+    for (const auto& in : args->inputs) inputs.push_back({"BVH", in});
+    for (const auto& f : collect_bvh_files(args->inputs)) inputs.push_back({"BVH", f});
+    if (!args->joint_map.empty()) inputs.push_back({"--joint-map", args->joint_map});
+    output::check_output_file(args->out, inputs);
     DatasetBuildOptions options;
     options.window = {args->window, args->hop};
     options.label = {args->label, args->label_regex};

@@ -65,10 +65,11 @@ void add_demo_command(CLI::App& app) {
     step("1. a dataset from the BVH fixtures (import, retarget, 60 fps, windows, D = 66)",
          {"dataset", "build", home + "/tests/data/bvh/bandai-namco", "--out", o + "/fixtures.npz"});
     step("2. the model: the shipped default model on the default dataset's test split", {"evaluate"});
-    step("3. three random motions from the model", {"sample", "--n", "3", "--seed", "1", "--out", o + "/samples"});
-    fs::remove_all(o + "/stimuli");
+    // The demo's own folders: --force, so a second demo replaces what the first one made there
+    // (and only that: the files their manifests name).
+    step("3. three random motions from the model", {"sample", "--n", "3", "--seed", "1", "--out", o + "/samples", "--force"});
     step("4. the thesis's stimulus set: 15 Gen, 15 Orig, 15 Bln",
-         {"stimuli", "build", home + "/protocols/naturalness.toml", "--out", o + "/stimuli"});
+         {"stimuli", "build", home + "/protocols/naturalness.toml", "--out", o + "/stimuli", "--force"});
     step("5. stick-figure videos of every stimulus (H.264, 60 fps)", {"render", o + "/stimuli"});
     step("6. a paper figure of the first sample",
          {"figure", o + "/samples/sample-000.npy", "--style", "stroboscopic", "--out", o + "/sample-000-strobe.png"});

@@ -10,11 +10,13 @@
 #include <optional>
 #include <sstream>
 
+#include "app/cli_options.hpp"
 #include "app/commands.hpp"
 #include "app/progress.hpp"
 #include "core/error.hpp"
 #include "core/npy.hpp"
 #include "core/npz.hpp"
+#include "core/output_file.hpp"
 #include "core/paths.hpp"
 #include "generator/model.hpp"
 #include "motion/motion_io.hpp"
@@ -22,8 +24,14 @@
 namespace natlab::cli {
 namespace {
 
+// SIGINT and SIGTERM ask train to stop after the current batch: it saves MODEL.last.pt (through
+// its temporary file, renamed) and exits 128 + the signal.
 std::atomic<bool> g_stop{false};
-extern "C" void on_sigint(int) { g_stop.store(true); }
+std::atomic<int> g_signal{0};
+extern "C" void on_stop_signal(int sig) {
+  g_signal.store(sig);
+  g_stop.store(true);
+}
 
 std::string or_default(const std::string& v, std::string fallback) { return v.empty() ? fallback : v; }
 
@@ -33,28 +41,55 @@ std::string numbered(const std::string& dir, const std::string& prefix, int i) {
   return (std::filesystem::path(dir) / buf).string();
 }
 
-void ensure_dir(const std::string& dir) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (!std::filesystem::is_directory(dir)) throw Error("cannot create output directory '" + dir + "'");
-}
+// Motions decoded at once: bounds the memory of sample and interpolate (a motion is 240 × 66
+// floats in, 240 × 21 × 3 out), whatever the count.
+constexpr int kDecodeChunk = 64;
+constexpr int kMaxInterpolationSteps = 1000;
 
-// Decodes normalised clips (n × T × D) to global motions and writes PREFIX-000.npy …, the latents
-// and a manifest. Returns the file names.
+// Decodes latents (n × latent) to global motions and writes PREFIX-000.npy …, the latents and a
+// manifest into `dir`, each under a temporary name renamed at the end, the manifest last.
+// `folder` says what the folder held: with --force into the folder of an earlier sample or
+// interpolation, the files its manifest names (and their videos and stills) are removed first,
+// and only those, inside the folder. Returns the file names.
 std::vector<std::string> write_motions(const Model& model, const std::vector<float>& latents, int n,
-                                       const std::string& dir, const std::string& prefix, nlohmann::json manifest) {
-  ensure_dir(dir);
+                                       const std::string& dir, const std::string& prefix, nlohmann::json manifest,
+                                       const std::vector<output::Input>& inputs, const output::OutputFolder& folder) {
+  namespace fs = std::filesystem;
   const auto& c = model.config();
-  auto clips = model.unnormalise(model.decode(latents, n));
-  std::vector<std::string> files;
-  for (int i = 0; i < n; ++i) {
-    const float* f = clips.data() + static_cast<std::size_t>(i) * static_cast<std::size_t>(c.window * c.dims);
-    Motion m = decode_motion(f, c.window, model.fps(), RootState{});
-    std::string path = numbered(dir, prefix, i);
-    save_motion_npy(path, m);
-    files.push_back(std::filesystem::path(path).filename().string());
+  const std::string latents_path = (fs::path(dir) / "latents.npy").string(), manifest_path = (fs::path(dir) / "manifest.json").string();
+  for (const auto& p : {latents_path, manifest_path, numbered(dir, prefix, 0)}) output::check_output_file(p, inputs, "--out");
+  if (folder.format == "natlab-motions") {
+    std::ifstream in(fs::path(dir) / "manifest.json");
+    nlohmann::json old = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+    std::vector<std::string> names;
+    if (old.is_object() && old.contains("files") && old["files"].is_array())
+      for (const auto& f : old["files"])
+        if (f.is_string()) {
+          fs::path p(f.get<std::string>());
+          names.push_back(p.string());
+          for (const char* ext : {".mp4", ".png"}) names.push_back(fs::path(p).replace_extension(ext).string());
+        }
+    if (old.is_object() && old.contains("latents") && old["latents"].is_string()) names.push_back(old["latents"].get<std::string>());
+    output::remove_inside(dir, "manifest.json");
+    for (const auto& name : names)
+      if (name.ends_with(".npy") || name.ends_with(".mp4") || name.ends_with(".png")) output::remove_inside(dir, name);
   }
-  npy::save((std::filesystem::path(dir) / "latents.npy").string(), npy::make_f32({n, c.latent}, latents));
+  std::vector<std::string> files;
+  const std::size_t l = static_cast<std::size_t>(c.latent), per = static_cast<std::size_t>(c.window) * static_cast<std::size_t>(c.dims);
+  for (int first = 0; first < n; first += kDecodeChunk) {
+    const int count = std::min(kDecodeChunk, n - first);
+    std::vector<float> z(latents.begin() + static_cast<std::ptrdiff_t>(first * l),
+                         latents.begin() + static_cast<std::ptrdiff_t>((first + count) * l));
+    auto clips = model.unnormalise(model.decode(z, count));
+    for (int k = 0; k < count; ++k) {
+      Motion m = decode_motion(clips.data() + static_cast<std::size_t>(k) * per, c.window, model.fps(), RootState{});
+      std::string path = numbered(dir, prefix, first + k);
+      output::check_output_file(path, inputs, "--out");
+      output::write_atomically(path, [&](const std::string& tmp) { save_motion_npy(tmp, m); });
+      files.push_back(fs::path(path).filename().string());
+    }
+  }
+  output::write_atomically(latents_path, [&](const std::string& tmp) { npy::save(tmp, npy::make_f32({n, c.latent}, latents)); });
   manifest["format"] = "natlab-motions";
   manifest["version"] = 1;
   manifest["fps"] = model.fps();
@@ -62,9 +97,7 @@ std::vector<std::string> write_motions(const Model& model, const std::vector<flo
   manifest["joints"] = model.skeleton().names;
   manifest["files"] = files;
   manifest["latents"] = "latents.npy";
-  std::ofstream out((std::filesystem::path(dir) / "manifest.json").string());
-  out << manifest.dump(2) << "\n";
-  if (!out) throw Error("cannot write manifest in '" + dir + "'");
+  output::write_text_atomically(manifest_path, manifest.dump(2) + "\n");
   return files;
 }
 
@@ -89,12 +122,13 @@ void add_model_commands(CLI::App& app) {
       "train",
       "Train the DGHMM VAE on a dataset's training split (with time-reversed copies). Writes MODEL (the snapshot "
       "with the lowest test reconstruction error once α has finished annealing), MODEL.last.pt (for --resume) "
-      "and MODEL.log.csv. Ctrl-C saves and exits 130.");
+      "and MODEL.log.csv, each under a temporary name renamed at the end (none may be an input). Ctrl-C or SIGTERM "
+      "saves MODEL.last.pt and exits 130 or 143.");
   train_cmd->add_option("--dataset,-d", ta->dataset, "dataset .npz (default: the shipped Bandai Namco dataset)");
   train_cmd->add_option("--out,-o", ta->out, "model file to write (.pt)")->required();
   train_cmd->add_option("--epochs", ta->train.epochs, "total epochs (a resumed run trains until this count)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
-  train_cmd->add_option("--seed", ta->train.seed, "seed of initialisation, shuffling and noise")->capture_default_str();
+  add_seed_option(train_cmd, ta->train.seed, "seed of initialisation, shuffling and noise (0..2^64-1)")->capture_default_str();
   train_cmd->add_option("--resume", ta->resume,
                         "continue the run saved in this file (usually MODEL.last.pt) exactly; its config wins");
   train_cmd->add_option("--batch", ta->train.batch, "clips per batch")->capture_default_str()->check(CLI::Range(2, 100000));
@@ -128,7 +162,18 @@ void add_model_commands(CLI::App& app) {
   train_cmd->add_flag("!--no-mirror", ta->train.mirror, "do not add left-right mirrored copies");
   train_cmd->add_option("--threads", ta->train.threads, "torch threads (default: all cores)");
   train_cmd->callback([ta] {
-    Dataset ds = load_dataset(or_default(ta->dataset, paths::default_dataset()));
+    const std::string dataset_path = or_default(ta->dataset, paths::default_dataset());
+    // Outputs never destroy inputs: the model, checkpoint and log are none of the inputs and no
+    // device, fifo or folder. The checkpoint may be the --resume file (it is read first).
+    const std::vector<output::Input> data_in{{"--dataset", dataset_path}};
+    std::vector<output::Input> all_in = data_in;
+    if (!ta->resume.empty()) all_in.push_back({"--resume", ta->resume});
+    output::check_output_file(ta->out, all_in, "--out");
+    output::check_output_file(last_path(ta->out), data_in, "the checkpoint");
+    output::check_output_file(log_path(ta->out), all_in, "the training log");
+    // Temporary files of an earlier train killed while it saved (OUT.tmp-PID of a dead PID).
+    for (const auto& f : {ta->out, last_path(ta->out), log_path(ta->out)}) output::remove_stale_temps(f);
+    Dataset ds = load_dataset(dataset_path);
     ta->model.window = ds.window;
     ta->model.dims = ds.dims;
     const bool tty = isatty(STDERR_FILENO) != 0;
@@ -165,20 +210,25 @@ void add_model_commands(CLI::App& app) {
         std::fflush(stdout);
       }
     };
-    auto previous = std::signal(SIGINT, on_sigint);
+    auto previous_int = std::signal(SIGINT, on_stop_signal);
+    auto previous_term = std::signal(SIGTERM, on_stop_signal);
+    auto restore = [&] {
+      std::signal(SIGINT, previous_int);
+      std::signal(SIGTERM, previous_term);
+    };
     TrainResult r;
     try {
       r = train(ds, ta->model, ta->train, ta->out, ta->resume, cb);
     } catch (...) {
-      std::signal(SIGINT, previous);
+      restore();
       throw;
     }
-    std::signal(SIGINT, previous);
+    restore();
     if (bar) bar->finish(last_epoch);
     std::printf("%s after epoch %d in %.0f s; best test recon %.5f (epoch %d); wrote %s, %s, %s\n",
                 r.interrupted ? "interrupted" : "finished", r.epochs_done, r.seconds, r.best_test_recon_mse,
                 r.best_epoch, ta->out.c_str(), last_path(ta->out).c_str(), log_path(ta->out).c_str());
-    if (r.interrupted) throw CLI::RuntimeError(130);
+    if (r.interrupted) throw CLI::RuntimeError(128 + (g_signal.load() ? g_signal.load() : SIGINT));
   });
 
   // ------------------------------------------------------------------ sample
@@ -187,30 +237,38 @@ void add_model_commands(CLI::App& app) {
     int n = 15;
     std::uint64_t seed = 1;
     std::string sampling = "prior", dataset;
+    bool force = false;
   };
   auto sa = std::make_shared<SampleArgs>();
   auto* sample = app.add_subcommand(
       "sample",
       "Draw motions from the model: z ~ N(0, I), decode, un-normalise, integrate to global joint positions. Writes "
-      "DIR/sample-000.npy … (frames × 21 × 3 float32, metres, 60 fps), DIR/latents.npy and DIR/manifest.json.");
+      "DIR/sample-000.npy … (frames × 21 × 3 float32, metres, 60 fps), DIR/latents.npy and DIR/manifest.json. DIR must "
+      "be new or empty (or --force); a stimulus set's folder is always refused.");
   sample->add_option("--model,-m", sa->model, "model file (default: the shipped model)");
   sample->add_option("--n,-n", sa->n, "number of motions")->capture_default_str()->check(CLI::Range(1, 100000));
-  sample->add_option("--seed", sa->seed, "seed of the latent draws")->capture_default_str();
+  add_seed_option(sample, sa->seed, "seed of the latent draws (0..2^64-1)")->capture_default_str();
   sample->add_option("--sampling", sa->sampling,
                      "prior: z ~ N(0, I) (the thesis); aggregate: z from a Gaussian fitted to the training clips' "
                      "latent means (livelier, but only what the training set spans)")
       ->capture_default_str()
       ->check(CLI::IsMember({"prior", "aggregate"}));
   sample->add_option("--dataset,-d", sa->dataset, "with --sampling aggregate: the training dataset (default: the shipped one)");
-  sample->add_option("--out,-o", sa->out, "output directory")->required();
+  sample->add_option("--out,-o", sa->out, "output directory (new or empty)")->required();
+  sample->add_flag("--force", sa->force,
+                   "write into a folder that is not empty (an earlier sample's files are replaced; other files stay)");
   sample->callback([sa] {
     std::string path = or_default(sa->model, paths::default_model());
+    std::vector<output::Input> inputs{{"--model", path}};
+    if (sa->sampling == "aggregate") inputs.push_back({"--dataset", or_default(sa->dataset, paths::default_dataset())});
+    output::check_output_folder(sa->out, sa->force, "sample", output::StimulusSetFolder::never, inputs);
     Model model = Model::load(path);
     std::optional<Dataset> ds;
     if (sa->sampling == "aggregate") ds = load_dataset(or_default(sa->dataset, paths::default_dataset()));
     auto z = draw_latents(model, sa->sampling, sa->n, sa->seed, ds ? &*ds : nullptr);
+    auto folder = output::prepare_output_folder(sa->out, sa->force, "sample", output::StimulusSetFolder::never, inputs);
     write_motions(model, z, sa->n, sa->out, "sample",
-                  {{"model", path}, {"seed", sa->seed}, {"kind", "sample"}, {"sampling", sa->sampling}});
+                  {{"model", path}, {"seed", sa->seed}, {"kind", "sample"}, {"sampling", sa->sampling}}, inputs, folder);
     std::cout << "wrote " << sa->n << " motions to " << sa->out << "\n";
   });
 
@@ -223,10 +281,12 @@ void add_model_commands(CLI::App& app) {
       "encode", "Encode every clip of a dataset: writes an .npz with mu, logvar (N × latent), labels and split");
   encode_cmd->add_option("--model,-m", ea->model, "model file (default: the shipped model)");
   encode_cmd->add_option("--dataset,-d", ea->dataset, "dataset .npz (default: the shipped dataset)");
-  encode_cmd->add_option("--out,-o", ea->out, "output .npz")->required();
+  encode_cmd->add_option("--out,-o", ea->out, "output .npz (not the model or dataset)")->required();
   encode_cmd->callback([ea] {
-    Model model = Model::load(or_default(ea->model, paths::default_model()));
-    Dataset ds = load_dataset(or_default(ea->dataset, paths::default_dataset()));
+    const std::string mpath = or_default(ea->model, paths::default_model()), dpath = or_default(ea->dataset, paths::default_dataset());
+    output::check_output_file(ea->out, {{"--model", mpath}, {"--dataset", dpath}});
+    Model model = Model::load(mpath);
+    Dataset ds = load_dataset(dpath);
     model.check_compatible(ds);
     std::vector<float> mu, lv;
     model.encode(model.normalise(ds.clips.data(), ds.size()), ds.size(), mu, lv);
@@ -239,7 +299,7 @@ void add_model_commands(CLI::App& app) {
     a.text_members["meta.json"] = nlohmann::json{{"format", "natlab-latents"}, {"version", 1},
                                                  {"label_names", ds.label_names},
                                                  {"dataset_fingerprint", ds.fingerprint()}}.dump();
-    npz::save(ea->out, a, true);
+    npz::save(ea->out, a, true);  // to OUT.partial, renamed
     std::cout << "wrote " << ds.size() << " latent codes to " << ea->out << "\n";
   });
 
@@ -247,23 +307,32 @@ void add_model_commands(CLI::App& app) {
   struct InterpArgs {
     std::string model, dataset, out;
     int a = -1, b = -1, steps = 5;
+    bool force = false;
   };
   auto ia = std::make_shared<InterpArgs>();
   auto* interp = app.add_subcommand(
       "interpolate",
       "Blend two dataset clips on the latent manifold: z = (1 − a)·z₁ + a·z₂ for K evenly spaced a in [0, 1]; "
-      "writes DIR/step-000.npy …, DIR/latents.npy and DIR/manifest.json");
+      "writes DIR/step-000.npy …, DIR/latents.npy and DIR/manifest.json. DIR must be new or empty (or --force); a "
+      "stimulus set's folder is always refused.");
   interp->add_option("--model,-m", ia->model, "model file (default: the shipped model)");
   interp->add_option("--dataset,-d", ia->dataset, "dataset the clip indices refer to (default: the shipped one)");
   interp->add_option("--a", ia->a, "index of the first clip in the dataset")->required();
   interp->add_option("--b", ia->b, "index of the second clip in the dataset")->required();
-  interp->add_option("--steps,-k", ia->steps, "number of blends including both ends")->capture_default_str()
-      ->check(CLI::Range(2, 10000));
-  interp->add_option("--out,-o", ia->out, "output directory")->required();
+  interp->add_option("--steps,-k", ia->steps, "number of blends including both ends (2..1000)")->capture_default_str();
+  interp->add_option("--out,-o", ia->out, "output directory (new or empty)")->required();
+  interp->add_flag("--force", ia->force,
+                   "write into a folder that is not empty (an earlier interpolation's files are replaced; other files stay)");
   interp->callback([ia] {
+    if (ia->steps < 2 || ia->steps > kMaxInterpolationSteps)
+      throw Error("--steps " + std::to_string(ia->steps) + ": give 2.." + std::to_string(kMaxInterpolationSteps) +
+                  " blends (both ends included; each blend is a motion file)");
     std::string mpath = or_default(ia->model, paths::default_model());
+    const std::string dpath = or_default(ia->dataset, paths::default_dataset());
+    const std::vector<output::Input> inputs{{"--model", mpath}, {"--dataset", dpath}};
+    output::check_output_folder(ia->out, ia->force, "interpolate", output::StimulusSetFolder::never, inputs);
     Model model = Model::load(mpath);
-    Dataset ds = load_dataset(or_default(ia->dataset, paths::default_dataset()));
+    Dataset ds = load_dataset(dpath);
     model.check_compatible(ds);
     const int a = clip_index(ds, ia->a, "--a"), b = clip_index(ds, ia->b, "--b");
     const std::size_t cf = ds.clip_floats();
@@ -279,8 +348,9 @@ void add_model_commands(CLI::App& app) {
       weights.push_back(w);
       for (std::size_t j = 0; j < l; ++j) z.push_back(static_cast<float>((1 - w) * mu[j] + w * mu[l + j]));
     }
+    auto folder = output::prepare_output_folder(ia->out, ia->force, "interpolate", output::StimulusSetFolder::never, inputs);
     write_motions(model, z, ia->steps, ia->out, "step",
-                  {{"model", mpath}, {"kind", "interpolation"}, {"a", a}, {"b", b}, {"weights", weights}});
+                  {{"model", mpath}, {"kind", "interpolation"}, {"a", a}, {"b", b}, {"weights", weights}}, inputs, folder);
     std::cout << "wrote " << ia->steps << " blends of clips " << a << " and " << b << " to " << ia->out << "\n";
   });
 

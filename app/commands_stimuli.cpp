@@ -7,9 +7,11 @@
 #include <sstream>
 #include <thread>
 
+#include "app/cli_options.hpp"
 #include "app/commands.hpp"
 #include "app/progress.hpp"
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 #include "core/paths.hpp"
 #include "generator/model.hpp"
 #include "generator/protocol.hpp"
@@ -59,18 +61,24 @@ void add_stimuli_commands(CLI::App& app) {
   struct BuildArgs {
     std::string protocol, out;
     std::uint64_t seed = 0;
-    bool seed_given = false;
+    bool force = false;
   };
   auto b = std::make_shared<BuildArgs>();
   auto* build = stimuli->add_subcommand(
       "build",
       "Build a protocol's stimulus set: Gen (model samples), Orig (test-split clips), Bln (50/50 blends of Orig pairs). "
       "Writes one motion .npy per stimulus (T x 21 x 3, metres, Y up, 60 fps) and manifest.json, and prints the "
-      "per-category medians of the naturalness cues.");
+      "per-category medians of the naturalness cues. The folder must be new or empty; --force rebuilds a stimulus set "
+      "there (removing only the files its manifest names, inside the folder) or writes into a folder that is not empty.");
   build->add_option("protocol", b->protocol, "protocol file (.toml), e.g. protocols/naturalness.toml")->required();
-  build->add_option("--out,-o", b->out, "output folder")->required();
-  auto* seed_opt = build->add_option("--seed", b->seed, "seed (default: the protocol's stimuli.seed)");
+  build->add_option("--out,-o", b->out, "output folder (new or empty)")->required();
+  auto* seed_opt = add_seed_option(build, b->seed, "seed 0..2^64-1 (default: the protocol's stimuli.seed)");
+  build->add_flag("--force", b->force,
+                  "replace the stimulus set in --out (only the files its manifest names go), or write into a folder "
+                  "that is not empty");
   build->callback([b, seed_opt] {
+    output::check_output_folder(b->out, b->force, "stimuli build", output::StimulusSetFolder::replace_with_force,
+                                {{"protocol", b->protocol}});
     Protocol protocol = load_protocol(b->protocol);
     const StimulusProtocol& sp = protocol.stimuli;
     std::uint64_t seed = seed_opt->count() ? b->seed : sp.seed;
@@ -86,10 +94,19 @@ void add_stimuli_commands(CLI::App& app) {
     }
     StimulusSources src{&ds, dataset_path, model ? &*model : nullptr, model_path};
     StimulusSet set = build_stimulus_set(protocol, src, seed);
-    write_stimulus_set(set, b->out);
-    std::error_code ec;
-    fs::copy_file(b->protocol, fs::path(b->out) / "protocol.toml", fs::copy_options::overwrite_existing, ec);
-    if (ec) throw Error("cannot copy the protocol into " + b->out + ": " + ec.message());
+    std::vector<output::Input> inputs{{"protocol", b->protocol}, {"dataset", dataset_path}};
+    if (model) inputs.push_back({"model", model_path});
+    write_stimulus_set(set, b->out, b->force, inputs);
+    // The protocol beside the set (render reads its [render] table); it may already be that file.
+    const std::string copy = (fs::path(b->out) / "protocol.toml").string();
+    if (!output::same_file(b->protocol, copy)) {
+      output::check_output_file(copy, {}, "the protocol copy");
+      output::write_atomically(copy, [&](const std::string& tmp) {
+        std::error_code ec;
+        fs::copy_file(b->protocol, tmp, fs::copy_options::overwrite_existing, ec);
+        if (ec) throw Error("cannot copy the protocol into " + b->out + ": " + ec.message());
+      });
+    }
     std::cout << "wrote " << set.stimuli.size() << " stimuli (Gen " << sp.gen << ", Orig " << sp.orig << ", Bln " << sp.bln
               << ", seed " << seed << ") and manifest.json to " << b->out << "\n\n"
               << "naturalness cues, per-category medians:\n"
@@ -126,6 +143,15 @@ void add_stimuli_commands(CLI::App& app) {
     if (!r->preset.empty()) rp.video.preset = r->preset;
     rp.video.validate();
     rp.style.validate();
+    // Each video or still beside its motion: no device, fifo or folder, never the motion itself;
+    // written under a temporary name and renamed, so a failed render leaves no half file.
+    std::vector<fs::path> outs;
+    for (const auto& file : files) {
+      fs::path out = file;
+      out.replace_extension(r->format == "mp4" ? ".mp4" : ".png");
+      output::check_output_file(out.string(), {{"motion", file.string()}}, r->format == "mp4" ? "the video" : "the still");
+      outs.push_back(out);
+    }
     unsigned jobs = r->jobs ? r->jobs : std::max(1u, std::thread::hardware_concurrency() / 2);
     jobs = std::min<unsigned>(jobs, static_cast<unsigned>(files.size()));
     if (jobs > 1) rp.video.threads = std::max(1u, std::thread::hardware_concurrency() / jobs);
@@ -144,15 +170,17 @@ void add_stimuli_commands(CLI::App& app) {
         }
         try {
           Motion motion = load_motion_npy(files[i].string(), protocol.stimuli.fps);
-          fs::path out = files[i];
+          const fs::path& out = outs[i];
           if (r->format == "mp4") {
-            out.replace_extension(".mp4");
-            render_motion_video(motion, out.string(), rp.camera, rp.style, rp.video);
+            output::write_atomically(out.string(), [&](const std::string& tmp) {
+              render_motion_video(motion, tmp, rp.camera, rp.style, rp.video);
+            });
           } else {
-            out.replace_extension(".png");
             int f = r->frame >= 0 ? r->frame : motion.frames / 2;
             if (f >= motion.frames) throw Error("--frame " + std::to_string(f) + ": the motion has " + std::to_string(motion.frames) + " frames");
-            write_png(out.string(), render_frame(motion, f, rp.camera, rp.style));
+            output::write_atomically(out.string(), [&](const std::string& tmp) {
+              write_png(tmp, render_frame(motion, f, rp.camera, rp.style));
+            });
           }
           std::lock_guard lock(m);
           bar.update(++done, files[i].filename().string());
@@ -183,7 +211,7 @@ void add_stimuli_commands(CLI::App& app) {
                                     "by side along the path) or rotoscopic (all poses overlaid, lighter early, darker late)");
   figure->add_option("motion", f->motion, "motion .npy (T x 21 x 3, metres, 60 fps)")->required();
   figure->add_option("--style", f->style, "stroboscopic or rotoscopic")->check(CLI::IsMember({"stroboscopic", "rotoscopic"}));
-  figure->add_option("--out,-o", f->out, "output FILE.png or FILE.svg")->required();
+  figure->add_option("--out,-o", f->out, "output FILE.png or FILE.svg (not the motion)")->required();
   figure->add_option("--times", f->times, "stroboscopic: comma-separated times in seconds (default: --poses evenly spaced)");
   figure->add_option("--poses", f->options.poses, "stroboscopic: number of evenly spaced poses")->check(CLI::Range(1, 200));
   figure->add_option("--stride", f->options.stride, "rotoscopic: frames between overlaid poses")->check(CLI::PositiveNumber);
@@ -192,7 +220,10 @@ void add_stimuli_commands(CLI::App& app) {
     FigureOptions o = f->options;
     o.style = f->style == "rotoscopic" ? FigureStyle::rotoscopic : FigureStyle::stroboscopic;
     if (!f->times.empty()) o.times = parse_times(f->times);
-    write_figure(load_motion_npy(f->motion), f->out, o);
+    if (!f->out.ends_with(".png") && !f->out.ends_with(".svg")) throw Error("figure file must end in .png or .svg: " + f->out);
+    output::check_output_file(f->out, {{"motion", f->motion}});
+    Motion motion = load_motion_npy(f->motion);
+    output::write_atomically(f->out, [&](const std::string& tmp) { write_figure(motion, tmp, o); }, /*keep_extension=*/true);
     std::cout << "wrote " << f->out << "\n";
   });
 }

@@ -245,35 +245,46 @@ const Stimulus* StimulusSet::find(const std::string& id) const {
   return nullptr;
 }
 
-void write_stimulus_set(const StimulusSet& set, const std::string& dir) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw Error("cannot create " + dir + ": " + ec.message());
-  // A set built into the same folder before: its motion and video files go, so that a later
-  // `natlab render DIR` sees only this set.
-  std::string old_path = dir + "/manifest.json";
-  if (std::filesystem::exists(old_path)) {
+void write_stimulus_set(const StimulusSet& set, const std::string& dir, bool force, const std::vector<output::Input>& inputs) {
+  namespace fs = std::filesystem;
+  const output::OutputFolder folder =
+      output::prepare_output_folder(dir, force, "stimuli build", output::StimulusSetFolder::replace_with_force, inputs);
+  const std::string path = (fs::path(dir) / "manifest.json").string();
+  // The earlier set's files, as its manifest names them (only plain names inside dir are used).
+  std::vector<std::string> old_files, old_videos;
+  if (folder.format == kStimulusSetFormat) {
     try {
-      std::ifstream in(old_path);
+      std::ifstream in(path);
       nlohmann::json old = nlohmann::json::parse(in);
-      if (old.value("format", "") == kStimulusSetFormat)
-        for (const auto& s : old.at("stimuli"))
-          for (const char* key : {"file", "video"})
-            if (s.contains(key)) std::filesystem::remove(dir + "/" + s[key].get<std::string>(), ec);
+      for (const auto& s : old.at("stimuli")) {
+        if (s.contains("file")) old_files.push_back(s.at("file").get<std::string>());
+        if (s.contains("video")) old_videos.push_back(s.at("video").get<std::string>());
+      }
     } catch (const std::exception& e) {
-      throw Error("cannot read the earlier manifest " + old_path + ": " + e.what());
+      throw Error("cannot read the earlier manifest " + path + ": " + e.what());
     }
   }
-  for (const auto& s : set.stimuli) save_motion_npy(dir + "/" + s.id + ".npy", s.motion);
-  std::string path = dir + "/manifest.json", tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw Error("cannot write " + tmp);
-    out << set.manifest().dump(2) << "\n";
-    if (!out) throw Error("cannot write " + tmp);
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw Error("cannot write " + path + ": " + ec.message());
+  std::set<std::string> written;
+  for (const auto& s : set.stimuli) written.insert(s.id + ".npy");
+  for (const auto& name : written) output::check_output_file((fs::path(dir) / name).string(), inputs, "stimulus file");
+  output::check_output_file(path, inputs, "the manifest");
+  // Videos of the earlier set no longer match (render makes the new ones); its motion files go
+  // once the new manifest names the new ones.
+  // A tampered manifest cannot make this delete anything else: only .npy and .mp4 files, never an
+  // input, never a file of the new set, only inside dir (remove_inside).
+  auto remove_old = [&](const std::string& name, const char* ext) {
+    const std::string normal = fs::path(name).lexically_normal().string();
+    if (!normal.ends_with(ext) || written.count(normal)) return;
+    for (const auto& in : inputs)
+      if (output::same_file((fs::path(dir) / normal).string(), in.path)) return;
+    output::remove_inside(dir, normal);
+  };
+  for (const auto& name : old_videos) remove_old(name, ".mp4");
+  for (const auto& s : set.stimuli)
+    output::write_atomically((fs::path(dir) / (s.id + ".npy")).string(),
+                             [&](const std::string& tmp) { save_motion_npy(tmp, s.motion); });
+  output::write_text_atomically(path, set.manifest().dump(2) + "\n");
+  for (const auto& name : old_files) remove_old(name, ".npy");
 }
 
 std::string describe_cues(const StimulusSet& set) {

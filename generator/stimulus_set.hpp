@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/output_file.hpp"
 #include "motion/dataset.hpp"
 #include "motion/naturalness_cues.hpp"
 #include "generator/protocol.hpp"
@@ -56,8 +57,15 @@ struct StimulusSources {
 // holds clean clips).
 StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& sources, std::uint64_t seed);
 
-// Writes the motion files and manifest.json (atomically) into `dir`, created if needed.
-void write_stimulus_set(const StimulusSet& set, const std::string& dir);
+// Writes the motion files and manifest.json into `dir`, created if needed, each under a temporary
+// name renamed at the end, the manifest last. `dir` must be new or empty; with `force` it may
+// hold an earlier stimulus set, which is replaced (its videos go first, then, once the new
+// manifest is in place, its motion files that the new set does not have), or other files, which
+// stay. Only the files an earlier manifest names are removed, and only inside `dir`: a name that
+// is absolute, has "..", or resolves outside `dir` is never followed. No file written may be one
+// of `inputs`. Throws natlab::Error.
+void write_stimulus_set(const StimulusSet& set, const std::string& dir, bool force = false,
+                        const std::vector<output::Input>& inputs = {});
 
 // Per-category medians of the naturalness cues (planted-foot speed, high-frequency share, root
 // jitter, bone-length CV), the category's frozen frames (sum) and its spread, as a small table.

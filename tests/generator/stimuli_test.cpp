@@ -3,7 +3,9 @@
 // Orig only from clean (unpadded, never frozen) clips, the cue summary and the category spread.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <set>
 #include <vector>
 
@@ -349,6 +351,100 @@ TEST(StimulusSet, FootLockIsAppliedToEveryStimulusAndRecorded) {
   nlohmann::json mo = off.manifest();
   EXPECT_EQ(mo["foot_lock"]["enabled"], false);
   for (const auto& s : mo["stimuli"]) EXPECT_FALSE(s.contains("foot_lock"));
+}
+
+// ---- issue 13: outputs never destroy inputs
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+TEST(StimulusSet, CliNeedsForceForASetOrAFolderThatIsNotEmpty) {
+  test::TempDir dir;
+  std::ofstream(dir / "p.toml") << "[stimuli.gen]\ncount = 0\n[stimuli.orig]\ncount = 3\n[stimuli.bln]\ncount = 2\n";
+  std::filesystem::create_directory(dir / "other");
+  std::ofstream(dir / "other/notes.txt") << "mine";
+  auto r = test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "other"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("natlab: error: --out " + (dir / "other") + " is not empty; choose an empty or new folder, or pass "
+                          "--force to write into it"),
+            std::string::npos)
+      << r.output;
+  ASSERT_EQ(test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "set") + " --seed 5").exit_code, 0);
+  const std::string manifest = slurp(dir / "set/manifest.json");
+  r = test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "set") + " --seed 6");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("natlab: error: --out " + (dir / "set") + " holds a stimulus set; pass --force to replace it"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(slurp(dir / "set/manifest.json"), manifest);
+  r = test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "set") + " --seed 6 --force");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(slurp(dir / "set/manifest.json"), manifest);
+  // Its own copy of the protocol may be the protocol it is rebuilt from.
+  r = test::run_natlab("stimuli build " + (dir / "set/protocol.toml") + " --out " + (dir / "set") + " --seed 7 --force");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(slurp(dir / "set/protocol.toml"), slurp(dir / "p.toml"));
+  std::size_t npy = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "set")) npy += e.path().extension() == ".npy";
+  EXPECT_EQ(npy, 5u);  // the earlier sets' files went
+}
+
+TEST(StimulusSet, RebuildRemovesOnlyTheFilesItMadeInsideItsFolder) {
+  namespace fs = std::filesystem;
+  test::TempDir dir;
+  const Dataset ds = small_dataset(4);
+  const StimulusSources src{&ds, "small.npz", nullptr, ""};
+  const std::string out = dir / "set";
+  write_stimulus_set(build_stimulus_set(no_gen(3, 1), src, 1), out);
+  EXPECT_THROW_MSG(write_stimulus_set(build_stimulus_set(no_gen(3, 1), src, 2), out),
+                   "--out " + out + " holds a stimulus set; pass --force to replace it (only the files its manifest names are removed)");
+  // A tampered manifest names files outside the folder, a link out of it and a file it did not make.
+  fs::create_directories(dir / "outside");
+  for (const char* f : {"outside/victim.npy", "outside/victim.mp4", "outside/linked.npy"}) std::ofstream(dir / f) << "precious";
+  fs::create_directory_symlink(dir / "outside", dir / "set/escape");
+  std::ofstream(dir / "set/notes.txt") << "mine";
+  nlohmann::json m = nlohmann::json::parse(slurp(out + "/manifest.json"));
+  const std::string kept = m["stimuli"][3]["file"];  // a real file of the set that the tampered manifest no longer names
+  m["stimuli"][0]["file"] = dir / "outside/victim.npy";
+  m["stimuli"][0]["video"] = "../outside/victim.mp4";
+  m["stimuli"][1]["file"] = "escape/linked.npy";
+  m["stimuli"][2]["file"] = "notes.txt";
+  m["stimuli"][3]["file"] = "sub/../../outside/victim.npy";
+  std::ofstream(out + "/manifest.json") << m.dump();
+  const std::string own = m["stimuli"][1]["video"];
+  std::ofstream(out + "/" + own) << "a video of the earlier set";
+  StimulusSet next = build_stimulus_set(no_gen(3, 1), src, 2);
+  write_stimulus_set(next, out, /*force=*/true);
+  for (const char* f : {"outside/victim.npy", "outside/victim.mp4", "outside/linked.npy"}) EXPECT_EQ(slurp(dir / f), "precious") << f;
+  EXPECT_EQ(slurp(dir / "set/notes.txt"), "mine");
+  EXPECT_TRUE(fs::exists(out + "/" + kept));
+  EXPECT_FALSE(fs::exists(out + "/" + own));  // the earlier set's video: named by its manifest, inside
+  for (const auto& s : next.stimuli) EXPECT_TRUE(fs::exists(out + "/" + s.id + ".npy"));
+  EXPECT_EQ(nlohmann::json::parse(slurp(out + "/manifest.json"))["stimuli"].size(), 4u);
+}
+
+TEST(StimulusSet, FigureAndRenderNeverReplaceTheirInputs) {
+  namespace fs = std::filesystem;
+  test::TempDir dir;
+  Motion m = decode_motion(dataset().clip(0), dataset().window, dataset().fps, RootState{});
+  fs::create_directory(dir / "motions");
+  save_motion_npy(dir / "motions/a.npy", m);
+  const std::string motion = slurp(dir / "motions/a.npy");
+  fs::create_symlink(dir / "motions/a.npy", dir / "a.png");  // a figure "file" that is the motion
+  auto r = test::run_natlab("figure " + (dir / "motions/a.npy") + " --out " + (dir / "a.png"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("natlab: error: --out " + (dir / "a.png") + " is the motion input"), std::string::npos) << r.output;
+  EXPECT_EQ(slurp(dir / "motions/a.npy"), motion);
+  fs::create_directory(dir / "motions/a.png");  // where render's still would go
+  r = test::run_natlab("render " + (dir / "motions") + " --format png");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("natlab: error: the still " + (dir / "motions/a.png") + " exists and is a folder"), std::string::npos)
+      << r.output;
+  r = test::run_natlab("figure " + (dir / "motions/a.npy") + " --poses 3 --out " + (dir / "f.svg"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const auto& e : fs::directory_iterator(dir.path)) EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos);
 }
 
 }  // namespace

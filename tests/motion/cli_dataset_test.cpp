@@ -1,6 +1,8 @@
 // The natlab dataset commands as a user runs them.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
+#include <filesystem>
 #include <fstream>
 
 #include "test_support.hpp"
@@ -40,4 +42,54 @@ TEST(DatasetCli, BadInputExitsNonZeroWithTheFileAndLine) {
   auto help = run_natlab("dataset build --help");
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.output.find("--joint-map"), std::string::npos);
+}
+
+// Issue 13: --out is never one of the inputs (a take, the joint map) and never a device, fifo or
+// folder; refused before the import, the input untouched.
+TEST(DatasetCli, OutNeverReplacesAnInputOrANonRegularFile) {
+  natlab::test::TempDir dir;
+  namespace fs = std::filesystem;
+  const std::string take = natlab::test::fixture("bvh/cmu-cc-rig/002_03.bvh"), map = natlab::test::fixture("bvh/cmu-cc-rig/cc-rig.toml");
+  fs::create_directory(dir / "takes");
+  fs::copy_file(take, dir / "takes/002_03.bvh");
+  fs::copy_file(map, dir / "map.toml");
+  auto before = fs::file_size(dir / "takes/002_03.bvh");
+  auto r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") + " --label folder --out " +
+                      (dir / "takes/002_03.bvh"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("natlab: error: --out " + (dir / "takes/002_03.bvh") + " is the BVH input"), std::string::npos) << r.output;
+  EXPECT_EQ(fs::file_size(dir / "takes/002_03.bvh"), before);
+  r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") + " --out " + (dir / "map.toml"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("is the --joint-map input"), std::string::npos) << r.output;
+  r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") + " --out /dev/full");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("--out /dev/full exists and is a device, not a regular file"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::is_character_file("/dev/full"));
+  ASSERT_EQ(mkfifo((dir / "fifo").c_str(), 0600), 0);
+  r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") + " --out " + (dir / "fifo"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("exists and is a fifo"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::is_fifo(dir / "fifo"));
+  r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") + " --out " + (dir / "takes"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("is the BVH input"), std::string::npos) << r.output;
+  fs::create_directory(dir / "d.npz");
+  r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") + " --out " + (dir / "d.npz"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("exists and is a folder"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::is_directory(dir / "d.npz"));
+}
+
+// Issue 13: a seed is 0..2^64-1, parsed exactly; -1 and 2^64 are errors, not 2^64-1.
+TEST(DatasetCli, SeedIsAWholeNumberBelow2To64) {
+  natlab::test::TempDir dir;
+  const std::string fix = natlab::test::fixture("bvh/cmu-cc-rig");
+  for (const char* seed : {"-1", "18446744073709551616", "1.5", "0x10"}) {
+    auto r = run_natlab("dataset build " + fix + "/002_03.bvh --joint-map " + fix + "/cc-rig.toml --label folder --seed " +
+                        seed + " --out " + (dir / "c.npz"));
+    EXPECT_NE(r.exit_code, 0) << seed;
+    EXPECT_NE(r.output.find("--seed: a seed is a whole number 0..2^64-1"), std::string::npos) << r.output;
+    EXPECT_FALSE(std::filesystem::exists(dir / "c.npz"));
+  }
 }
