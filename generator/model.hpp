@@ -77,6 +77,9 @@ struct TrainConfig {
   bool augment = true;  // add time-reversed copies of the training clips
   bool mirror = true;   // add left–right mirrored copies too (of the reversed ones as well)
   int threads = 0;      // 0: all cores
+
+  // Throws natlab::Error naming the first option out of range (a negative or NaN rate, …).
+  void validate() const;
 };
 
 // One epoch's figures, one row of the training log.

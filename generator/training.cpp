@@ -6,8 +6,10 @@
 // state is saved with every checkpoint, so a run stopped after any batch and resumed continues
 // exactly as if it had not stopped.
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <numeric>
@@ -73,14 +75,15 @@ std::vector<std::string> kept_log(const std::string& path, int epochs) {
   std::vector<std::string> rows{kLogHeader};
   std::ifstream in(path);
   std::string line;
-  bool header = true;
+  long line_no = 0;
   while (std::getline(in, line)) {
-    if (header) {
-      header = false;
-      continue;
-    }
-    if (line.empty()) continue;
-    if (std::stoi(line.substr(0, line.find(','))) <= epochs) rows.push_back(line);
+    if (++line_no == 1 || line.empty()) continue;  // the header
+    int epoch = 0;
+    const std::string first = line.substr(0, line.find(','));
+    auto [ptr, ec] = std::from_chars(first.data(), first.data() + first.size(), epoch);
+    if (ec != std::errc() || ptr != first.data() + first.size())
+      throw error_at(path, line_no, "expected an epoch number, found '" + first.substr(0, 40) + "'");
+    if (epoch <= epochs) rows.push_back(line);
   }
   return rows;
 }
@@ -117,7 +120,30 @@ std::vector<float> gather(const Dataset& ds, const std::vector<int>& idx, bool r
   return out;
 }
 
+std::string number_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 }  // namespace
+
+void TrainConfig::validate() const {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0; };
+  auto non_negative = [](double v) { return std::isfinite(v) && v >= 0; };
+  if (epochs < 0) throw Error("train: epochs must be >= 0, got " + std::to_string(epochs));
+  if (batch < 2) throw Error("train: batch size must be >= 2, got " + std::to_string(batch));
+  if (!positive(learning_rate) || learning_rate > 10)
+    throw Error("train: learning rate must be a positive number (at most 10), got " + number_text(learning_rate));
+  if (lr_schedule != "constant" && lr_schedule != "cosine")
+    throw Error("train: learning-rate schedule must be constant or cosine, got '" + lr_schedule + "'");
+  if (!non_negative(weight_decay)) throw Error("train: weight decay must be >= 0, got " + number_text(weight_decay));
+  if (!non_negative(clip_grad)) throw Error("train: gradient clipping norm must be >= 0, got " + number_text(clip_grad));
+  if (alpha.warmup < 0) throw Error("train: warm-up epochs must be >= 0, got " + std::to_string(alpha.warmup));
+  if (alpha.ramp < 0) throw Error("train: ramp epochs must be >= 0, got " + std::to_string(alpha.ramp));
+  if (!non_negative(alpha.alpha_max)) throw Error("train: alpha max must be >= 0, got " + number_text(alpha.alpha_max));
+  if (threads < 0 || threads > 4096) throw Error("train: threads must be 0 (all cores) to 4096, got " + std::to_string(threads));
+}
 
 TrainResult train(const Dataset& ds, const ModelConfig& model_config, const TrainConfig& config_in,
                   const std::string& out, const std::string& resume, const TrainCallbacks& callbacks) {
@@ -131,6 +157,7 @@ TrainResult train(const Dataset& ds, const ModelConfig& model_config, const Trai
   }
 
   TrainConfig config = config_in;
+  config.validate();
   Model model = resume.empty() ? Model(model_config, config.seed) : Model::load(resume);
   auto& impl = model.impl();
   int start_epoch = 0, start_batch = 0;
@@ -167,12 +194,7 @@ TrainResult train(const Dataset& ds, const ModelConfig& model_config, const Trai
       throw Error("cannot resume from '" + resume + "': bad training state: " + e.what());
     }
   }
-  if (config.batch < 2) throw Error("train: batch size must be >= 2");
-  if (config.lr_schedule != "constant" && config.lr_schedule != "cosine")
-    throw Error("train: learning-rate schedule must be constant or cosine, got '" + config.lr_schedule + "'");
-  if (!(config.learning_rate > 0) || !std::isfinite(config.learning_rate))
-    throw Error("train: learning rate must be a positive number");
-  if (config.epochs < 0) throw Error("train: epochs must be >= 0");
+  config.validate();  // a resumed run's stored settings too
   if (config.threads > 0) torch::set_num_threads(config.threads);
   auto& net = impl.net;
   if (!impl.optimizer) impl.make_optimizer(config.learning_rate);
@@ -253,6 +275,15 @@ TrainResult train(const Dataset& ds, const ModelConfig& model_config, const Trai
       auto penalty = torch::zeros({}, torch::kFloat32);
       for (const auto& w : net->penalised_weights()) penalty = penalty + w.pow(2).sum();
       auto loss = terms.total + config.weight_decay * penalty;
+      // A non-finite loss would make every weight NaN: stop before the step, with the files as
+      // they were after the last finished epoch.
+      if (const double value = loss.item<double>(); !std::isfinite(value))
+        throw Error("train: the loss became " + number_text(value) + " in epoch " + std::to_string(epoch + 1) + ", batch " +
+                    std::to_string(b + 1) + " of " + std::to_string(batches) + " (reconstruction " +
+                    number_text(terms.recon.item<double>()) + ", KL " + number_text(terms.kl.item<double>()) +
+                    "); training stopped, " + (epoch > 0 ? "the files hold epoch " + std::to_string(epoch)
+                                                                          : std::string("nothing was written")) +
+                    ". Check the dataset for outliers, or try a lower --lr or --clip-grad");
       impl.optimizer->zero_grad();
       loss.backward();
       if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(net->parameters(), config.clip_grad);
@@ -288,6 +319,10 @@ TrainResult train(const Dataset& ds, const ModelConfig& model_config, const Trai
       auto [mu, logvar] = net->encode(test_x);
       auto recon = net->decode(mu);
       s.test_recon_mse = (recon - test_x).pow(2).mean().item<double>();
+      if (!std::isfinite(s.test_recon_mse))
+        throw Error("train: the test reconstruction error became " + number_text(s.test_recon_mse) + " after epoch " +
+                    std::to_string(s.epoch) + "; training stopped, the files hold epoch " + std::to_string(epoch) +
+                    ". Check the dataset for outliers, or try a lower --lr or --clip-grad");
       s.test_kl = (-0.5 * (1 + logvar - mu.pow(2) - logvar.exp())).sum(1).mean().item<double>();
       s.test_recon_mm = joint_error_mm(test_raw, model.unnormalise(to_vector(recon)), n_test, mc.window, mc.dims);
       net->train();
