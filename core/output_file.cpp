@@ -76,6 +76,12 @@ void write_atomically(const std::string& out, const std::function<void(const std
   std::error_code ec;
   try {
     write(tmp);
+  } catch (const Error& e) {
+    fs::remove(tmp, ec);
+    // The user named `out`; a message about the temporary name would only puzzle.
+    std::string message = e.what();
+    for (std::size_t at; (at = message.find(tmp)) != std::string::npos;) message.replace(at, tmp.size(), out);
+    throw Error(message);
   } catch (...) {
     fs::remove(tmp, ec);
     throw;

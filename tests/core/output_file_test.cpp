@@ -78,6 +78,9 @@ TEST(OutputFile, WritesUnderATemporaryNameAndKeepsTheOldFileOnFailure) {
                }),
                Error);
   EXPECT_EQ(seen, out + ".tmp-" + std::to_string(getpid()));
+  // Messages name the output, not its temporary name.
+  EXPECT_THROW_MSG(output::write_atomically(out, [&](const std::string& tmp) { throw Error("cannot write " + tmp + ": full"); }),
+                   "cannot write " + out + ": full");
   EXPECT_EQ(slurp(out), "first");
   EXPECT_FALSE(fs::exists(seen));
   EXPECT_EQ(output::temp_path(dir / "f.png", true), dir / ("f.tmp-" + std::to_string(getpid()) + ".png"));
