@@ -111,6 +111,9 @@ const std::vector<std::pair<std::string, std::string>>& rating_columns() {
 
 void validate_participant_id(const std::string& id) {
   static const std::regex ok("^[A-Za-z0-9]+$");
+  // It goes into file names (sub-ID_task-naturalness_run-N_session.json) of at most 255 bytes.
+  if (id.size() > 64)
+    throw Error("participant ID is " + std::to_string(id.size()) + " characters long, at most 64 are allowed");
   if (!std::regex_match(id, ok))
     throw Error("participant ID '" + id + "' must be letters and digits only (it becomes the folder name sub-" + id + ")");
 }

@@ -2,9 +2,11 @@
 
 #include <toml++/toml.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -19,8 +21,8 @@ long line_of(const toml::node& n) { return static_cast<long>(n.source().begin.li
 // Reads one table: typed values with range checks; finish() rejects keys nobody asked for.
 class Section {
  public:
-  Section(const toml::table& t, std::string file, std::string prefix)
-      : t_(t), file_(std::move(file)), prefix_(std::move(prefix)) {}
+  Section(const toml::table& t, std::string file, std::string prefix, std::map<std::string, long>* lines)
+      : t_(t), file_(std::move(file)), prefix_(std::move(prefix)), lines_(lines) {}
 
   Error error(const toml::node& n, const std::string& key, const std::string& msg) const {
     return error_at(file_, line_of(n), full(key) + ": " + msg);
@@ -28,7 +30,9 @@ class Section {
 
   const toml::node* find(const std::string& key) {
     used_.insert(key);
-    return t_.get(key);
+    const toml::node* n = t_.get(key);
+    if (n && lines_) (*lines_)[full(key)] = line_of(*n);
+    return n;
   }
 
   void integer(const std::string& key, int& out, long lo, long hi) {
@@ -54,6 +58,7 @@ class Section {
     if (!n) return;
     if (!n->is_number()) throw error(*n, key, "expected a number");
     double v = n->is_integer() ? static_cast<double>(*n->value_exact<std::int64_t>()) : *n->value_exact<double>();
+    if (!std::isfinite(v)) throw error(*n, key, "must be a finite number, not " + std::string(std::isnan(v) ? "nan" : v > 0 ? "inf" : "-inf"));
     if ((open_lo ? v <= lo : v < lo) || v > hi) {
       std::ostringstream os;
       os << "must be in " << (open_lo ? "(" : "[") << lo << ", " << hi << "], not " << v;
@@ -130,10 +135,12 @@ class Section {
 
   std::string full(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
   const std::string& file() const { return file_; }
+  std::map<std::string, long>* lines() const { return lines_; }
 
  private:
   const toml::table& t_;
   std::string file_, prefix_;
+  std::map<std::string, long>* lines_;
   std::set<std::string> used_;
 };
 
@@ -146,7 +153,7 @@ void read_foot_lock(Section& sec, StimulusProtocol& s) {
     return;
   }
   if (!n->is_table()) throw sec.error(*n, "foot_lock", "expected true, false or a table [stimuli.foot_lock]");
-  Section fs(*n->as_table(), sec.file(), sec.full("foot_lock"));
+  Section fs(*n->as_table(), sec.file(), sec.full("foot_lock"), sec.lines());
   FootLockOptions& o = s.foot_lock_options;
   s.foot_lock = true;
   fs.boolean("enabled", s.foot_lock);
@@ -164,26 +171,26 @@ void read_foot_lock(Section& sec, StimulusProtocol& s) {
 void read_stimuli(Section& top, StimulusProtocol& s) {
   const toml::table* t = top.table("stimuli");
   if (!t) return;
-  Section sec(*t, top.file(), "stimuli");
+  Section sec(*t, top.file(), "stimuli", top.lines());
   sec.string("dataset", s.dataset);
   sec.string("model", s.model);
   sec.integer("frames", s.frames, 8, 100000);
   sec.integer("fps", s.fps, 60, 60);
   sec.seed("seed", s.seed);
   if (const toml::table* g = sec.table("gen")) {
-    Section gs(*g, top.file(), "stimuli.gen");
+    Section gs(*g, top.file(), "stimuli.gen", top.lines());
     gs.integer("count", s.gen, 0, 10000);
     gs.choice("sampling", s.gen_sampling, {"prior", "aggregate"});
     gs.finish();
   }
   if (const toml::table* o = sec.table("orig")) {
-    Section os(*o, top.file(), "stimuli.orig");
+    Section os(*o, top.file(), "stimuli.orig", top.lines());
     os.integer("count", s.orig, 0, 10000);
     os.strings("classes", s.orig_classes);
     os.finish();
   }
   if (const toml::table* b = sec.table("bln")) {
-    Section bs(*b, top.file(), "stimuli.bln");
+    Section bs(*b, top.file(), "stimuli.bln", top.lines());
     bs.integer("count", s.bln, 0, 10000);
     bs.number("weight", s.bln_weight, 0.0, 1.0);
     bs.finish();
@@ -195,7 +202,7 @@ void read_stimuli(Section& top, StimulusProtocol& s) {
 void read_render(Section& top, RenderProtocol& r) {
   const toml::table* t = top.table("render");
   if (!t) return;
-  Section sec(*t, top.file(), "render");
+  Section sec(*t, top.file(), "render", top.lines());
   RenderStyle& s = r.style;
   sec.integer("width", s.width, 16, 8192);
   sec.integer("height", s.height, 16, 8192);
@@ -217,7 +224,7 @@ void read_render(Section& top, RenderProtocol& r) {
   sec.choice("preset", r.video.preset,
              {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow"});
   if (const toml::table* c = sec.table("camera")) {
-    Section cs(*c, top.file(), "render.camera");
+    Section cs(*c, top.file(), "render.camera", top.lines());
     CameraOptions& cam = r.camera;
     cs.number("azimuth", cam.azimuth_deg, -360.0, 360.0);
     cs.number("elevation", cam.elevation_deg, -89.0, 89.0);
@@ -238,6 +245,11 @@ void read_render(Section& top, RenderProtocol& r) {
 
 }  // namespace
 
+std::string Protocol::where(const std::string& key) const {
+  auto it = lines.find(key);
+  return it == lines.end() ? std::string() : path + ":" + std::to_string(it->second) + ": " + key + ": ";
+}
+
 std::string Protocol::resolve(const std::string& relative) const {
   if (relative.empty() || std::filesystem::path(relative).is_absolute() || path.empty()) return relative;
   return (std::filesystem::path(path).parent_path() / relative).lexically_normal().string();
@@ -252,7 +264,7 @@ Protocol parse_protocol(const std::string& text, const std::string& path) {
   }
   Protocol p;
   p.path = path;
-  Section top(doc, path, "");
+  Section top(doc, path, "", &p.lines);
   int version = kProtocolVersion;
   top.integer("version", version, kProtocolVersion, kProtocolVersion);
   top.string("name", p.name);
@@ -265,6 +277,11 @@ Protocol parse_protocol(const std::string& text, const std::string& path) {
 }
 
 Protocol load_protocol(const std::string& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (std::filesystem::is_directory(status)) throw Error("cannot open protocol " + path + ": it is a folder, not a file");
+  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
+    throw Error("cannot open protocol " + path + ": not a regular file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("cannot open protocol " + path);
   std::ostringstream ss;

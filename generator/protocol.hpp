@@ -5,6 +5,7 @@
 // Every value has a default; an unknown key, a wrong type or an impossible value is a
 // natlab::Error of the form "FILE:LINE: KEY: what is wrong".
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,11 @@ struct Protocol {
   StimulusProtocol stimuli;
   RenderProtocol render;
   std::string resolve(const std::string& relative) const;  // a path relative to the protocol file
+  // The line of every key the file gives ("stimuli.orig.count" → 12), and the prefix
+  // "FILE:LINE: KEY: " for messages about a value that turns out impossible later (e.g. more
+  // Orig than test clips); "" for a key the file does not give.
+  std::map<std::string, long> lines;
+  std::string where(const std::string& key) const;
 };
 
 Protocol load_protocol(const std::string& path);

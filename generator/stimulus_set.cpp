@@ -98,7 +98,8 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
     if (it == ds.label_names.end()) {
       std::string known;
       for (const auto& n : ds.label_names) known += (known.empty() ? "" : ", ") + n;
-      throw Error("stimuli.orig.classes: the dataset has no class '" + name + "' (it has " + known + ")");
+      const std::string at = protocol.where("stimuli.orig.classes");
+      throw Error((at.empty() ? "stimuli.orig.classes: " : at) + "the dataset has no class '" + name + "' (it has " + known + ")");
     }
     wanted.insert(static_cast<int>(it - ds.label_names.begin()));
   }
@@ -110,7 +111,7 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
     if (is_clean_orig(ds, i)) pool.push_back(i);
   }
   if (p.orig > static_cast<int>(pool.size()))
-    throw Error("asked for " + std::to_string(p.orig) + " Orig clips but the dataset's test split has only " +
+    throw Error(protocol.where("stimuli.orig.count") + "asked for " + std::to_string(p.orig) + " Orig clips but the dataset's test split has only " +
                 std::to_string(pool.size()) + " clean clips (not padded, no frozen frames)" +
                 (wanted.empty() ? "" : " of the requested classes") + ", of " + std::to_string(in_classes) + " test clips");
   for (std::size_t k = 0; k < static_cast<std::size_t>(p.orig); ++k) std::swap(pool[k], pool[k + rng.below(pool.size() - k)]);
