@@ -139,7 +139,11 @@ void draw(cairo_t* cr, const FigureSpec& f) {
 
 }  // namespace
 
+bool figure_fits(const StudyResults& r) { return r.levels.size() <= max_figure_levels; }
+
 FigureSpec figure_spec(const StudyResults& r) {
+  if (!figure_fits(r))
+    throw Error("a figure shows at most " + std::to_string(max_figure_levels) + " levels, not " + std::to_string(r.levels.size()));
   FigureSpec f;
   double top = 1;
   for (const auto& d : r.descriptives) {
@@ -150,6 +154,10 @@ FigureSpec figure_spec(const StudyResults& r) {
   for (const auto& p : r.tukey.pairs) {
     std::string s = stars(p.p_adj);
     if (!s.empty()) f.brackets.push_back({p.b, p.a, s});
+  }
+  if (f.brackets.size() > max_figure_brackets) {
+    f.brackets_left_out = f.brackets.size();
+    f.brackets.clear();
   }
   std::string by = r.config.by;
   if (!by.empty()) by[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(by[0])));

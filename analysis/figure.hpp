@@ -26,8 +26,15 @@ struct FigureSpec {
   std::string y_label = "Mean rating (\u00B1 SE)";
   double y_max = 5;  // top tick of the axis; brackets may rise above it
   double width_pt = 340, height_pt = 300;
+  std::size_t brackets_left_out = 0;  // significant pairs not drawn (more than max_figure_brackets)
 };
 
+// A bar per level fits up to max_figure_levels; past that no figure is drawn (the report says
+// so). Brackets are drawn for up to max_figure_brackets significant pairs, none beyond (a stack
+// of hundreds would push the bars off the page); FigureSpec::brackets_left_out counts them.
+constexpr std::size_t max_figure_levels = 24;
+constexpr std::size_t max_figure_brackets = 10;
+bool figure_fits(const StudyResults& r);
 FigureSpec figure_spec(const StudyResults& r);  // y_max: the largest rating seen, rounded up
 void write_figure_svg(const FigureSpec& f, const std::string& path);
 void write_figure_png(const FigureSpec& f, const std::string& path, double scale = 3.0);  // 3x: ~216 dpi

@@ -4,10 +4,13 @@
 #include <array>
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
+#include <tuple>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -55,7 +58,9 @@ bool is_missing(const std::string& s) { return s == "n/a" || s == "NA"; }
 
 struct Columns {
   std::array<long, 4> index{-1, -1, -1, -1};  // participant, stimulus, group, rating
+  long session = -1, repetition = -1;         // optional
   std::string missing;                        // names of the absent ones, "" when complete
+  std::string duplicated;                     // a column name that occurs twice, "" when none
 };
 
 Columns find_columns(const std::vector<std::string>& header, const ReadOptions& options) {
@@ -69,7 +74,23 @@ Columns find_columns(const std::vector<std::string>& header, const ReadOptions& 
       c.index[i] = it - header.begin();
     }
   }
+  auto optional = [&](const char* name) {
+    auto it = std::find(header.begin(), header.end(), name);
+    return it == header.end() ? -1L : static_cast<long>(it - header.begin());
+  };
+  c.session = optional("session");
+  c.repetition = optional("repetition");
+  std::set<std::string> seen;
+  for (const auto& h : header)
+    if (!h.empty() && !seen.insert(h).second && c.duplicated.empty()) c.duplicated = h;
   return c;
+}
+
+// FNV-1a: enough to notice the same file given twice under two names.
+std::uint64_t content_hash(const std::string& text) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char ch : text) h = (h ^ ch) * 1099511628211ull;
+  return h;
 }
 
 std::string first_line(const std::string& text) {
@@ -97,6 +118,29 @@ void append(RatingTable& to, RatingTable&& from) {
   to.rows.insert(to.rows.end(), std::make_move_iterator(from.rows.begin()), std::make_move_iterator(from.rows.end()));
   to.files.insert(to.files.end(), from.files.begin(), from.files.end());
   to.missing += from.missing;
+  to.out_of_scale += from.out_of_scale;
+  to.bad_rows.insert(to.bad_rows.end(), from.bad_rows.begin(), from.bad_rows.end());
+}
+
+// Each (participant, session, stimulus, repetition) is rated once; a second row is a session run
+// twice into one file or a file copied into another.
+void check_unique_trials(const RatingTable& t) {
+  std::map<std::tuple<std::string, std::string, std::string, std::string>, const Rating*> first;
+  std::vector<std::string> dups;
+  long count = 0;
+  for (const auto& r : t.rows) {
+    if (r.session.empty() || r.repetition.empty()) continue;
+    auto [it, fresh] = first.try_emplace({r.participant, r.session, r.stimulus, r.repetition}, &r);
+    if (fresh) continue;
+    if (++count <= 5)
+      dups.push_back(r.where + ": participant " + r.participant + ", session " + r.session + ", stimulus " + r.stimulus +
+                     ", repetition " + r.repetition + " is already rated at " + it->second->where);
+  }
+  if (dups.empty()) return;
+  std::string msg = std::to_string(count) + " duplicated trial row(s) (the same participant, session, stimulus and repetition):";
+  for (const auto& d : dups) msg += "\n  " + d;
+  if (count > 5) msg += "\n  ... and " + std::to_string(count - 5) + " more";
+  throw Error(msg);
 }
 
 }  // namespace
@@ -111,13 +155,18 @@ RatingTable parse_ratings(const std::string& text, const std::string& name, char
   const auto header = split_line(line, sep);
   const Columns cols = find_columns(header, options);
   if (!cols.missing.empty()) throw error_at(name, 1, "missing column " + cols.missing);
+  if (!cols.duplicated.empty()) throw error_at(name, 1, "column '" + cols.duplicated + "' appears twice in the header");
+  const std::string scale = std::to_string(options.scale_min) + "–" + std::to_string(options.scale_max);
   long lineno = 1;
   while (std::getline(in, line)) {
     ++lineno;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const auto f = split_line(line, sep);
-    if (f.size() != header.size())
-      throw error_at(name, lineno, "expected " + std::to_string(header.size()) + " fields, got " + std::to_string(f.size()));
+    if (f.size() != header.size()) {
+      table.bad_rows.push_back(name + ":" + std::to_string(lineno) + ": " + std::to_string(f.size()) + " of " +
+                               std::to_string(header.size()) + " fields (an incomplete row, left out)");
+      continue;
+    }
     const std::string& r = f[cols.index[3]];
     if (is_missing(r)) {
       ++table.missing;
@@ -129,7 +178,19 @@ RatingTable parse_ratings(const std::string& text, const std::string& name, char
     double v = std::strtod(begin, &end);
     if (r.empty() || end != begin + r.size() || errno == ERANGE || !std::isfinite(v))
       throw error_at(name, lineno, "rating '" + r + "' is not a number (use n/a for no response)");
-    Rating row{f[cols.index[0]], f[cols.index[1]], f[cols.index[2]], v};
+    if (v != std::floor(v) || v < options.scale_min || v > options.scale_max) {
+      if (options.exclude_out_of_scale) {
+        ++table.out_of_scale;
+        continue;
+      }
+      throw error_at(name, lineno,
+                     "rating '" + r + "' is not a whole number on the " + scale +
+                         " scale (give the scale with --scale MIN,MAX, or leave such rows out with --exclude-out-of-scale)");
+    }
+    Rating row{f[cols.index[0]], f[cols.index[1]], f[cols.index[2]], v, "", "", ""};
+    if (cols.session >= 0) row.session = f[cols.session];
+    if (cols.repetition >= 0) row.repetition = f[cols.repetition];
+    row.where = name + ":" + std::to_string(lineno);
     if (row.participant.empty() || row.group.empty() || row.stimulus.empty())
       throw error_at(name, lineno, "empty participant, stimulus or " + options.by);
     table.rows.push_back(std::move(row));
@@ -140,11 +201,13 @@ RatingTable parse_ratings(const std::string& text, const std::string& name, char
 RatingTable read_ratings(const std::vector<std::string>& paths, const ReadOptions& options) {
   if (paths.empty()) throw Error("no input files");
   RatingTable table;
-  std::set<fs::path> seen;
+  std::map<fs::path, std::string> seen;           // canonical path -> as named
+  std::map<std::uint64_t, std::string> contents;  // hash of the contents -> file
   auto take = [&](const fs::path& p, bool from_scan) {
     std::error_code ec;
     fs::path canonical = fs::weakly_canonical(p, ec);
-    if (!seen.insert(ec ? p : canonical).second) return;
+    auto [at, fresh] = seen.try_emplace(ec ? p : canonical, p.string());
+    if (!fresh) throw Error("'" + p.string() + "' is given twice (also as '" + at->second + "'): its ratings would count twice");
     std::string text = read_file(p);
     const char sep = separator_for(p);
     if (from_scan) {
@@ -154,6 +217,9 @@ RatingTable read_ratings(const std::vector<std::string>& paths, const ReadOption
         return;
       }
     }
+    auto [same, unique] = contents.try_emplace(content_hash(text), p.string());
+    if (!unique && read_file(same->second) == text)
+      throw Error("'" + p.string() + "' has the same contents as '" + same->second + "': its ratings would count twice");
     append(table, parse_ratings(text, p.string(), sep, options));
   };
   for (const auto& arg : paths) {
@@ -179,6 +245,7 @@ RatingTable read_ratings(const std::vector<std::string>& paths, const ReadOption
     }
   }
   if (table.rows.empty()) throw Error("no ratings found in the input");
+  check_unique_trials(table);
   return table;
 }
 

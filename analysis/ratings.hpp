@@ -13,6 +13,8 @@ struct Rating {
   std::string stimulus;
   std::string group;  // the value of the grouping column (ReadOptions::by)
   double value = 0;
+  std::string session, repetition;  // "" where the file has no such column
+  std::string where;                // "file:line", for messages
 };
 
 struct SkippedFile {
@@ -25,19 +27,27 @@ struct RatingTable {
   std::vector<std::string> files;     // files read, in order
   std::vector<SkippedFile> skipped;   // files of a folder scan without the required columns
   long missing = 0;                   // "n/a" ratings left out
+  long out_of_scale = 0;              // ratings off the scale, left out (ReadOptions::exclude_out_of_scale)
+  std::vector<std::string> bad_rows;  // "file:line: why" of rows left out as incomplete (e.g. torn by a kill)
 };
 
 struct ReadOptions {
   std::string by = "category";  // grouping column
+  int scale_min = 1, scale_max = 5;   // ratings are whole numbers in [scale_min, scale_max]
+  bool exclude_out_of_scale = false;  // leave such ratings out (counted) instead of stopping
 };
 
 // Reads `text` (the whole file) named `name` for messages; `sep` is '\t' or ','.
-// Throws natlab::Error "name:line: ..." on a missing column, a short row or a non-numeric rating.
+// Throws natlab::Error "name:line: ..." on a missing or duplicated column, a non-numeric rating or
+// one that is not a whole number on the scale (unless excluded). A row with the wrong number of
+// fields (a write torn by a kill) is left out and named in RatingTable::bad_rows.
 RatingTable parse_ratings(const std::string& text, const std::string& name, char sep, const ReadOptions& options = {});
 
 // Files are read as named (.csv comma-separated, anything else tab-separated); folders are
 // scanned recursively for *.tsv and *.csv, in sorted order, skipping *_events.tsv and, with a
-// note in RatingTable::skipped, files whose header lacks a required column. Throws natlab::Error.
+// note in RatingTable::skipped, files whose header lacks a required column. Throws natlab::Error,
+// also for a file named twice, two files with the same contents, and (where the files have
+// session and repetition columns) a (participant, session, stimulus, repetition) rated twice.
 RatingTable read_ratings(const std::vector<std::string>& paths, const ReadOptions& options = {});
 
 }  // namespace natlab::analysis

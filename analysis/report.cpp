@@ -17,6 +17,11 @@ using nlohmann::json;
 
 namespace {
 
+// The report lists up to this many significant pairs in words and this many rows of Tukey's
+// table; tukey.csv and results.json always have every pair.
+constexpr std::size_t max_listed_pairs = 10;
+constexpr std::size_t max_table_pairs = 50;
+
 json num(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
 
 json describe_json(const Descriptives& d) {
@@ -161,7 +166,7 @@ json to_json(const StudyResults& r) {
   json skipped = json::array();
   for (const auto& s : r.skipped) skipped.push_back({{"file", s.file}, {"reason", s.reason}});
   j["input"] = {{"files", r.files},           {"skipped", skipped},
-                {"n_ratings", r.n_ratings},   {"n_missing", r.n_missing},
+                {"n_ratings", r.n_ratings},   {"n_missing", r.n_missing}, {"n_out_of_scale", r.n_out_of_scale}, {"bad_rows", r.bad_rows},
                 {"n_participants", r.n_participants}, {"n_stimuli", r.n_stimuli}};
   json desc = json::array();
   for (const auto& d : r.descriptives) {
@@ -279,18 +284,24 @@ std::vector<ReportBlock> report_document(const StudyResults& r) {
     bool unequal = false;
     for (const auto& d : r.descriptives) unequal = unequal || d.unit.n != r.descriptives.front().unit.n;
     std::string sig;
+    std::size_t n_sig = 0;
     for (const auto& p : r.tukey.pairs)
-      if (p.p_adj < 0.05)
+      if (p.p_adj < 0.05 && ++n_sig <= max_listed_pairs)
         sig += (sig.empty() ? "" : "; ") + r.levels[p.a] + " vs " + r.levels[p.b] + ", *p*" + apa_p(p.p_adj).substr(1);
+    if (n_sig > max_listed_pairs) sig += "; and " + std::to_string(n_sig - max_listed_pairs) + " more (tukey.csv)";
     para("Pairwise comparisons with Tukey's honestly significant difference" +
          std::string(unequal ? " (Tukey\u2013Kramer form for unequal group sizes)" : "") + ", " +
          format_number(100 * r.tukey.conf_level, 4) + " % family-wise confidence intervals. " +
          (sig.empty() ? "No pair differed significantly." : "Significant differences: " + sig + "."));
     ReportTable t{{"Comparison", "Difference", format_number(100 * r.tukey.conf_level, 4) + " % CI", "*p* adj", ""}, {}, "lrrrl"};
     for (const auto& p : r.tukey.pairs)
-      t.rows.push_back({pair_name(r, p), format_fixed(p.diff, 3), "[" + format_fixed(p.lwr, 3) + ", " + format_fixed(p.upr, 3) + "]",
+      if (t.rows.size() < max_table_pairs)
+        t.rows.push_back({pair_name(r, p), format_fixed(p.diff, 3), "[" + format_fixed(p.lwr, 3) + ", " + format_fixed(p.upr, 3) + "]",
                         format_p(p.p_adj), stars(p.p_adj)});
     table(t);
+    if (r.tukey.pairs.size() > max_table_pairs)
+      para("The table shows the first " + std::to_string(max_table_pairs) + " of the " + std::to_string(r.tukey.pairs.size()) +
+           " pairs; tukey.csv and results.json have all of them.");
   }
 
   heading("Repeated-measures view");
@@ -323,9 +334,18 @@ std::vector<ReportBlock> report_document(const StudyResults& r) {
   }
 
   heading("Figure");
-  doc.push_back({K::image, "Mean rating per " + by, "figure.svg", {}});
-  para("Mean rating per " + by + " (" + unit_phrase(r.config.unit) + ") with standard-error bars; brackets mark the pairs "
-       "that Tukey's HSD finds different (* *p* < .05, ** *p* < .01, *** *p* < .001).");
+  if (figure_fits(r)) {
+    const FigureSpec f = figure_spec(r);
+    doc.push_back({K::image, "Mean rating per " + by, "figure.svg", {}});
+    para("Mean rating per " + by + " (" + unit_phrase(r.config.unit) + ") with standard-error bars; " +
+         (f.brackets_left_out ? "the " + std::to_string(f.brackets_left_out) + " pairs that Tukey's HSD finds different are too many to "
+                                "mark (more than " + std::to_string(max_figure_brackets) + "): see the table above."
+                              : std::string("brackets mark the pairs that Tukey's HSD finds different (* *p* < .05, ** *p* < .01, "
+                                            "*** *p* < .001).")));
+  } else {
+    para("Not drawn: " + std::to_string(r.levels.size()) + " levels are more than the " + std::to_string(max_figure_levels) +
+         " a figure can show; the means are in descriptives.csv.");
+  }
   if (r.cues) {
     const CueAnalysis& c = *r.cues;
     heading("Ratings and motion cues");
@@ -512,11 +532,13 @@ std::vector<std::string> write_report(const StudyResults& r, const fs::path& dir
   const auto doc = report_document(r);
   write_text(dir / "report.md", render_markdown(doc), written);
   write_text(dir / "report.html", render_html(doc), written);
-  const FigureSpec f = figure_spec(r);
-  write_figure_svg(f, (dir / "figure.svg").string());
-  written.push_back((dir / "figure.svg").string());
-  write_figure_png(f, (dir / "figure.png").string());
-  written.push_back((dir / "figure.png").string());
+  if (figure_fits(r)) {
+    const FigureSpec f = figure_spec(r);
+    write_figure_svg(f, (dir / "figure.svg").string());
+    written.push_back((dir / "figure.svg").string());
+    write_figure_png(f, (dir / "figure.png").string());
+    written.push_back((dir / "figure.png").string());
+  }
   if (r.cues) {
     const CueAnalysis& c = *r.cues;
     std::vector<std::vector<std::string>> cc{{"cue", "n", "r", "p", "rho", "p_rho"}};

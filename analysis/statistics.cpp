@@ -3,7 +3,10 @@
 #include <boost/math/distributions/chi_squared.hpp>
 #include <boost/math/distributions/fisher_f.hpp>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
+#include <map>
 #include <numeric>
 
 #include "analysis/anova.hpp"
@@ -15,6 +18,12 @@
 
 namespace natlab::analysis {
 namespace {
+
+double round_to_digits(double x, int digits) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+  return std::strtod(buf, nullptr);
+}
 
 double mean_of(const std::vector<double>& x) { return std::accumulate(x.begin(), x.end(), 0.0) / x.size(); }
 
@@ -109,6 +118,15 @@ TukeyHsd tukey_hsd(const Groups& groups, const OneWayAnova& anova, double conf_l
   t.q_crit = qtukey(conf_level, k, anova.df_within);
   std::vector<double> means;
   for (const auto& g : groups) means.push_back(mean_of(g));
+  // Likert means are multiples of 1/n, so among many levels most pairs share their q with
+  // another: each distinct q (to 12 digits, which moves p by < 1e-11) costs one ptukey.
+  std::map<double, double> p_of_q;
+  auto p_adj = [&](double q) {
+    const double key = round_to_digits(q, 12);
+    auto [it, fresh] = p_of_q.try_emplace(key, 0.0);
+    if (fresh) it->second = ptukey(q, k, anova.df_within, false);
+    return it->second;
+  };
   for (std::size_t b = 0; b + 1 < groups.size(); ++b) {
     for (std::size_t a = b + 1; a < groups.size(); ++a) {
       TukeyPair p;
@@ -119,7 +137,7 @@ TukeyHsd tukey_hsd(const Groups& groups, const OneWayAnova& anova, double conf_l
       p.lwr = p.diff - t.q_crit * p.se;
       p.upr = p.diff + t.q_crit * p.se;
       p.q = std::abs(p.diff) / p.se;
-      p.p_adj = ptukey(p.q, k, anova.df_within, false);
+      p.p_adj = p_adj(p.q);
       t.pairs.push_back(p);
     }
   }

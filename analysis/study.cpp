@@ -62,6 +62,8 @@ StudyResults analyze_study(const RatingTable& table, const StudyConfig& config, 
   res.skipped = table.skipped;
   res.n_ratings = static_cast<long>(table.rows.size());
   res.n_missing = table.missing;
+  res.n_out_of_scale = table.out_of_scale;
+  res.bad_rows = table.bad_rows;
   res.levels = level_order(table, config);
   if (res.levels.size() < 2) throw Error("need at least 2 levels of '" + config.by + "', found " + std::to_string(res.levels.size()));
   std::map<std::string, std::size_t> index;
@@ -96,6 +98,11 @@ StudyResults analyze_study(const RatingTable& table, const StudyConfig& config, 
     res.descriptives.push_back(std::move(s));
   }
   res.anova = one_way_anova(units);
+  // With no variation inside any level F is infinite and every Tukey interval has width 0:
+  // nothing can be tested, whatever the means.
+  if (!(res.anova.ss_within > 0))
+    throw Error("the " + std::string(to_string(config.unit)) + " values do not vary within any level of '" + config.by +
+                "' (each level's values are all equal): the ANOVA's F and Tukey's test are not defined for these data");
   res.tukey = tukey_hsd(units, res.anova, config.conf_level);
   res.kruskal_wallis = kruskal_wallis(units);
 
@@ -135,6 +142,9 @@ StudyResults analyze_study(const RatingTable& table, const StudyConfig& config, 
   } else {
     res.notes.push_back("no stimulus set given (--stimuli DIR) or found through the session files: the section on ratings and motion cues is omitted");
   }
+  if (res.n_out_of_scale > 0)
+    res.notes.push_back(std::to_string(res.n_out_of_scale) + " rating(s) off the scale were left out (--exclude-out-of-scale)");
+  for (const auto& b : res.bad_rows) res.notes.push_back(b);
   if (res.n_missing > 0)
     res.notes.push_back(std::to_string(res.n_missing) + " rating(s) were n/a (no response) and are left out");
   for (const auto& s : res.skipped) res.notes.push_back("skipped " + s.file + ": " + s.reason);

@@ -2,6 +2,7 @@
 // range distribution (R's ptukey/qtukey) on the command line.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <limits>
 #include <memory>
@@ -30,6 +31,8 @@ struct AnalyzeOptions {
   std::vector<std::string> levels;
   double conf_level = 0.95;
   std::string stimuli;  // the stimulus set folder (manifest.json); empty: the one the session files name
+  std::vector<int> scale{1, 5};
+  bool exclude_out_of_scale = false;
 };
 
 double parse_number(const std::string& s, const std::string& what) {
@@ -61,6 +64,11 @@ std::string print_value(double v) {
 void run_analyze(const AnalyzeOptions& o) {
   an::ReadOptions ro;
   ro.by = o.by;
+  if (o.scale.size() != 2 || o.scale[0] >= o.scale[1])
+    throw Error("--scale must be MIN,MAX with MIN < MAX (e.g. 1,5), not " + std::to_string(o.scale.size()) + " number(s)");
+  ro.scale_min = o.scale[0];
+  ro.scale_max = o.scale[1];
+  ro.exclude_out_of_scale = o.exclude_out_of_scale;
   const an::RatingTable table = an::read_ratings(o.inputs, ro);
   an::StudyConfig config;
   config.by = o.by;
@@ -77,7 +85,7 @@ void run_analyze(const AnalyzeOptions& o) {
   }
   an::StudyResults r = an::analyze_study(table, config, manifest ? &*manifest : nullptr);
   r.notes.insert(r.notes.end(), cue_notes.begin(), cue_notes.end());
-  an::write_report(r, o.out);
+  const std::vector<std::string> written = an::write_report(r, o.out);
 
   const auto& a = r.anova;
   std::cout << r.n_ratings << " ratings, " << r.n_participants << " participants, " << r.levels.size() << " levels of " << o.by
@@ -87,9 +95,14 @@ void run_analyze(const AnalyzeOptions& o) {
               << ", SE = " << an::format_fixed(d.unit.se, 3) << "\n";
   std::cout << "ANOVA (" << an::to_string(config.unit) << "): F(" << an::format_number(a.df_between, 6) << ", "
             << an::format_number(a.df_within, 6) << ") = " << an::format_fixed(a.f, 3) << ", p = " << an::format_p(a.p) << "\n";
-  for (const auto& p : r.tukey.pairs)
+  const std::size_t shown_pairs = 10;
+  for (std::size_t i = 0; i < r.tukey.pairs.size() && i < shown_pairs; ++i) {
+    const auto& p = r.tukey.pairs[i];
     std::cout << "  Tukey " << r.levels[p.a] << "-" << r.levels[p.b] << ": diff = " << an::format_fixed(p.diff, 3)
               << ", p adj = " << an::format_p(p.p_adj) << " " << an::stars(p.p_adj) << "\n";
+  }
+  if (r.tukey.pairs.size() > shown_pairs)
+    std::cout << "  ... and " << r.tukey.pairs.size() - shown_pairs << " more pairs in tukey.csv\n";
   if (r.cues) {
     const auto& c = *r.cues;
     std::cout << "motion cues of " << c.stimuli.size() << " stimuli against their mean rating:\n";
@@ -98,8 +111,10 @@ void run_analyze(const AnalyzeOptions& o) {
                 << ", rho = " << an::format_fixed(q.spearman.r, 3) << "\n";
   }
   for (const auto& n : r.notes) std::cout << "note: " << n << "\n";
-  std::cout << "wrote " << o.out << "/results.json, *.csv, report.md, report.html, figure.svg, figure.png"
-            << (r.cues && r.cues->strongest ? ", cues.svg, cues.png" : "") << "\n";
+  std::cout << "wrote";
+  for (std::size_t i = 0; i < written.size(); ++i)
+    std::cout << (i ? ", " : " ") << (i ? std::filesystem::path(written[i]).filename().string() : written[i]);
+  std::cout << "\n";
 }
 
 }  // namespace
@@ -116,8 +131,11 @@ void add_analysis_commands(CLI::App& app) {
       "TSV/CSV (.csv is comma-separated) with the columns participant, stimulus, category (or the --by column)\n"
       "and rating, in any order; extra columns are ignored. A rating of n/a (or NA) is no response: it is left\n"
       "out and counted. Folders are searched recursively; *_events.tsv and files without those columns are\n"
-      "skipped there, with a note. With --stimuli DIR (or a stimulus set named in the session files) the report\n"
-      "adds \"Ratings and motion cues\": each cue of DIR/manifest.json against the stimuli's mean ratings.\n"
+      "skipped there, with a note. A file given twice (or two files with the same contents), a duplicated column or\n"
+      "a trial rated twice (same participant, session, stimulus and repetition) is an error; a row with too few fields\n"
+      "(a write cut short by a crash) is left out and named.\n"
+      "With --stimuli DIR (or a stimulus set named in the session files) the report adds \"Ratings and motion\n"
+      "cues\": each cue of DIR/manifest.json against the stimuli's mean ratings.\n"
       "See docs/analysis.md for the results.json schema and the methods.");
   analyze->add_option("data", opts->inputs, "TSV/CSV files or folders of them")->required();
   analyze->add_option("--out,-o", opts->out, "output folder (created if needed)")->required();
@@ -132,6 +150,12 @@ void add_analysis_commands(CLI::App& app) {
   analyze->add_option("--conf-level", opts->conf_level, "confidence level of Tukey's intervals")
       ->check(CLI::Range(0.5, 0.9999))
       ->capture_default_str();
+  analyze->add_option("--scale", opts->scale, "the rating scale MIN,MAX: ratings must be whole numbers in it")
+      ->delimiter(',')
+      ->expected(2)
+      ->capture_default_str();
+  analyze->add_flag("--exclude-out-of-scale", opts->exclude_out_of_scale,
+                    "leave out ratings that are not whole numbers on the scale (counted in the report) instead of stopping");
   analyze->add_option("--stimuli", opts->stimuli,
                       "the stimulus set folder (with manifest.json) whose motion cues the report relates to the ratings "
                       "(default: the one the session files name, when it exists here)");

@@ -81,6 +81,109 @@ TEST(AnalyzeCli, ErrorsNameFileAndLine) {
   EXPECT_THROW(an::parse_ratings("a\tb\n", "x.tsv", '\t'), natlab::Error);
 }
 
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+// Issue 13: ratings of 0, -1, 6, 99 or 3.5 on a 1-5 scale were averaged in (F 12.1 became 1.40).
+TEST(AnalyzeCli, RatingsOffTheScaleStopOrAreLeftOutAndCounted) {
+  TempDir d, out;
+  const std::string clean = read_text(fixture("analysis/strong.tsv"));
+  write(d / "off.tsv", clean + "sub-99\t1\t1\t1\tGen_01\tGen\t1\t0\t900\nsub-99\t1\t2\t1\tGen_02\tGen\t1\t3.5\t900\n"
+                               "sub-99\t1\t3\t1\tOrig_01\tOrig\t1\t99\t900\nsub-99\t1\t4\t1\tBln_01\tBln\t1\t-1\t900\n");
+  auto r = run_natlab("analyze " + (d / "off.tsv") + " --out " + out.path.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find(d / "off.tsv" + ":92: rating '0' is not a whole number on the 1–5 scale"), std::string::npos) << r.output;
+  r = run_natlab("analyze " + (d / "off.tsv") + " --out " + out.path.string() + " --exclude-out-of-scale");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("4 rating(s) off the scale were left out"), std::string::npos) << r.output;
+  const auto j = nlohmann::json::parse(read_text(out / "results.json"));
+  EXPECT_EQ(j["input"]["n_out_of_scale"], 4);
+  EXPECT_EQ(j["input"]["n_ratings"], 90);
+  EXPECT_NEAR(j["anova"]["between"]["f"].get<double>(), 12.103487490523122, 1e-9);  // as the clean file
+  // On a 0-100 scale the same values are in range except 3.5 and -1.
+  r = run_natlab("analyze " + (d / "off.tsv") + " --out " + out.path.string() + " --scale 0,100");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find(":93: rating '3.5' is not a whole number on the 0–100 scale"), std::string::npos) << r.output;
+  r = run_natlab("analyze " + (d / "off.tsv") + " --out " + out.path.string() + " --scale 5,1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("--scale must be MIN,MAX with MIN < MAX"), std::string::npos) << r.output;
+}
+
+// Issue 13: the same file given twice doubled n; a duplicated column silently used the first.
+TEST(AnalyzeCli, DuplicateFilesColumnsAndTrialsAreErrors) {
+  TempDir d, out;
+  const std::string clean = read_text(fixture("analysis/strong.tsv"));
+  write(d / "a.tsv", clean);
+  write(d / "copy/a.tsv", clean);
+  auto r = run_natlab("analyze " + (d / "a.tsv") + " " + (d / "a.tsv") + " --out " + out.path.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("'" + (d / "a.tsv") + "' is given twice"), std::string::npos) << r.output;
+  r = run_natlab("analyze " + d.path.string() + " --out " + out.path.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("has the same contents as"), std::string::npos) << r.output;
+
+  write(d / "cols.tsv", "participant\tstimulus\tcategory\trating\trating\ns1\tx\tGen\t3\t4\n");
+  r = run_natlab("analyze " + (d / "cols.tsv") + " --out " + out.path.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find(d / "cols.tsv" + ":1: column 'rating' appears twice"), std::string::npos) << r.output;
+
+  // A session run twice into one file: trial rows repeat (participant, session, stimulus, repetition).
+  const std::string second_run = clean.substr(clean.find('\n') + 1, 200);
+  write(d / "twice.tsv", clean + second_run.substr(0, second_run.rfind('\n') + 1));
+  r = run_natlab("analyze " + (d / "twice.tsv") + " --out " + out.path.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find(d / "twice.tsv" + ":92: participant sub-01, session 1, stimulus Bln_01, repetition 1 is already rated at " +
+                          (d / "twice.tsv") + ":2"),
+            std::string::npos)
+      << r.output;
+}
+
+// Issue 13: a row torn by a kill rejected the whole file; it is left out and named.
+TEST(AnalyzeCli, IncompleteRowIsNamedAndLeftOut) {
+  TempDir d, out;
+  std::string text = read_text(fixture("analysis/strong.tsv"));
+  const auto third = text.find('\n', text.find('\n', text.find('\n') + 1) + 1);  // end of line 3
+  text.insert(third + 1, "sub-01\t1\t3\t1\tBln\n");
+  write(d / "torn.tsv", text);
+  auto r = run_natlab("analyze " + (d / "torn.tsv") + " --out " + out.path.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("note: " + (d / "torn.tsv") + ":4: 5 of 9 fields (an incomplete row, left out)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("90 ratings"), std::string::npos) << r.output;
+}
+
+// Issue 13: no variance within any level reported "no significant effect, F = inf".
+TEST(AnalyzeCli, RatingsWithoutVarianceWithinLevelsAreDegenerate) {
+  TempDir d, out;
+  write(d / "flat.tsv", "participant\tstimulus\tcategory\trating\ns1\tx\tGen\t2\ns2\tx\tGen\t2\ns1\ty\tOrig\t4\ns2\ty\tOrig\t4\n");
+  auto r = run_natlab("analyze " + (d / "flat.tsv") + " --out " + out.path.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("do not vary within any level of 'category'"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(out / "results.json"));
+}
+
+// Issue 13: 1,000 levels ran past 120 s and the figure failed in cairo after minutes of work.
+TEST(AnalyzeCli, ManyLevelsStayFastAndLeaveOutTheFigure) {
+  TempDir d, out;
+  std::string text = "participant\tstimulus\tcategory\trating\n";
+  for (int level = 0; level < 200; ++level)
+    for (int p = 0; p < 3; ++p)
+      text += "p" + std::to_string(p) + "\ts" + std::to_string(level) + "\tL" + std::to_string(1000 + level) + "\t" +
+              std::to_string(1 + (level * 7 + p * 3) % 5) + "\n";
+  write(d / "many.tsv", text);
+  auto r = run_natlab("analyze " + (d / "many.tsv") + " --out " + out.path.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("... and 19890 more pairs in tukey.csv"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(out / "figure.png"));
+  EXPECT_EQ(r.output.find("figure.svg"), std::string::npos) << r.output;
+  const std::string md = read_text(out / "report.md");
+  EXPECT_NE(md.find("Not drawn: 200 levels are more than the 24 a figure can show"), std::string::npos);
+  EXPECT_NE(md.find("The table shows the first 50 of the 19900 pairs"), std::string::npos);
+  const auto j = nlohmann::json::parse(read_text(out / "results.json"));
+  EXPECT_EQ(j["tukey"]["pairs"].size(), 19900u);
+}
+
 TEST(AnalyzeCli, StimuliAddsTheRatingsAndMotionCuesSection) {
   // A made-up stimulus set of 6 stimuli and two participants' ratings: the faster the planted
   // foot, the lower the rating. R: x <- c(0.01, 0.02, 0.05, 0.06, 0.3, 0.4); y <- c(4.5, 4, 4, 3.5, 2, 1.5)
@@ -159,6 +262,10 @@ TEST(StatsCli, PtukeyAndQtukey) {
   EXPECT_EQ(r.output.substr(0, 7), "1.52992");
   r = run_natlab("stats ptukey 1 1 10");
   EXPECT_EQ(r.exit_code, 1);
+  // Issue 13: 1e15 df ended in "unexpected error", 1e308 printed -nan, q = 1e5 gave 1.4e-6.
+  EXPECT_EQ(run_natlab("stats ptukey 3.5 3 1e15").output, "0.9644429581\n");
+  EXPECT_EQ(run_natlab("stats ptukey 3.5 3 1e308").output, "0.9644429581\n");
+  EXPECT_EQ(run_natlab("stats ptukey 1e5 3 27").output, "1\n");
 }
 
 TEST(Format, PValuesNeverZero) {
