@@ -27,9 +27,15 @@ struct Take {
 };
 
 std::string read_text(const fs::path& p) {
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec)) throw Error("cannot open " + p.string() + (fs::exists(p, ec) ? ": not a regular file" : ""));
   std::ifstream in(p);
   if (!in) throw Error("cannot open " + p.string());
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  try {
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  } catch (const std::ios_base::failure& e) {
+    throw Error("cannot read " + p.string() + ": " + e.code().message());
+  }
 }
 
 // content_label.txt line i, without the "dataset-N_" prefix.
@@ -143,7 +149,7 @@ std::string take_label(const std::string& bvh_path, const LabelRule& rule) {
 }
 
 std::vector<std::uint8_t> stratified_split(const std::vector<std::int32_t>& labels, double fraction, std::uint64_t seed) {
-  if (fraction < 0 || fraction >= 1) throw Error("test fraction must be in [0, 1)");
+  if (!(fraction >= 0 && fraction < 1)) throw Error("test fraction must be in [0, 1), got " + std::to_string(fraction));
   std::map<int, std::vector<int>> by_class;
   for (int i = 0; i < static_cast<int>(labels.size()); ++i) by_class[labels[static_cast<std::size_t>(i)]].push_back(i);
   std::vector<std::uint8_t> is_test(labels.size(), 0);
@@ -157,6 +163,13 @@ std::vector<std::uint8_t> stratified_split(const std::vector<std::int32_t>& labe
 }
 
 Dataset build_dataset(const std::vector<std::string>& inputs, const DatasetBuildOptions& options) {
+  // Settings first, before minutes of import.
+  if (options.window.length < 8 || options.window.length > 100'000)
+    throw Error("window must be 8 to 100000 frames, got " + std::to_string(options.window.length));
+  if (options.window.hop < 1 || options.window.hop > 100'000)
+    throw Error("hop must be 1 to 100000 frames, got " + std::to_string(options.window.hop));
+  if (!(options.test_fraction >= 0 && options.test_fraction < 1))
+    throw Error("test fraction must be in [0, 1), got " + std::to_string(options.test_fraction));
   std::vector<std::string> files = collect_bvh_files(inputs);
   std::vector<Take> takes(files.size());
   for (std::size_t i = 0; i < files.size(); ++i) {
@@ -183,7 +196,9 @@ Dataset build_dataset(const std::vector<std::string>& inputs, const DatasetBuild
         t.motion = Motion();  // keep only the encoded windows
       } catch (const std::exception& e) {
         std::lock_guard lock(error_mutex);
-        if (first_error.empty()) first_error = e.what();
+        // natlab::Errors carry their context; anything else (std::bad_alloc, …) gets the take's.
+        if (first_error.empty())
+          first_error = dynamic_cast<const Error*>(&e) ? std::string(e.what()) : takes[i].path + ": " + e.what();
         next = takes.size();
       }
       int d = ++done;

@@ -158,3 +158,14 @@ TEST(CorruptInput, DatasetInputThatIsAFifoSaysSo) {
   EXPECT_THROW_MSG(collect_bvh_files({fifo}), fifo + ": is a fifo, not a BVH file or a folder of them");
   EXPECT_THROW_MSG(collect_bvh_files({dir / "none"}), dir / "none" + ": no such file or folder");
 }
+
+TEST(CorruptInput, DatasetBuildSettingsOutOfRangeAreErrorsBeforeImport) {
+  DatasetBuildOptions o;
+  o.test_fraction = std::nan("");
+  EXPECT_THROW_MSG(build_dataset({"/nonexistent"}, o), "test fraction must be in [0, 1), got nan");
+  o = DatasetBuildOptions{};
+  o.window = {1'000'000'000, 120};
+  EXPECT_THROW_MSG(build_dataset({"/nonexistent"}, o), "window must be 8 to 100000 frames, got 1000000000");
+  o.window = {240, 0};
+  EXPECT_THROW_MSG(build_dataset({"/nonexistent"}, o), "hop must be 1 to 100000 frames, got 0");
+}
