@@ -186,7 +186,8 @@ void add_stimuli_commands(CLI::App& app) {
           bar.update(++done, files[i].filename().string());
         } catch (const std::exception& e) {
           std::lock_guard lock(m);
-          if (first_error.empty()) first_error = files[i].string() + ": " + e.what();
+          if (first_error.empty())  // the motion reader's errors already name the file
+            first_error = std::string(e.what()).starts_with(files[i].string()) ? e.what() : files[i].string() + ": " + e.what();
         }
       }
     };
