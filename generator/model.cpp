@@ -390,19 +390,28 @@ void check_stored_tensors(torch::serialize::InputArchive& archive, const std::ve
     if (t.storage() && seen.insert(t.storage().unsafeGetStorageImpl()).second) storage_bytes.push_back(t.storage().nbytes());
   }
   // Each storage claims a record (data/N) of the file of at least its size.
-  std::vector<std::size_t> record_bytes;
+  std::vector<std::pair<std::size_t, std::string>> records;  // size, name
   caffe2::serialize::PyTorchStreamReader reader(std::make_shared<MemoryReader>(bytes));
   for (const auto& record : reader.getAllRecords())
-    if (record.rfind("data/", 0) == 0) record_bytes.push_back(std::get<1>(reader.getRecord(record)));
+    if (record.rfind("data/", 0) == 0) records.emplace_back(std::get<1>(reader.getRecord(record)), record);
   std::sort(storage_bytes.rbegin(), storage_bytes.rend());
-  std::sort(record_bytes.rbegin(), record_bytes.rend());
-  if (storage_bytes.size() > record_bytes.size())
+  std::sort(records.rbegin(), records.rend());
+  if (storage_bytes.size() > records.size())
     throw Error("model '" + path + "': corrupt file: " + std::to_string(storage_bytes.size()) + " tensor storages but " +
-                std::to_string(record_bytes.size()) + " data records");
+                std::to_string(records.size()) + " data records");
   for (std::size_t i = 0; i < storage_bytes.size(); ++i)
-    if (storage_bytes[i] > record_bytes[i])
+    if (storage_bytes[i] > records[i].first) {
+      // Name a record that no storage matches exactly: the shortened one.
+      std::multiset<std::size_t> sizes(storage_bytes.begin(), storage_bytes.end());
+      std::string odd;
+      for (auto it = records.rbegin(); it != records.rend() && odd.empty(); ++it) {
+        auto match = sizes.find(it->first);
+        if (match != sizes.end()) sizes.erase(match);
+        else odd = " (record " + it->second + " holds " + std::to_string(it->first) + " bytes)";
+      }
       throw Error("model '" + path + "': corrupt file: a tensor storage of " + std::to_string(storage_bytes[i]) +
-                  " bytes has only " + std::to_string(record_bytes[i]) + " bytes of data in the file (truncated record)");
+                  " bytes has fewer bytes of data in the file" + odd + ": a truncated record");
+    }
   for (const auto& [name, t] : tensors) {
     if (!t.is_floating_point() || t.numel() == 0) continue;
     auto flat = t.reshape(-1);

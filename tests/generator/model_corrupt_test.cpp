@@ -70,7 +70,8 @@ TEST(CorruptModel, StorageShorterThanItsShapeIsAnErrorNotACrash) {
   test::write_zip(p, members);
   const std::string e = load_error(p);
   EXPECT_TRUE(e.starts_with("model '" + p + "': corrupt file: a tensor storage of ")) << e;
-  EXPECT_TRUE(contains(e, "(truncated record)")) << e;
+  EXPECT_TRUE(contains(e, "bytes has fewer bytes of data in the file (record data/")) << e;
+  EXPECT_TRUE(e.ends_with(" bytes): a truncated record")) << e;
   // `natlab sample` used to die with SIGSEGV (rc 139) here.
   auto r = test::run_natlab("sample --model " + p + " --n 1 --out " + (dir / "samples"));
   EXPECT_EQ(r.exit_code, 1) << r.output;
