@@ -172,7 +172,8 @@ void add_model_commands(CLI::App& app) {
     output::check_output_file(last_path(ta->out), data_in, "the checkpoint");
     output::check_output_file(log_path(ta->out), all_in, "the training log");
     // Temporary files of an earlier train killed while it saved (OUT.tmp-PID of a dead PID).
-    for (const auto& f : {ta->out, last_path(ta->out), log_path(ta->out)}) output::remove_stale_temps(f);
+    for (const auto& f : {ta->out, last_path(ta->out), log_path(ta->out), ta->resume})
+      if (!f.empty()) output::remove_stale_temps(f);
     Dataset ds = load_dataset(dataset_path);
     ta->model.window = ds.window;
     ta->model.dims = ds.dims;
