@@ -22,7 +22,7 @@ inline CLI::Validator seed_validator() {
         if (errno == ERANGE || end != s.c_str() + s.size()) return range + "; " + s + " is larger";
         return {};
       },
-      "SEED 0..2^64-1", "seed");
+      "", "seed");
 }
 
 inline CLI::Option* add_seed_option(CLI::App* app, std::uint64_t& seed, const std::string& description) {
