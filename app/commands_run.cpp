@@ -1,6 +1,4 @@
 // natlab run: the study app.
-#include <unistd.h>
-
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -25,13 +23,6 @@ struct RunArgs {
 void parse_size(const std::string& s, int& w, int& h) {
   if (std::sscanf(s.c_str(), "%dx%d", &w, &h) != 2 || w < 64 || h < 64)
     throw Error("--size must be WIDTHxHEIGHT (e.g. 1920x1080), not '" + s + "'");
-}
-
-bool ask_yes_no(const std::string& question) {
-  std::cout << question << " [y/N] " << std::flush;
-  std::string answer;
-  std::getline(std::cin, answer);
-  return !answer.empty() && (answer[0] == 'y' || answer[0] == 'Y');
 }
 
 }  // namespace
@@ -59,6 +50,8 @@ void add_run_command(CLI::App& app) {
   run->callback([a] {
     if (a->fast && a->simulate < 0) throw Error("--fast needs --simulate SEED");
     if (a->resume && a->new_session) throw Error("--resume and --new-session exclude each other");
+    // One run per participant at a time, taken before anything of theirs is read.
+    experiment::SessionLock lock(experiment::participant_paths(a->data, a->participant));
     experiment::StudySetup setup;
     {
       std::ifstream in(a->protocol);
@@ -83,26 +76,19 @@ void add_run_command(CLI::App& app) {
     setup.simulate.stop_after = a->stop_after;
     setup.screenshots_dir = a->screenshots;
 
-    // An unfinished session: resume it (asked, or --resume), or start a new one (--new-session).
-    {
-      auto paths = experiment::participant_paths(a->data, a->participant);
-      experiment::RatingsFile ratings(paths.ratings);
-      auto unfinished = experiment::find_unfinished_session(paths, ratings);
-      if (unfinished && !a->new_session) {
-        std::string what = "participant " + a->participant + " has an unfinished session " + std::to_string(unfinished->session) +
-                           " (" + std::to_string(unfinished->rated) + " of " + std::to_string(unfinished->total) + " trials rated)";
-        if (a->resume) setup.resume = true;
-        else if (isatty(STDIN_FILENO)) setup.resume = ask_yes_no(what + ". Resume it?");
-        else throw Error(what + ": run again with --resume to continue it, or --new-session to start another");
-        if (!setup.resume) std::cout << "starting a new session; session " << unfinished->session << " stays as it is\n";
-      } else if (a->resume && !unfinished) {
-        throw Error("participant " + a->participant + " has no unfinished session to resume");
-      }
-    }
+    // An unfinished or completed session is resumed or followed by a new one as the flags say,
+    // or as answered on screen (run_study decides, once).
+    setup.resume = a->resume;
+    setup.new_session = a->new_session;
 
     // A file-size limit (ulimit -f) must surface as a write error, not kill the session.
     std::signal(SIGXFSZ, SIG_IGN);
     experiment::StudyResult r = experiment::run_study(setup);
+    for (const auto& w : r.warnings) std::cerr << "natlab: warning: " << w << "\n";
+    if (r.status == "not-started") {
+      std::cout << "participant " << a->participant << ": no session started (answered N on screen)\n";
+      throw CLI::RuntimeError(3);
+    }
     const auto& t = r.timing;
     std::cout << "session " << r.session << " of participant " << a->participant << (r.resumed ? " (resumed)" : "") << ": "
               << r.status << ", " << r.rated_total << " of " << r.trials << " trials rated (" << r.rated_now << " now)\n"
@@ -112,6 +98,7 @@ void add_run_command(CLI::App& app) {
                 t.vsync ? "vsync" : "not vsync-locked (paced by the clock)", t.frame_period_ms, t.stimulus_flips, t.dropped,
                 t.max_interval_ms, t.median_render_ms, t.p99_render_ms);
     if (r.status == "write-error") throw Error("the session stopped because data could not be written: " + r.message);
+    if (!r.message.empty() && r.status != "write-error") std::cout << "note: " << r.message << "\n";
     if (r.status == "aborted") throw CLI::RuntimeError(3);
   });
 }

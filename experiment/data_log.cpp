@@ -1,12 +1,14 @@
 #include "experiment/data_log.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -135,21 +137,75 @@ std::string ParticipantPaths::session_json(int session) const {
   return ratings.substr(0, ratings.size() - 8) + "_run-" + std::to_string(session) + "_session.json";
 }
 
+namespace {
+
+// A line that was being written when the process died never returned from its write, so
+// nobody was told it was saved: cut the file back to its last newline. Returns the kept text.
+std::string cut_torn_last_line(const std::string& path, bool& repaired) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return "";  // a device (/dev/full in tests) has no lines to repair
+  std::ifstream in(path, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!text.empty() && text.back() != '\n') {
+    auto keep = text.rfind('\n');
+    keep = keep == std::string::npos ? 0 : keep + 1;
+    if (::truncate(path.c_str(), static_cast<off_t>(keep)) != 0) throw Error(sys_error("cannot repair", path));
+    text.resize(keep);
+    repaired = true;
+  }
+  return text;
+}
+
+bool whole_number(const std::string& s) {
+  if (s.empty() || s.size() > 9) return false;
+  for (char c : s)
+    if (c < '0' || c > '9') return false;
+  return true;
+}
+
+}  // namespace
+
+SessionLock::SessionLock(const ParticipantPaths& paths) {
+  fs::create_directories(paths.dir);
+  const std::string path = paths.dir + "/.natlab-lock";
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw Error(sys_error("cannot open", path));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    int saved = errno;
+    char buf[256] = {};
+    ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
+    ::close(fd_);
+    fd_ = -1;
+    std::string holder = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : std::string();
+    while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
+    if (saved != EWOULDBLOCK) {
+      errno = saved;
+      throw Error(sys_error("cannot lock", path));
+    }
+    throw Error("this participant's data is in use by another natlab run" + (holder.empty() ? "" : " (" + holder + ")") +
+                ": only one session per participant can run at a time; wait until it ends (lock: " + path + ")");
+  }
+  char host[128] = "?";
+  ::gethostname(host, sizeof host - 1);
+  std::time_t now = std::time(nullptr);
+  char when[32] = "";
+  std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%S", std::localtime(&now));
+  std::string who = "pid " + std::to_string(::getpid()) + " on " + host + ", since " + when + "\n";
+  if (::ftruncate(fd_, 0) == 0) {
+    ssize_t ignored = ::pwrite(fd_, who.data(), who.size(), 0);  // informative only
+    (void)ignored;
+  }
+}
+
+SessionLock::~SessionLock() {
+  if (fd_ >= 0) ::close(fd_);  // closing drops the flock
+}
+
 RatingsFile::RatingsFile(const std::string& path) : path_(path) {
   fs::create_directories(fs::path(path).parent_path());
   bool existed = fs::exists(path);
   if (existed) {
-    std::ifstream in(path, std::ios::binary);
-    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (!text.empty() && text.back() != '\n') {
-      // A row that was being written when the process died: it never returned from append(),
-      // so nobody was told it was saved. Cut it off.
-      auto keep = text.rfind('\n');
-      keep = keep == std::string::npos ? 0 : keep + 1;
-      if (::truncate(path.c_str(), static_cast<off_t>(keep)) != 0) throw Error(sys_error("cannot repair", path));
-      text.resize(keep);
-      repaired_ = true;
-    }
+    std::string text = cut_torn_last_line(path, repaired_);
     std::istringstream lines(text);
     std::string line;
     long line_no = 0;
@@ -160,16 +216,24 @@ RatingsFile::RatingsFile(const std::string& path) : path_(path) {
           throw error_at(path, 1, "this file's columns are not those of a natlab ratings table; refusing to append to it");
         continue;
       }
-      std::istringstream cells(line);
-      std::string participant, session, trial;
-      std::getline(cells, participant, '\t');
-      std::getline(cells, session, '\t');
-      std::getline(cells, trial, '\t');
-      try {
-        trials_.emplace_back(std::stoi(session), std::stoi(trial));
-      } catch (const std::exception&) {
-        throw error_at(path, line_no, "cannot read session and trial numbers");
+      std::vector<std::string> cells;
+      std::istringstream in_line(line);
+      for (std::string c; std::getline(in_line, c, '\t');) cells.push_back(c);
+      if (!line.empty() && line.back() == '\t') cells.emplace_back();
+      const std::size_t expected = rating_columns().size();
+      std::string why;
+      if (cells.size() != expected) {
+        why = std::to_string(cells.size()) + " of " + std::to_string(expected) + " fields";
+      } else if (!whole_number(cells[1]) || !whole_number(cells[2])) {
+        why = "unreadable session or trial number";
+      } else if (cells[7] != "n/a" && !whole_number(cells[7])) {
+        why = "unreadable rating '" + cells[7] + "'";
       }
+      if (!why.empty()) {
+        bad_rows_.push_back(path + ":" + std::to_string(line_no) + ": " + why + " (not a whole row; its trial counts as not rated)");
+        continue;
+      }
+      trials_.emplace_back(std::stoi(cells[1]), std::stoi(cells[2]));
     }
   }
   fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
@@ -207,6 +271,13 @@ int RatingsFile::rows_for_session(int session) const {
   return n;
 }
 
+std::vector<int> RatingsFile::rated_trials(int session) const {
+  std::vector<int> out;
+  for (auto [s, t] : trials_)
+    if (s == session) out.push_back(t);
+  return out;
+}
+
 int RatingsFile::last_trial(int session) const {
   int last = 0;
   for (auto [s, t] : trials_)
@@ -216,6 +287,7 @@ int RatingsFile::last_trial(int session) const {
 
 EventLog::EventLog(const std::string& path) : path_(path) {
   bool existed = fs::exists(path);
+  if (existed) cut_torn_last_line(path, repaired_);
   file_ = std::fopen(path.c_str(), "a");
   if (!file_) throw Error(sys_error("cannot open", path));
   if (!existed) std::fputs("onset\tevent\ttrial\tdetail\n", file_);

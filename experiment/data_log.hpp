@@ -53,8 +53,24 @@ ParticipantPaths participant_paths(const std::string& datadir, const std::string
 // Participant IDs become file names: letters, digits only (BIDS label rule).
 void validate_participant_id(const std::string& id);
 
+// One `natlab run` per participant at a time: an exclusive flock on DIR/sub-ID/beh/.natlab-lock,
+// taken before anything is read and held until destruction (the kernel drops it when the
+// process dies, however it dies). A second process gets natlab::Error naming the holder.
+class SessionLock {
+ public:
+  explicit SessionLock(const ParticipantPaths& paths);
+  ~SessionLock();
+  SessionLock(const SessionLock&) = delete;
+  SessionLock& operator=(const SessionLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 // The ratings table, opened for appending. Opening repairs a torn last line (a row whose
-// write never completed, so it was never confirmed) and reads which trials are on disk.
+// write never completed, so it was never confirmed) and reads which trials are on disk. A row
+// in the middle that is not a whole row (wrong number of fields, unreadable numbers) does not
+// count as rated: it is named in bad_rows() and its trial is asked again on resume.
 class RatingsFile {
  public:
   explicit RatingsFile(const std::string& path);
@@ -68,7 +84,9 @@ class RatingsFile {
 
   int rows_for_session(int session) const;  // rated trials of a session already on disk
   int last_trial(int session) const;        // 0 when none
+  std::vector<int> rated_trials(int session) const;  // trial numbers with a whole row, in file order
   bool repaired_torn_line() const { return repaired_; }
+  const std::vector<std::string>& bad_rows() const { return bad_rows_; }  // "file:line: why"
   const std::string& path() const { return path_; }
 
  private:
@@ -76,9 +94,11 @@ class RatingsFile {
   int fd_ = -1;
   bool repaired_ = false;
   std::vector<std::pair<int, int>> trials_;  // (session, trial) on disk
+  std::vector<std::string> bad_rows_;
 };
 
-// Buffered log of timestamped events; flush() makes them durable (at trial ends).
+// Buffered log of timestamped events; flush() makes them durable (at trial ends). Opening an
+// existing log cuts a torn last line (a kill mid-write), so the next line starts on its own.
 class EventLog {
  public:
   explicit EventLog(const std::string& path);
@@ -87,9 +107,11 @@ class EventLog {
   EventLog& operator=(const EventLog&) = delete;
   void write(double t, const std::string& event, int trial, const std::string& detail);
   void flush();  // fflush + fsync; throws natlab::Error on failure
+  bool repaired_torn_line() const { return repaired_; }
 
  private:
   std::string path_;
+  bool repaired_ = false;
   std::FILE* file_ = nullptr;
 };
 

@@ -2,20 +2,61 @@
 
 #include <filesystem>
 #include <set>
+#include <sstream>
 
 #include "core/error.hpp"
 
 namespace natlab::experiment {
+namespace {
+
+int scheduled_trials(const nlohmann::json& session) {
+  if (!session.is_object()) return 0;
+  const auto schedule = session.value("schedule", nlohmann::json::object());
+  if (!schedule.is_object()) return 0;
+  const auto trials = schedule.value("trials", nlohmann::json::array());
+  return trials.is_array() ? static_cast<int>(trials.size()) : 0;
+}
+
+}  // namespace
 
 std::optional<UnfinishedSession> find_unfinished_session(const ParticipantPaths& paths, const RatingsFile& ratings) {
   auto sessions = existing_sessions(paths);
   if (sessions.empty()) return std::nullopt;
   const auto& [number, json] = sessions.back();
   if (json.value("status", "") == "complete") return std::nullopt;
-  int total = static_cast<int>(json.value("schedule", nlohmann::json::object()).value("trials", nlohmann::json::array()).size());
+  int total = scheduled_trials(json);
   int rated = ratings.rows_for_session(number);
   if (rated >= total) return std::nullopt;
   return UnfinishedSession{number, rated, total};
+}
+
+std::vector<int> completed_sessions(const ParticipantPaths& paths, const RatingsFile& ratings) {
+  std::vector<int> out;
+  for (const auto& [number, json] : existing_sessions(paths)) {
+    const int total = scheduled_trials(json);
+    if (json.value("status", "") == "complete" || (total > 0 && ratings.rows_for_session(number) >= total)) out.push_back(number);
+  }
+  return out;
+}
+
+std::string protocol_difference(const std::string& started_with, const std::string& now) {
+  if (started_with == now) return "";
+  auto lines = [](const std::string& text) {
+    std::vector<std::string> out;
+    std::istringstream in(text);
+    for (std::string l; std::getline(in, l);) out.push_back(l);
+    return out;
+  };
+  const auto a = lines(started_with), b = lines(now);
+  std::string diff;
+  int shown = 0;
+  for (std::size_t i = 0; i < std::max(a.size(), b.size()) && shown < 5; ++i) {
+    const std::string x = i < a.size() ? "'" + a[i] + "'" : "(no line)", y = i < b.size() ? "'" + b[i] + "'" : "(no line)";
+    if (x == y) continue;
+    diff += "\n  line " + std::to_string(i + 1) + ": " + x + " when the session started, now " + y;
+    ++shown;
+  }
+  return diff.empty() ? "\n  (line endings or trailing whitespace differ)" : diff;
 }
 
 int next_session_number(const ParticipantPaths& paths, const RatingsFile& ratings) {
@@ -75,11 +116,17 @@ SessionPlan plan_resumed_session(const ParticipantPaths& paths, const RatingsFil
   } catch (const nlohmann::json::exception& e) {
     throw Error(file + ": " + e.what());
   }
-  plan.completed = ratings.rows_for_session(session);
-  if (ratings.last_trial(session) != plan.completed)
-    throw Error(paths.ratings + ": session " + std::to_string(session) + " has " + std::to_string(plan.completed) +
-                " rows but its last trial is " + std::to_string(ratings.last_trial(session)) + "; the file was edited by hand?");
-  if (plan.completed > static_cast<int>(plan.trials.size())) throw Error(paths.ratings + ": more rows than the session has trials");
+  std::set<int> scheduled;
+  for (const auto& p : plan.trials) scheduled.insert(p.trial.number);
+  for (int t : ratings.rated_trials(session)) {
+    if (!scheduled.count(t))
+      throw Error(paths.ratings + ": session " + std::to_string(session) + " has a row for trial " + std::to_string(t) +
+                  ", which its schedule does not have; the file was edited by hand?");
+    if (!plan.rated.insert(t).second)
+      throw Error(paths.ratings + ": session " + std::to_string(session) + " has two rows for trial " + std::to_string(t) +
+                  "; the file was edited by hand, or two runs wrote into it");
+  }
+  plan.completed = static_cast<int>(plan.rated.size());
   return plan;
 }
 

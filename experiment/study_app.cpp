@@ -2,10 +2,15 @@
 
 #include <SDL.h>
 #include <GL/glcorearb.h>
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <csignal>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <map>
@@ -25,6 +30,72 @@ namespace natlab::experiment {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// ---- signals ------------------------------------------------------------------------------
+// SIGTERM, SIGINT, SIGHUP, SIGQUIT and SIGPIPE end the session as "aborted" at the next frame,
+// with the session JSON and event log written (SDL's own handlers are turned off: they would
+// turn SIGTERM into a window-close request that waits for a confirmation on screen).
+volatile std::sig_atomic_t stop_signal = 0;
+extern "C" void on_stop_signal(int sig) { stop_signal = sig; }
+
+class StopSignals {
+ public:
+  StopSignals() {
+    stop_signal = 0;
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    for (std::size_t i = 0; i < std::size(signals_); ++i) sigaction(signals_[i], &sa, &previous_[i]);
+  }
+  ~StopSignals() {
+    for (std::size_t i = 0; i < std::size(signals_); ++i) sigaction(signals_[i], &previous_[i], nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  static constexpr int signals_[] = {SIGTERM, SIGINT, SIGHUP, SIGQUIT, SIGPIPE};
+  struct sigaction previous_[std::size(signals_)] {};
+};
+
+const char* signal_name(int sig) {
+  switch (sig) {
+    case SIGTERM: return "SIGTERM";
+    case SIGINT: return "SIGINT";
+    case SIGHUP: return "SIGHUP";
+    case SIGQUIT: return "SIGQUIT";
+    case SIGPIPE: return "SIGPIPE";
+  }
+  return "a signal";
+}
+
+// Space kept free on the data's disk for the session's last words: a full disk stops the
+// session at a rating, and the session JSON must still say so ("write-error", not "running").
+class DiskReserve {
+ public:
+  explicit DiskReserve(const std::string& dir) : path_(dir + "/.natlab-reserve") {
+    int fd = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) throw Error("cannot write into " + dir + ": " + std::strerror(errno));
+    int rc = ::posix_fallocate(fd, 0, size);
+    ::close(fd);
+    if (rc != 0) {
+      ::unlink(path_.c_str());
+      throw Error("cannot start a session: no room for " + std::to_string(size / 1024) + " KB in " + dir + " (" +
+                  std::strerror(rc) + ")");
+    }
+  }
+  ~DiskReserve() { release(); }
+  void release() {
+    if (!path_.empty()) ::unlink(path_.c_str());
+    path_.clear();
+  }
+  DiskReserve(const DiskReserve&) = delete;
+  DiskReserve& operator=(const DiskReserve&) = delete;
+
+ private:
+  static constexpr off_t size = 256 * 1024;
+  std::string path_;
+};
 
 // ---- SDL window and GL context (RAII) -------------------------------------------------
 
@@ -230,6 +301,8 @@ class Session {
   void screenshot(const std::string& kind);
 
   void text_page(const std::string& text, const char* screen, int trial);
+  bool ask(const std::string& question);  // on screen, before a session is chosen: Y or N
+  void restart_clock();
   void blank(double seconds, bool fixation, int trial);
   struct Playback {
     double onset = 0;
@@ -309,7 +382,7 @@ double Session::flip(const char* screen, int trial) {
   }
   char detail[96];
   std::snprintf(detail, sizeof detail, "screen=%s interval_ms=%.3f render_ms=%.3f", screen, interval_ms, render);
-  events_->write(t, "flip", trial, detail);
+  if (events_) events_->write(t, "flip", trial, detail);
   last_flip_ = t;
   frame_start_ = Clock::now();
   return t;
@@ -321,6 +394,10 @@ void Session::screenshot(const std::string& kind) {
 }
 
 Input Session::poll() {
+  if (stop_signal) {
+    if (events_) events_->write(now(), "signal", current_trial_, signal_name(stop_signal));
+    throw SessionEnded{"aborted"};
+  }
   if (participant_) participant_->pump(now());
   SDL_Event e;
   while (SDL_PollEvent(&e)) {
@@ -344,8 +421,9 @@ Input Session::poll() {
     } else {
       continue;
     }
-    events_->write(now(), in.kind == Input::click ? "mouse" : in.kind == Input::quit ? "quit" : "key", current_trial_,
-                   in.kind == Input::click ? std::to_string(in.x) + "," + std::to_string(in.y) : in.name);
+    if (events_)
+      events_->write(now(), in.kind == Input::click ? "mouse" : in.kind == Input::quit ? "quit" : "key", current_trial_,
+                     in.kind == Input::click ? std::to_string(in.x) + "," + std::to_string(in.y) : in.name);
     return in;
   }
   return {};
@@ -384,6 +462,28 @@ void Session::text_page(const std::string& text, const char* screen, int trial) 
     if (in.kind == Input::quit) handle_quit_request(trial);
     if (in.kind == Input::key && (in.keycode == SDLK_SPACE || in.keycode == SDLK_RETURN || in.keycode == SDLK_KP_ENTER)) return;
   }
+}
+
+bool Session::ask(const std::string& question) {
+  while (true) {
+    overlay_->begin(window_->width, window_->height);
+    overlay_->clear(style_.background);
+    float h = static_cast<float>(window_->height);
+    overlay_->text(question + "\n\nY = yes        N = no", static_cast<float>(window_->width) / 2, h * 0.3f, static_cast<int>(h / 28),
+                   text_colour_);
+    flip("question", 0);
+    Input in = poll();
+    if (in.kind == Input::quit || (in.kind == Input::key && in.keycode == SDLK_n)) return false;
+    if (in.kind == Input::key && in.keycode == SDLK_y) return true;
+  }
+}
+
+void Session::restart_clock() {
+  start_ = Clock::now();
+  frame_start_ = start_;
+  flips_ = 0;
+  last_flip_ = 0;
+  next_deadline_ = 0;
 }
 
 void Session::blank(double seconds, bool fixation, int trial) {
@@ -546,17 +646,45 @@ StudyResult Session::run() {
 
   std::vector<StimulusEntry> entries;
   for (const auto& s : setup_.stimuli) entries.push_back({s.id, s.category});
-  SessionPlan plan;
-  std::optional<UnfinishedSession> unfinished = find_unfinished_session(paths, ratings);
+  result.warnings = ratings.bad_rows();
+
+  // Whether to resume is decided here, once: by the flags, else by a question on screen; a
+  // simulated run cannot answer, so it is refused instead.
+  const std::optional<UnfinishedSession> unfinished = find_unfinished_session(paths, ratings);
+  const std::vector<int> completed = completed_sessions(paths, ratings);
+  const bool interactive = !setup_.simulate.enabled;
+  enum class Choice { fresh, resume, ask_resume, ask_another } choice = Choice::fresh;
+  const std::string who = "participant " + setup_.participant;
+  std::string situation;
   if (setup_.resume) {
-    if (!unfinished) throw Error("participant " + setup_.participant + " has no unfinished session to resume");
-    plan = plan_resumed_session(paths, ratings, unfinished->session, entries);
-  } else {
-    plan = plan_new_session(setup_.protocol, entries, setup_.participant, next_session_number(paths, ratings));
+    if (!unfinished) throw Error(who + " has no unfinished session to resume");
+    choice = Choice::resume;
+  } else if (unfinished && !setup_.new_session) {
+    situation = who + " has an unfinished session " + std::to_string(unfinished->session) + " (" + std::to_string(unfinished->rated) +
+                " of " + std::to_string(unfinished->total) + " trials rated)";
+    if (!interactive) throw Error(situation + ": run again with --resume to continue it, or --new-session to start another");
+    choice = Choice::ask_resume;
+  } else if (!unfinished && !completed.empty() && !setup_.new_session) {
+    situation = who + " has already completed session " + std::to_string(completed.back());
+    if (!interactive)
+      throw Error(situation + ": run with --new-session to start session " + std::to_string(next_session_number(paths, ratings)) +
+                  ", or use another participant label");
+    choice = Choice::ask_another;
   }
-  result.session = plan.session;
-  result.resumed = plan.resumed;
-  result.trials = static_cast<int>(plan.trials.size());
+  if (choice == Choice::resume || choice == Choice::ask_resume) {
+    // A resumed session runs as it started: with another protocol it would change mid-session
+    // while its JSON kept the old text.
+    const std::string file = paths.session_json(unfinished->session);
+    const nlohmann::json old = read_json(file);
+    const std::string stored = old.is_object() && old.contains("protocol") && old["protocol"].is_string() ? old["protocol"].get<std::string>() : "";
+    const std::string diff = protocol_difference(stored, setup_.protocol_text);
+    if (!diff.empty())
+      throw Error("cannot resume session " + std::to_string(unfinished->session) + " of " + who + ": " + setup_.protocol_path +
+                  " differs from the protocol it started with:" + diff +
+                  "\nresume with the protocol it started with (its text is in " + file + "), or start another session with --new-session");
+  }
+  SessionPlan plan;
+  if (choice == Choice::resume) plan = plan_resumed_session(paths, ratings, unfinished->session, entries);
 
   std::map<std::string, const StudyStimulus*> by_id;
   for (const auto& s : setup_.stimuli) by_id[s.id] = &s;
@@ -567,6 +695,9 @@ StudyResult Session::run() {
     if (!missing.empty()) throw Error("the protocol presents videos, but these are missing (make them with `natlab render`): " + missing);
   }
 
+  DiskReserve reserve(paths.dir);
+  StopSignals signals;
+  SDL_SetHint(SDL_HINT_NO_SIGNAL_HANDLERS, "1");
   SdlVideo video;
   window_ = std::make_unique<Window>(setup_.display, setup_.style.samples);
   finish_ = reinterpret_cast<void (*)()>(gl_loader("glFinish"));
@@ -585,6 +716,29 @@ StudyResult Session::run() {
   period_ = timing_.vsync ? 1.0 / window_->refresh_hz : 1.0 / 60.0;
   timing_.frame_period_ms = period_ * 1000;
   if (setup_.simulate.enabled) participant_ = std::make_unique<SimulatedParticipant>(setup_.simulate);
+
+  std::string answer;
+  try {
+    restart_clock();
+    if (choice == Choice::ask_resume) {
+      choice = ask(situation + ".\n\nResume it?\n(N starts a new session; the unfinished one stays as it is.)") ? Choice::resume : Choice::fresh;
+      answer = choice == Choice::resume ? "resume" : "new session";
+      if (choice == Choice::resume) plan = plan_resumed_session(paths, ratings, unfinished->session, entries);
+    } else if (choice == Choice::ask_another) {
+      if (!ask(situation + ".\n\nStart session " + std::to_string(next_session_number(paths, ratings)) + "?")) {
+        result.status = "not-started";
+        return result;
+      }
+      answer = "another session";
+    }
+  } catch (const SessionEnded&) {
+    result.status = "not-started";
+    return result;
+  }
+  if (choice != Choice::resume) plan = plan_new_session(setup_.protocol, entries, setup_.participant, next_session_number(paths, ratings));
+  result.session = plan.session;
+  result.resumed = plan.resumed;
+  result.trials = static_cast<int>(plan.trials.size());
 
   events_ = std::make_unique<EventLog>(paths.events(plan.session));
   nlohmann::json session_json = {
@@ -615,11 +769,13 @@ StudyResult Session::run() {
     session_json["protocol"] = old.value("protocol", setup_.protocol_text);
   }
   write_json_atomically(paths.session_json(plan.session), session_json);
-  events_->write(0, "session", 0, plan.resumed ? "resumed at trial " + std::to_string(plan.completed + 1) : "started");
+  events_->write(0, "session", 0, plan.resumed ? "resumed with " + std::to_string(plan.completed) + " trials rated" : "started");
+  if (!answer.empty()) events_->write(0, "question", 0, "answered: " + answer);
   if (ratings.repaired_torn_line()) events_->write(0, "repair", 0, "cut an unfinished last row off the ratings table");
+  if (events_->repaired_torn_line()) events_->write(0, "repair", 0, "cut an unfinished last line off this event log");
+  for (const auto& bad : ratings.bad_rows()) events_->write(0, "repair", 0, bad);
 
-  start_ = Clock::now();
-  frame_start_ = start_;
+  restart_clock();
   result.status = "complete";
   try {
     if (plan.resumed) {
@@ -642,9 +798,10 @@ StudyResult Session::run() {
       if (!plan.practice.empty()) text_page("The practice is over; the study begins now.\n\nPress SPACE to start.", "instructions", 0);
       events_->flush();
     }
-    for (std::size_t i = static_cast<std::size_t>(plan.completed); i < plan.trials.size(); ++i) {
+    for (std::size_t i = 0; i < plan.trials.size(); ++i) {
       const PlannedTrial& pt = plan.trials[i];
       int number = pt.trial.number;
+      if (plan.rated.count(number)) continue;  // on disk already (a resumed session)
       const StudyStimulus& s = *by_id.at(pt.stimulus_id);
       auto video = load_video(s);
       current_trial_ = number;
@@ -676,6 +833,7 @@ StudyResult Session::run() {
       row.vsync = timing_.vsync;
       try {
         ratings.append(row);  // on disk (fsync) before the next trial starts
+        ++result.rated_now;
         events_->write(now(), "rating", number, s.id + " " + std::to_string(r.rating));
         events_->flush();
       } catch (const Error& e) {
@@ -684,7 +842,17 @@ StudyResult Session::run() {
         show_error(e.what());
         break;
       }
-      ++result.rated_now;
+      if (plan.completed + result.rated_now == static_cast<int>(plan.trials.size())) {
+        // Every trial is rated: the session is complete now, whatever happens on the end screen.
+        session_json["status"] = "complete";
+        session_json["rated"] = plan.completed + result.rated_now;
+        session_json["ended"] = wall_time_now();
+        try {
+          write_json_atomically(paths.session_json(plan.session), session_json);
+        } catch (const Error&) {
+          // The ratings table says the same: a session with every trial rated counts as complete.
+        }
+      }
       timing_.dropped += pb.dropped;
       timing_.max_interval_ms = std::max(timing_.max_interval_ms, pb.max_interval_ms);
       if (setup_.simulate.stop_after >= 0 && result.rated_now >= setup_.simulate.stop_after) throw SessionEnded{"aborted"};
@@ -697,6 +865,7 @@ StudyResult Session::run() {
       text_page("Thank you!\n\nThe session is complete.\n\nPress SPACE to close.", "end", 0);
   } catch (const SessionEnded& e) {
     result.status = e.status;
+    if (stop_signal) result.message = std::string("ended by ") + signal_name(stop_signal);
   }
 
   timing_.stimulus_flips = static_cast<long>(render_ms_.size());
@@ -704,7 +873,8 @@ StudyResult Session::run() {
   timing_.p99_render_ms = percentile(render_ms_, 0.99);
   result.timing = timing_;
   result.rated_total = ratings.rows_for_session(plan.session);
-  if (result.status == "complete" && result.rated_total < result.trials) result.status = "aborted";
+  if (result.rated_total >= result.trials) result.status = "complete";  // every trial rated, whatever came after
+  else if (result.status == "complete") result.status = "aborted";
 
   session_json["status"] = result.status;
   session_json["ended"] = wall_time_now();
@@ -716,9 +886,20 @@ StudyResult Session::run() {
                             {"median_render_ms", timing_.median_render_ms},
                             {"p99_render_ms", timing_.p99_render_ms}};
   session_json["rated"] = result.rated_total;
+  // The event log first: if it cannot be written the JSON, written last, says so.
   try {
     events_->write(now(), "session", 0, result.status);
     events_->flush();
+  } catch (const Error& e) {
+    if (result.status != "write-error" && result.status != "complete") {
+      result.status = "write-error";
+      result.message = e.what();
+    }
+  }
+  session_json["status"] = result.status;
+  if (!result.message.empty()) session_json["message"] = result.message;
+  if (result.status == "write-error") reserve.release();  // room for the JSON that says so
+  try {
     write_json_atomically(paths.session_json(plan.session), session_json);
   } catch (const Error& e) {
     if (result.status != "write-error") {

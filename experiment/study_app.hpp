@@ -43,7 +43,10 @@ struct StudySetup {
   CameraOptions camera;
   RenderStyle style;        // its width/height are the video's; on screen sizes scale with the window
   std::string datadir, participant;
-  bool resume = false;      // continue the participant's unfinished session (the caller asked)
+  bool resume = false;       // continue the participant's unfinished session (--resume)
+  bool new_session = false;  // start a new session even though one is unfinished or complete (--new-session)
+  // Without either, an unfinished or completed session is asked about on screen, or, for a
+  // simulated participant, refused with natlab::Error before the window opens.
   DisplayOptions display;
   SimulationOptions simulate;
   std::string screenshots_dir;  // when set: a PNG of the first frame of each kind of screen
@@ -66,8 +69,9 @@ struct StudyResult {
   int rated_now = 0;              // ratings written by this run
   int rated_total = 0;            // ratings of this session on disk
   int trials = 0;                 // trials in the session's schedule
-  std::string status;             // complete, aborted, write-error
-  std::string message;            // for write-error: what failed
+  std::string status;             // complete, aborted, write-error, not-started (answered N on screen)
+  std::string message;            // for write-error: what failed; for a signal: which
+  std::vector<std::string> warnings;  // e.g. rows of the ratings table that are not whole rows
   std::string ratings_path;
   TimingSummary timing;
 };

@@ -202,6 +202,12 @@ TEST_F(StudyApp, FullDiskStopsTheSessionAndKeepsEveryEarlierRating) {
   auto rows = read_tsv(ratings("10"));
   EXPECT_GT(rows.size(), 0u);
   EXPECT_LT(rows.size(), 45u);
+  // Issue 13: the summary counts what is on disk, and the session JSON says why it stopped.
+  EXPECT_NE(out.find("write-error, " + std::to_string(rows.size()) + " of 45 trials rated (" + std::to_string(rows.size()) + " now)"),
+            std::string::npos)
+      << out;
+  auto session = natlab::experiment::read_json(natlab::experiment::participant_paths(data_.path.string(), "10").session_json(1));
+  EXPECT_EQ(session["status"], "write-error");
   for (std::size_t i = 0; i < rows.size(); ++i) {
     EXPECT_EQ(rows[i].at("trial"), std::to_string(i + 1));
     EXPECT_EQ(rows[i].size(), 20u) << "half-written row";
@@ -275,4 +281,166 @@ TEST_F(StudyApp, PresentsRenderedVideosDecodedBeforeEachTrial) {
   auto rows = read_tsv(natlab::experiment::participant_paths(data.path.string(), "12").ratings);
   ASSERT_EQ(rows.size(), 3u);
   for (const auto& row : rows) EXPECT_EQ(row.at("frames_shown"), "240");  // one video frame per refresh
+}
+
+// ---- issue 13: nothing a researcher does by mistake corrupts a session ---------------------
+
+namespace {
+
+// A stimulus set with the first n stimuli of the suite's set (a session of n trials).
+void copy_small_set(const std::filesystem::path& from, const std::filesystem::path& to, int n) {
+  auto manifest = natlab::experiment::read_json((from / "manifest.json").string());
+  nlohmann::json small = manifest;
+  small["stimuli"] = nlohmann::json::array();
+  for (int i = 0; i < n; ++i) {
+    small["stimuli"].push_back(manifest["stimuli"][i]);
+    std::string file = manifest["stimuli"][i]["file"];
+    std::filesystem::copy_file(from / file, to / file);
+  }
+  std::ofstream(to / "manifest.json") << small.dump(1);
+}
+
+pid_t start(const std::string& cmd) {
+  pid_t pid = fork();
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + cmd + " </dev/null >/dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+int exit_code_of(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+}  // namespace
+
+TEST_F(StudyApp, SecondProcessForTheSameParticipantIsLockedOutAndSignalsEndTheSessionCleanly) {
+  const std::string base = std::string(NATLAB_BINARY) + " run " + short_protocol() + " --stimuli " + stimuli_->path.string() +
+                           " --data " + data_.path.string() + " --windowed --size 160x90 --simulate 5 --fast --participant ";
+  // Each signal ends a session as "aborted", with its JSON written; the one holding the lock is
+  // stopped (SIGSTOP) while a second process tries the same participant.
+  int n = 20;
+  for (int sig : {SIGTERM, SIGHUP, SIGQUIT, SIGPIPE, SIGINT}) {
+    const std::string id = std::to_string(++n);
+    pid_t pid = start(base + id);
+    for (int i = 0; i < 600; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (std::filesystem::exists(ratings(id)) && read_tsv(ratings(id)).size() >= 3) break;
+    }
+    kill(pid, SIGSTOP);
+    const std::size_t before = read_tsv(ratings(id)).size();
+    ASSERT_LT(before, 45u) << "the session ended before it could be stopped";
+    if (sig == SIGTERM) {
+      int code = -1;
+      std::string out = run(short_protocol(), id, "--simulate 5 --fast --resume", &code);
+      EXPECT_EQ(code, 1);
+      EXPECT_NE(out.find("this participant's data is in use by another natlab run (pid " + std::to_string(pid)), std::string::npos) << out;
+      EXPECT_EQ(read_tsv(ratings(id)).size(), before) << "the second process wrote into the first one's file";
+    }
+    kill(pid, sig);
+    kill(pid, SIGCONT);
+    EXPECT_EQ(exit_code_of(pid), 3) << "signal " << sig;
+    auto session = natlab::experiment::read_json(natlab::experiment::participant_paths(data_.path.string(), id).session_json(1));
+    EXPECT_EQ(session["status"], "aborted") << "signal " << sig;
+    EXPECT_NE(session["message"].get<std::string>().find("ended by SIG"), std::string::npos) << session.dump();
+  }
+  // The SIGTERM'd session resumes and completes with every trial once.
+  int code = -1;
+  std::string out = run(short_protocol(), "21", "--simulate 5 --fast --resume", &code);
+  ASSERT_EQ(code, 0) << out;
+  auto rows = read_tsv(ratings("21"));
+  ASSERT_EQ(rows.size(), 45u);
+  std::set<std::string> seen;
+  for (const auto& r : rows) EXPECT_TRUE(seen.insert(r.at("stimulus")).second);
+}
+
+TEST_F(StudyApp, SessionWithEveryTrialRatedIsCompleteAndItsParticipantIsNotReusedSilently) {
+  // Killed on the end screen: a one-trial set at real speed, SIGKILL once its rating is on disk.
+  natlab::test::TempDir set;
+  copy_small_set(stimuli_->path, set.path, 1);
+  const std::string one = std::string(NATLAB_BINARY) + " run " + short_protocol() + " --stimuli " + set.path.string() + " --data " +
+                          data_.path.string() + " --windowed --size 160x90 --simulate 2 --participant 31";
+  pid_t pid = start(one);
+  for (int i = 0; i < 1500; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (std::filesystem::exists(ratings("31")) && read_tsv(ratings("31")).size() >= 1) break;
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the end screen waits 0.3-0.8 s for SPACE
+  kill(pid, SIGKILL);
+  exit_code_of(pid);
+  ASSERT_EQ(read_tsv(ratings("31")).size(), 1u);
+  auto paths = natlab::experiment::participant_paths(data_.path.string(), "31");
+  EXPECT_EQ(natlab::experiment::read_json(paths.session_json(1))["status"], "complete");
+  auto r = run_natlab("run " + short_protocol() + " --stimuli " + set.path.string() + " --data " + data_.path.string() +
+                      " --participant 31 --windowed --size 160x90 --simulate 2 --fast --resume </dev/null");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("participant 31 has no unfinished session to resume"), std::string::npos) << r.output;
+
+  // Ending right after the last rating (as Escape + Y would) is complete too, exit 0.
+  int code = -1;
+  std::string out = run(short_protocol(), "32", "--simulate 2 --fast --stop-after 45", &code);
+  EXPECT_EQ(code, 0) << out;
+  EXPECT_NE(out.find("complete, 45 of 45 trials rated"), std::string::npos) << out;
+  // Reusing a finished participant's label needs --new-session (a simulated run cannot be asked).
+  out = run(short_protocol(), "32", "--simulate 2 --fast", &code);
+  EXPECT_EQ(code, 1);
+  EXPECT_NE(out.find("participant 32 has already completed session 1: run with --new-session to start session 2"), std::string::npos)
+      << out;
+  EXPECT_EQ(read_tsv(ratings("32")).size(), 45u);
+  out = run(short_protocol(), "32", "--simulate 2 --fast --new-session --stop-after 1", &code);
+  EXPECT_NE(out.find("session 2 of participant 32"), std::string::npos) << out;
+}
+
+TEST_F(StudyApp, ResumingWithAnEditedProtocolIsRefusedWithTheDifference) {
+  int code = -1;
+  std::string out = run(short_protocol(), "33", "--simulate 3 --fast --stop-after 4", &code);
+  ASSERT_EQ(code, 3) << out;
+  natlab::test::TempDir dir;
+  std::string text = read_text(short_protocol());
+  text.replace(text.find("fixation_ms = 50"), 16, "fixation_ms = 500");
+  std::ofstream(dir / "edited.toml") << text;
+  out = run(dir / "edited.toml", "33", "--simulate 3 --fast --resume", &code);
+  EXPECT_EQ(code, 1);
+  EXPECT_NE(out.find("differs from the protocol it started with"), std::string::npos) << out;
+  EXPECT_NE(out.find(": 'fixation_ms = 50' when the session started, now 'fixation_ms = 500'"), std::string::npos) << out;
+  EXPECT_EQ(read_tsv(ratings("33")).size(), 4u);
+  out = run(short_protocol(), "33", "--simulate 3 --fast --resume", &code);
+  EXPECT_EQ(code, 0) << out;
+}
+
+TEST_F(StudyApp, TornRowsAndTornEventLinesAreRepairedAndTheTrialAskedAgain) {
+  int code = -1;
+  std::string out = run(short_protocol(), "34", "--simulate 4 --fast --stop-after 6", &code);
+  ASSERT_EQ(code, 3) << out;
+  // Trial 3's row cut short in the middle of the file, and a torn last line in the event log.
+  auto paths = natlab::experiment::participant_paths(data_.path.string(), "34");
+  std::string text = read_text(paths.ratings);
+  std::size_t row3 = 0;
+  for (int i = 0; i < 3; ++i) row3 = text.find('\n', row3) + 1;
+  const std::size_t end3 = text.find('\n', row3);
+  text.replace(row3, end3 - row3, text.substr(row3, 20));
+  std::ofstream(paths.ratings, std::ios::trunc) << text;
+  std::ofstream(paths.events(1), std::ios::app) << "12.5\tfli";
+  out = run(short_protocol(), "34", "--simulate 4 --fast --resume", &code);
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_NE(out.find("warning: " + paths.ratings + ":4: "), std::string::npos) << out;
+  EXPECT_NE(out.find("not a whole row; its trial counts as not rated"), std::string::npos) << out;
+  std::set<std::string> trials;
+  for (const auto& r : read_tsv(paths.ratings))
+    if (r.size() == 20) {
+      EXPECT_TRUE(trials.insert(r.at("trial")).second) << "trial " << r.at("trial") << " twice";
+    }
+  EXPECT_EQ(trials.size(), 45u);
+  EXPECT_TRUE(trials.count("3"));
+  std::ifstream events(paths.events(1));
+  for (std::string line; std::getline(events, line);)
+    EXPECT_EQ(std::count(line.begin(), line.end(), '\t'), 3) << "glued or torn line: " << line;
 }
