@@ -216,6 +216,10 @@ TrainResult train(const Dataset& ds, const ModelConfig& model_config, const Trai
 
   int batches = (n_train + config.batch - 1) / config.batch;
   if (n_train % config.batch == 1) --batches;  // batch norm needs 2 clips; drop a final single clip
+  if (start_epoch < 0 || start_batch < 0 || (start_batch > 0 && start_batch >= batches))
+    throw Error("cannot resume from '" + resume + "': it stopped at epoch " + std::to_string(start_epoch) + ", batch " +
+                std::to_string(start_batch) + ", which is not a point of this run (" + std::to_string(batches) +
+                " batches per epoch)");
   const std::string last = last_path(out), log = log_path(out);
   auto log_rows = kept_log(resume.empty() ? std::string() : log, start_epoch);
   if (resume.empty() || !std::filesystem::exists(log)) log_rows.resize(1);

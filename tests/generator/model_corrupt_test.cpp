@@ -206,23 +206,32 @@ TEST(CorruptModel, TrainingSettingsOutOfRangeAreErrors) {
   EXPECT_THROW_MSG(train(ds, tiny(), t, dir / "m.pt"), "train: learning rate must be a positive number (at most 10), got -1");
 }
 
-TEST(CorruptModel, TrainStopsWhenTheLossBecomesNonFinite) {
-  // Finite but huge values (as an in-memory dataset may hold: load_dataset refuses them) square to
-  // inf in the loss; train must stop instead of writing a NaN model.
+namespace {
+
+// Six synthetic clips, four for training.
+Dataset synthetic_dataset() {
   Dataset ds;
   const int n = 6;
   ds.clips.assign(static_cast<std::size_t>(n) * ds.clip_floats(), 0.1f);
   for (std::size_t i = 0; i < ds.clips.size(); i += 7) ds.clips[i] = static_cast<float>(i % 13) * 0.01f;
-  ds.clips[1000] = 1e30f;
   ds.labels.assign(n, 0);
   ds.label_names = {"walk"};
   ds.is_test = {0, 0, 0, 0, 1, 1};
   ds.origins.assign(3 * n, 0.0f);
   ds.sources = {"a.bvh"};
   for (int i = 0; i < n; ++i) ds.provenance.push_back({0, 120 * i, 120 * i + 240, false});
-  compute_normalisation(ds);
   ds.mean.assign(66, 0.0f);
   ds.std.assign(66, 1.0f);
+  return ds;
+}
+
+}  // namespace
+
+TEST(CorruptModel, TrainStopsWhenTheLossBecomesNonFinite) {
+  // Finite but huge values (as an in-memory dataset may hold: load_dataset refuses them) square to
+  // inf in the loss; train must stop instead of writing a NaN model.
+  Dataset ds = synthetic_dataset();
+  ds.clips[1000] = 1e30f;
   test::TempDir dir;
   TrainConfig t;
   t.epochs = 2;
@@ -233,6 +242,21 @@ TEST(CorruptModel, TrainStopsWhenTheLossBecomesNonFinite) {
               e.starts_with("train: the loss became nan in epoch 1, batch 1 of 1")) << e;
   EXPECT_TRUE(contains(e, "training stopped, nothing was written")) << e;
   EXPECT_FALSE(std::filesystem::exists(dir / "m.pt"));
+}
+
+TEST(CorruptModel, ResumeFromAPointOutsideTheRunIsAnError) {
+  Dataset ds = synthetic_dataset();
+  test::TempDir dir;
+  TrainConfig t;
+  t.epochs = 1;
+  t.batch = 4;
+  t.augment = t.mirror = false;
+  train(ds, tiny(), t, dir / "m.pt");
+  const std::string last = last_path(dir / "m.pt");
+  edit_meta(last, [](nlohmann::json& m) { m["info"]["batch"] = 999; });
+  t.epochs = 2;
+  EXPECT_THROW_MSG(train(ds, tiny(), t, dir / "m.pt", last),
+                   "cannot resume from '" + last + "': it stopped at epoch 1, batch 999, which is not a point of this run (1 batches per epoch)");
 }
 
 }  // namespace natlab
