@@ -444,3 +444,16 @@ TEST_F(StudyApp, TornRowsAndTornEventLinesAreRepairedAndTheTrialAskedAgain) {
   for (std::string line; std::getline(events, line);)
     EXPECT_EQ(std::count(line.begin(), line.end(), '\t'), 3) << "glued or torn line: " << line;
 }
+
+TEST_F(StudyApp, TwoProcessesStartedTogetherForOneParticipantRunOneSession) {
+  // Issue 13: two `--resume` runs at once turned 240 trials into 403 rows, both "complete".
+  const std::string cmd = std::string(NATLAB_BINARY) + " run " + short_protocol() + " --stimuli " + stimuli_->path.string() +
+                          " --data " + data_.path.string() + " --windowed --size 160x90 --simulate 6 --fast --participant 41";
+  pid_t a = start(cmd), b = start(cmd);
+  const int ca = exit_code_of(a), cb = exit_code_of(b);
+  EXPECT_TRUE((ca == 0 && cb == 1) || (ca == 1 && cb == 0)) << ca << " " << cb;
+  auto rows = read_tsv(ratings("41"));
+  ASSERT_EQ(rows.size(), 45u);
+  std::set<std::string> seen;
+  for (const auto& r : rows) EXPECT_TRUE(seen.insert(r.at("session") + "/" + r.at("trial")).second);
+}
