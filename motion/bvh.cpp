@@ -274,8 +274,12 @@ BvhClip parse_bvh(std::string_view text, const std::string& source) {
   if (t.text == "Time:") time_text = lex.next("frame time").text;
   else if (t.text.starts_with("Time:")) time_text = t.text.substr(5);
   else throw error_at(source, t.line, "expected 'Frame Time:', found 'Frame " + std::string(t.text) + "'");
-  if (!to_double(time_text, clip.frame_time) || clip.frame_time <= 0 || clip.frame_time > 10)
+  if (!to_double(time_text, clip.frame_time) || clip.frame_time <= 0)
     throw error_at(source, t.line, "frame time must be a positive number of seconds, found '" + std::string(time_text) + "'");
+  // 10 kHz to one frame every 10 s: beyond that the file's rate is wrong, and its take would be
+  // resampled to nothing (1e-300 s per frame) or to hours.
+  if (clip.frame_time < 1e-4 || clip.frame_time > 10)
+    throw error_at(source, t.line, "frame time " + std::string(time_text) + " s is out of range (0.0001 to 10 seconds)");
 
   // Frame rows: exactly one non-blank line per frame, each with every channel's value.
   lex.skip_to_next_line();

@@ -1,5 +1,7 @@
 #include "motion/motion_io.hpp"
 
+#include <cstdio>
+
 #include "core/error.hpp"
 #include "core/npy.hpp"
 
@@ -10,6 +12,11 @@ void save_motion_npy(const std::string& path, const Motion& m) {
 }
 
 Motion load_motion_npy(const std::string& path, double fps, int joints) {
+  if (!(fps > 0 && fps <= 10000)) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", fps);
+    throw Error(path + ": the frame rate must be positive (at most 10000 fps), got " + buf);
+  }
   npy::Array a = npy::load(path);
   if (a.shape.size() != 3 || a.shape[2] != 3 || (joints > 0 && a.shape[1] != joints))
     throw Error(path + ": expected a motion array of frames × " + std::to_string(joints) + " × 3");

@@ -157,6 +157,10 @@ TEST(Bvh, RejectsAbsurdMagnitudesNamingJointAndChannel) {
             "x.bvh:20: frame 2: Chest Yrotation is -2e+06, out of range (|value| > 1e6)");
   EXPECT_EQ(error_of(replace(kSmall, "OFFSET 0 10 0", "OFFSET 0 1e300 0")),
             "x.bvh:8: OFFSET y of joint 'Chest' is 1e+300, out of range (|value| > 1e6)");
+  EXPECT_EQ(error_of(replace(kSmall, "Frame Time: 0.0333333", "Frame Time: 1e-300")),
+            "x.bvh:18: frame time 1e-300 s is out of range (0.0001 to 10 seconds)");
+  EXPECT_EQ(error_of(replace(kSmall, "Frame Time: 0.0333333", "Frame Time: 11")),
+            "x.bvh:18: frame time 11 s is out of range (0.0001 to 10 seconds)");
   // 1e6 itself is still a value.
   EXPECT_EQ(parse_bvh(replace(kSmall, "1 2 3 0", "1 2 1e6 0"), "x.bvh").frame(0)[2], 1e6);
 }

@@ -147,6 +147,7 @@ TEST(CorruptInput, MotionFileWithNanOrHugeValuesNamesFrameAndJoint) {
   save_motion_npy(dir / "far.npy", m);
   EXPECT_THROW_MSG(load_motion_npy(dir / "far.npy"),
                    dir / "far.npy" + ": motion (frame, joint, axis): value -3e+07 at [3, 20, 2] is out of range (|value| > 1e+06)");
+  EXPECT_THROW_MSG(load_motion_npy(dir / "far.npy", 0.0), dir / "far.npy" + ": the frame rate must be positive (at most 10000 fps), got 0");
   save_motion_npy(dir / "empty.npy", Motion(60, 0, 21));
   EXPECT_THROW_MSG(load_motion_npy(dir / "empty.npy"), dir / "empty.npy" + ": a motion array needs at least one frame and one joint");
 }
