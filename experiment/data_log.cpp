@@ -166,7 +166,9 @@ bool whole_number(const std::string& s) {
 }  // namespace
 
 SessionLock::SessionLock(const ParticipantPaths& paths) {
-  fs::create_directories(paths.dir);
+  std::error_code ec;  // e.g. --data names a file: a clear error, not an escaping filesystem_error
+  fs::create_directories(paths.dir, ec);
+  if (ec) throw Error("cannot create the participant folder " + paths.dir + ": " + ec.message());
   const std::string path = paths.dir + "/.natlab-lock";
   fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) throw Error(sys_error("cannot open", path));
@@ -202,7 +204,9 @@ SessionLock::~SessionLock() {
 }
 
 RatingsFile::RatingsFile(const std::string& path) : path_(path) {
-  fs::create_directories(fs::path(path).parent_path());
+  std::error_code ec;
+  fs::create_directories(fs::path(path).parent_path(), ec);
+  if (ec) throw Error("cannot create the folder of " + path + ": " + ec.message());
   bool existed = fs::exists(path);
   if (existed) {
     std::string text = cut_torn_last_line(path, repaired_);
