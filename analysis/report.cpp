@@ -10,6 +10,7 @@
 #include "analysis/format.hpp"
 #include "core/build_info.hpp"
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 
 namespace natlab::analysis {
 namespace fs = std::filesystem;
@@ -33,12 +34,9 @@ json test_json(const RankTest& t) { return {{"statistic", num(t.statistic)}, {"d
 
 std::string pair_name(const StudyResults& r, const TukeyPair& p) { return r.levels[p.a] + "\u2013" + r.levels[p.b]; }
 
+// Under a temporary name, renamed when whole: a failed run leaves the previous file or none.
 void write_text(const fs::path& path, const std::string& text, std::vector<std::string>& written) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw Error("cannot write '" + path.string() + "'");
-  out << text;
-  out.close();
-  if (!out) throw Error("cannot write '" + path.string() + "'");
+  output::write_text_atomically(path.string(), text);
   written.push_back(path.string());
 }
 
@@ -489,7 +487,16 @@ std::string render_html(const std::vector<ReportBlock>& doc) {
   return o.str();
 }
 
+std::vector<std::string> report_file_names() {
+  return {"results.json", "descriptives.csv", "anova.csv", "tukey.csv", "repeated_measures.csv", "nonparametric.csv", "report.md",
+          "report.html", "figure.svg", "figure.png", "cues.csv", "cues.svg", "cues.png"};
+}
+
 std::vector<std::string> write_report(const StudyResults& r, const fs::path& dir) {
+  for (const auto& f : r.files)
+    for (const auto& name : report_file_names())
+      if (output::same_file(f, (dir / name).string()))
+        throw Error("--out " + dir.string() + " would overwrite the input " + f + " (as " + name + "): choose another output folder");
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw Error("cannot create '" + dir.string() + "': " + ec.message());
@@ -534,9 +541,9 @@ std::vector<std::string> write_report(const StudyResults& r, const fs::path& dir
   write_text(dir / "report.html", render_html(doc), written);
   if (figure_fits(r)) {
     const FigureSpec f = figure_spec(r);
-    write_figure_svg(f, (dir / "figure.svg").string());
+    output::write_atomically((dir / "figure.svg").string(), [&](const std::string& temp) { write_figure_svg(f, temp); }, true);
     written.push_back((dir / "figure.svg").string());
-    write_figure_png(f, (dir / "figure.png").string());
+    output::write_atomically((dir / "figure.png").string(), [&](const std::string& temp) { write_figure_png(f, temp); }, true);
     written.push_back((dir / "figure.png").string());
   }
   if (r.cues) {
@@ -551,9 +558,9 @@ std::vector<std::string> write_report(const StudyResults& r, const fs::path& dir
     }
     write_text(dir / "cues.csv", csv(cc), written);
     if (auto sc = cue_figure_spec(r)) {
-      write_scatter_svg(*sc, (dir / "cues.svg").string());
+      output::write_atomically((dir / "cues.svg").string(), [&](const std::string& temp) { write_scatter_svg(*sc, temp); }, true);
       written.push_back((dir / "cues.svg").string());
-      write_scatter_png(*sc, (dir / "cues.png").string());
+      output::write_atomically((dir / "cues.png").string(), [&](const std::string& temp) { write_scatter_png(*sc, temp); }, true);
       written.push_back((dir / "cues.png").string());
     }
   }

@@ -35,6 +35,8 @@ std::string render_markdown(const std::vector<ReportBlock>& doc);
 std::string render_html(const std::vector<ReportBlock>& doc);
 
 // Writes every file into `dir` (created if needed); returns the paths written. Throws natlab::Error.
+// The files write_report may write into its folder.
+std::vector<std::string> report_file_names();
 std::vector<std::string> write_report(const StudyResults& r, const std::filesystem::path& dir);
 
 }  // namespace natlab::analysis

@@ -281,3 +281,14 @@ TEST(Format, PValuesNeverZero) {
 }
 
 }  // namespace
+
+// Issue 13: outputs never destroy inputs.
+TEST(AnalyzeCli, OutputNeverOverwritesAnInput) {
+  TempDir d;
+  write(d / "report.md", read_text(fixture("analysis/strong.tsv")));  // any name is read as TSV
+  auto r = run_natlab("analyze " + (d / "report.md") + " --out " + d.path.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("would overwrite the input " + (d / "report.md")), std::string::npos) << r.output;
+  EXPECT_EQ(read_text(d / "report.md"), read_text(fixture("analysis/strong.tsv")));
+  EXPECT_FALSE(std::filesystem::exists(d / "results.json"));
+}
