@@ -62,11 +62,14 @@ int kill_after(useconds_t delay, Work work) {
     _exit(0);
   }
   close(pipefd[1]);
+  // The delay counts from the first confirmed row, so the kill lands mid-session however slow
+  // the fork and the first open are on a loaded machine.
+  int confirmed = 0, n;
+  if (read(pipefd[0], &n, sizeof n) == sizeof n) confirmed = n;
   usleep(delay);
   kill(pid, SIGKILL);
   int status;
   waitpid(pid, &status, 0);
-  int confirmed = 0, n;
   while (read(pipefd[0], &n, sizeof n) == sizeof n) confirmed = n;
   close(pipefd[0]);
   return confirmed;
