@@ -64,7 +64,14 @@ void add_run_command(CLI::App& app) {
     setup.camera = stimulus_protocol.render.camera;
     setup.style = stimulus_protocol.render.style;
     setup.stimuli_dir = a->stimuli;
-    setup.stimuli = experiment::load_stimulus_set(a->stimuli);
+    // The set must be the one the protocol describes: its version, frame rate, per-category
+    // counts and stimulus length are checked before anything opens.
+    experiment::SetExpectations expect;
+    expect.protocol_path = a->protocol;
+    expect.frames = stimulus_protocol.stimuli.frames;
+    expect.fps = stimulus_protocol.stimuli.fps;
+    expect.counts = {{"Gen", stimulus_protocol.stimuli.gen}, {"Orig", stimulus_protocol.stimuli.orig}, {"Bln", stimulus_protocol.stimuli.bln}};
+    setup.stimuli = experiment::load_stimulus_set(a->stimuli, expect);
     setup.datadir = a->data;
     setup.participant = a->participant;
     setup.display.windowed = a->windowed;

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <ctime>
 #include <filesystem>
+#include <future>
 #include <map>
 #include <memory>
 #include <optional>
@@ -23,6 +24,7 @@
 #include "core/build_info.hpp"
 #include "core/error.hpp"
 #include "experiment/overlay.hpp"
+#include "experiment/stimulus_list.hpp"
 #include "stimuli/gl_context.hpp"
 #include "stimuli/video.hpp"
 
@@ -301,6 +303,14 @@ class Session {
   void screenshot(const std::string& kind);
 
   void text_page(const std::string& text, const char* screen, int trial);
+  // Where a page of text goes on a width × height screen: its size and top, wrapped to the width.
+  struct PageLayout {
+    int px = 0;
+    float top = 0, width = 0;
+    bool fits = false;
+  };
+  PageLayout layout_page(const std::string& text, int width, int height, float top_fraction, int divisor) const;
+  void draw_page(const std::string& text, float top_fraction, int divisor);
   bool ask(const std::string& question);  // on screen, before a session is chosen: Y or N
   void restart_clock();
   void blank(double seconds, bool fixation, int trial);
@@ -311,7 +321,10 @@ class Session {
   };
   // `video`: the stimulus's decoded MP4 when the protocol presents videos, else null (live).
   Playback play(const StudyStimulus& stimulus, int trial, const DecodedVideo* video);
-  std::optional<DecodedVideo> load_video(const StudyStimulus& stimulus);
+  std::optional<DecodedVideo> load_video(const StudyStimulus& stimulus, int trial);
+  // Starts decoding the stimulus's video on a second thread (present = "video"), so it is in
+  // memory by its trial without a wait between trials; load_video takes it (joins).
+  void prefetch_video(const StudyStimulus* stimulus);
   struct Response {
     int rating = 0;
     std::string device, key;
@@ -343,6 +356,10 @@ class Session {
   Playback* playback_ = nullptr;
   int current_trial_ = 0;   // for the event log
   int early_keys_ = 0;      // number keys since the trial started, before its scale appeared
+  std::string page_key_;     // the page page_ was laid out for
+  PageLayout page_;
+  std::string prefetch_id_;  // whose video prefetch_ decodes
+  std::future<DecodedVideo> prefetch_;
 };
 
 double Session::now() const {
@@ -438,9 +455,7 @@ void Session::handle_quit_request(int trial) {
   while (true) {
     overlay_->begin(window_->width, window_->height);
     overlay_->clear(style_.background);
-    float h = static_cast<float>(window_->height);
-    overlay_->text("End the session now?\nEvery rating so far is saved.\n\nY = end the session        N = continue",
-                   static_cast<float>(window_->width) / 2, h * 0.35f, static_cast<int>(h / 26), text_colour_);
+    draw_page("End the session now?\nEvery rating so far is saved.\n\nY = end the session        N = continue", 0.35f, 26);
     flip("confirm-quit", trial);
     Input in = poll();
     if (in.kind == Input::key && in.keycode == SDLK_y) throw SessionEnded{"aborted"};
@@ -449,14 +464,51 @@ void Session::handle_quit_request(int trial) {
   in_stimulus_ = was_stimulus;
 }
 
+// A page's text is wrapped to the screen's width less its margins. It starts at `top_fraction`
+// of the height at 1/`divisor` of the height if it fits below; else it is centred between the top
+// and bottom margins, at a smaller size where needed (down to half, not below 12 px). `fits`
+// false: not even then (instruction pages are checked before the window opens).
+Session::PageLayout Session::layout_page(const std::string& text, int width, int height, float top_fraction, int divisor) const {
+  const float h = static_cast<float>(height);
+  PageLayout l;
+  l.width = static_cast<float>(width) - 2 * text_margin(width);
+  const float margin = std::max(2.0f, std::ceil(0.05f * h));
+  const int preferred = std::max(1, height / divisor);
+  const int smallest = std::min(preferred, std::max(12, preferred / 2));
+  auto fit = [&](int from, int to, float room) {
+    return overlay_ ? overlay_->fit(text, from, to, l.width, room) : fit_text(default_font_path(), text, from, to, l.width, room);
+  };
+  if (fit(preferred, preferred, h * (1 - top_fraction) - margin).fits) {
+    l.px = preferred;
+    l.top = std::floor(h * top_fraction);
+    l.fits = true;
+    return l;
+  }
+  Overlay::Fit f = fit(preferred, smallest, h - 2 * margin);
+  l.px = f.pixel_size;
+  l.fits = f.fits;
+  l.top = f.fits ? std::max(margin, std::floor((h - f.height) / 2)) : margin;
+  return l;
+}
+
+void Session::draw_page(const std::string& text, float top_fraction, int divisor) {
+  // Laid out once per page, not per frame.
+  std::string key = std::to_string(window_->width) + "x" + std::to_string(window_->height) + "/" + std::to_string(top_fraction) + "/" +
+                    std::to_string(divisor) + "/" + text;
+  if (key != page_key_) {
+    page_ = layout_page(text, window_->width, window_->height, top_fraction, divisor);
+    page_key_ = std::move(key);
+  }
+  overlay_->text(text, static_cast<float>(window_->width) / 2, page_.top, page_.px, text_colour_, page_.width);
+}
+
 void Session::text_page(const std::string& text, const char* screen, int trial) {
   events_->write(now(), "screen", trial, screen);
   if (participant_) participant_->on_text_page(now());
   while (true) {
     overlay_->begin(window_->width, window_->height);
     overlay_->clear(style_.background);
-    float h = static_cast<float>(window_->height);
-    overlay_->text(text, static_cast<float>(window_->width) / 2, h * 0.25f, static_cast<int>(h / 28), text_colour_);
+    draw_page(text, 0.25f, 28);
     flip(screen, trial);
     Input in = poll();
     if (in.kind == Input::quit) handle_quit_request(trial);
@@ -468,9 +520,7 @@ bool Session::ask(const std::string& question) {
   while (true) {
     overlay_->begin(window_->width, window_->height);
     overlay_->clear(style_.background);
-    float h = static_cast<float>(window_->height);
-    overlay_->text(question + "\n\nY = yes        N = no", static_cast<float>(window_->width) / 2, h * 0.3f, static_cast<int>(h / 28),
-                   text_colour_);
+    draw_page(question + "\n\nY = yes        N = no", 0.3f, 28);
     flip("question", 0);
     Input in = poll();
     if (in.kind == Input::quit || (in.kind == Input::key && in.keycode == SDLK_n)) return false;
@@ -506,9 +556,27 @@ void Session::blank(double seconds, bool fixation, int trial) {
   }
 }
 
-std::optional<DecodedVideo> Session::load_video(const StudyStimulus& stimulus) {
+void Session::prefetch_video(const StudyStimulus* stimulus) {
+  if (!stimulus || setup_.protocol.present != "video") return;
+  if (prefetch_.valid() && prefetch_id_ == stimulus->id) return;
+  if (prefetch_.valid()) prefetch_.wait();  // another one: let it finish, then drop it
+  prefetch_id_ = stimulus->id;
+  prefetch_ = std::async(std::launch::async, [path = stimulus->video] { return decode_video(path); });
+}
+
+std::optional<DecodedVideo> Session::load_video(const StudyStimulus& stimulus, int trial) {
   if (setup_.protocol.present != "video") return std::nullopt;
-  DecodedVideo v = decode_video(stimulus.video);  // all of it, before the trial starts
+  prefetch_video(&stimulus);  // started during the previous rating, unless something came between
+  // Not decoded yet: the blank (or fixation) screen stays up, and input is read, until it is.
+  const double since = now();
+  bool waited = false;
+  while (prefetch_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) {
+    blank(period_, setup_.protocol.fixation_ms > 0, trial);
+    waited = true;
+  }
+  if (waited) events_->write(now(), "video", trial, "waited " + std::to_string(std::lround((now() - since) * 1000)) + " ms for " + stimulus.id);
+  prefetch_id_.clear();
+  DecodedVideo v = prefetch_.get();  // all of it, before the stimulus starts
   if (v.fps <= 0) v.fps = stimulus.motion.fps;
   return v;
 }
@@ -534,8 +602,8 @@ Session::Playback Session::play(const StudyStimulus& stimulus, int trial, const 
         float s = std::min(sx, sy), w = video->width * s, h = video->height * s;
         overlay_->begin(window_->width, window_->height);
         overlay_->clear(style_.background);
-        overlay_->image(video->frames[static_cast<std::size_t>(frame)].data(), video->width, video->height,
-                        (static_cast<float>(window_->width) - w) / 2, (static_cast<float>(window_->height) - h) / 2, w, h);
+        overlay_->video_frame(*video, static_cast<std::size_t>(frame), (static_cast<float>(window_->width) - w) / 2,
+                              (static_cast<float>(window_->height) - h) / 2, w, h);
       } else {
         renderer_->draw(m, frame, setup_.camera, style_, window_->width, window_->height);
       }
@@ -688,22 +756,48 @@ StudyResult Session::run() {
 
   std::map<std::string, const StudyStimulus*> by_id;
   for (const auto& s : setup_.stimuli) by_id[s.id] = &s;
-  if (setup_.protocol.present == "video") {
-    std::string missing;
-    for (const auto& s : setup_.stimuli)
-      if (!std::filesystem::exists(s.video)) missing += (missing.empty() ? "" : ", ") + s.video;
-    if (!missing.empty()) throw Error("the protocol presents videos, but these are missing (make them with `natlab render`): " + missing);
-  }
+  // Every video opens, has its motion's frames and rate, and decodes (a corrupt file is found
+  // now, not when its trial comes).
+  if (setup_.protocol.present == "video") check_stimulus_videos(setup_.stimuli);
 
   DiskReserve reserve(paths.dir);
   StopSignals signals;
   SDL_SetHint(SDL_HINT_NO_SIGNAL_HANDLERS, "1");
   SdlVideo video;
+  // A driver that shows no window (SDL's offscreen or dummy driver): nobody could see the
+  // session or answer it, and it would wait for keys forever.
+  const char* driver = SDL_GetCurrentVideoDriver();
+  if (!setup_.simulate.enabled && driver && (std::strcmp(driver, "offscreen") == 0 || std::strcmp(driver, "dummy") == 0))
+    throw Error(std::string("the SDL video driver '") + driver +
+                "' shows no window: no participant could see the session or answer it; run natlab run on a display "
+                "(without SDL_VIDEODRIVER=" + driver + "), or use --simulate SEED for an unattended session");
+  // Every instruction page fits the screen it will be shown on (wrapped, smaller if need be).
+  auto check_pages = [&](int width, int height) {
+    for (std::size_t i = 0; i < setup_.protocol.instructions.size(); ++i) {
+      const std::string& page = setup_.protocol.instructions[i];
+      PageLayout l = layout_page(page, width, height, 0.25f, 28);
+      if (!l.fits)
+        throw Error(setup_.protocol_path + ": instruction page " + std::to_string(i + 1) + " (" + std::to_string(page.size()) +
+                    " characters) does not fit on a " + std::to_string(width) + "x" + std::to_string(height) + " screen even at " +
+                    std::to_string(l.px) + " px: shorten it or split it into more pages ([session] instructions)");
+    }
+  };
+  {
+    int width = setup_.display.width, height = setup_.display.height;
+    SDL_DisplayMode desktop;
+    int displays = SDL_GetNumVideoDisplays();
+    if (!setup_.display.windowed && SDL_GetDesktopDisplayMode(std::clamp(setup_.display.display, 0, std::max(0, displays - 1)), &desktop) == 0) {
+      width = desktop.w;
+      height = desktop.h;
+    }
+    check_pages(width, height);
+  }
   window_ = std::make_unique<Window>(setup_.display, setup_.style.samples);
   finish_ = reinterpret_cast<void (*)()>(gl_loader("glFinish"));
   if (!finish_) throw Error("OpenGL entry point glFinish is missing");
   renderer_ = std::make_unique<StickFigureRenderer>(gl_loader);
   overlay_ = std::make_unique<Overlay>(gl_loader, default_font_path());
+  check_pages(window_->width, window_->height);  // the screen it got (full screen: the desktop's, as a rule)
   // On screen the figure is the video's image scaled to the window's height.
   style_ = setup_.style;
   double scale = static_cast<double>(window_->height) / setup_.style.height;
@@ -775,6 +869,20 @@ StudyResult Session::run() {
   if (events_->repaired_torn_line()) events_->write(0, "repair", 0, "cut an unfinished last line off this event log");
   for (const auto& bad : ratings.bad_rows()) events_->write(0, "repair", 0, bad);
 
+  // The stimuli in the order they will be shown; each one's video is decoded while the one
+  // before is rated (the first during the instructions).
+  std::vector<const StudyStimulus*> order;
+  if (!plan.resumed)
+    for (const auto& p : plan.practice) order.push_back(by_id.at(p.stimulus_id));
+  for (const PlannedTrial& pt : plan.trials)
+    if (!plan.rated.count(pt.trial.number)) order.push_back(by_id.at(pt.stimulus_id));
+  std::size_t shown = 0;
+  auto prefetch_next = [&] {
+    ++shown;
+    prefetch_video(shown < order.size() ? order[shown] : nullptr);
+  };
+  if (!order.empty()) prefetch_video(order.front());
+
   restart_clock();
   result.status = "complete";
   try {
@@ -790,8 +898,10 @@ StudyResult Session::run() {
         blank(setup_.protocol.inter_trial_interval_ms / 1000.0, false, 0);
         blank(setup_.protocol.fixation_ms / 1000.0, true, 0);
         const StudyStimulus& s = *by_id.at(p.stimulus_id);
-        auto video = load_video(s);
+        auto video = load_video(s, 0);
         play(s, 0, video ? &*video : nullptr);
+        video.reset();
+        prefetch_next();  // during the rating
         Response r = rate(s, 0);
         events_->write(now(), "practice-rating", 0, s.id + " " + std::to_string(r.rating));
       }
@@ -803,12 +913,14 @@ StudyResult Session::run() {
       int number = pt.trial.number;
       if (plan.rated.count(number)) continue;  // on disk already (a resumed session)
       const StudyStimulus& s = *by_id.at(pt.stimulus_id);
-      auto video = load_video(s);
       current_trial_ = number;
       early_keys_ = 0;
       blank(setup_.protocol.inter_trial_interval_ms / 1000.0, false, number);
       blank(setup_.protocol.fixation_ms / 1000.0, true, number);
+      auto video = load_video(s, number);  // decoded during the last rating: no wait
       Playback pb = play(s, number, video ? &*video : nullptr);
+      video.reset();
+      prefetch_next();  // the next trial's video, during this rating
       Response r = rate(s, number);
       RatingRow row;
       row.participant = setup_.participant;

@@ -8,9 +8,13 @@ extern "C" {
 #include <libswscale/swscale.h>
 }
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <mutex>
+#include <thread>
 
 #include "core/error.hpp"
 
@@ -243,7 +247,40 @@ VideoInfo probe_video(const std::string& path) {
   return info;
 }
 
-DecodedVideo decode_video(const std::string& path) {
+std::size_t DecodedVideo::bytes() const {
+  std::size_t n = 0;
+  for (const auto& f : frames) n += f.y.size() + f.u.size() + f.v.size();
+  return n;
+}
+
+std::vector<std::uint8_t> DecodedVideo::rgba(std::size_t index) const {
+  const Frame& f = frames.at(index);
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(width) * height * 4);
+  // The player's shader, on the CPU: range expansion, then the BT.601 or BT.709 matrix.
+  const double kr = bt709 ? 0.2126 : 0.299, kb = bt709 ? 0.0722 : 0.114, kg = 1 - kr - kb;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      double luma = f.y[static_cast<std::size_t>(y) * width + x] / 255.0, cb = 0, cr = 0;
+      if (!f.u.empty()) {
+        std::size_t c = static_cast<std::size_t>(y / 2) * chroma_width + x / 2;
+        cb = (f.u[c] - 128) / 255.0;
+        cr = (f.v[c] - 128) / 255.0;
+      }
+      if (!full_range) {
+        luma = (luma - 16.0 / 255) * 255.0 / 219;
+        cb *= 255.0 / 224;
+        cr *= 255.0 / 224;
+      }
+      double r = luma + 2 * (1 - kr) * cr, b = luma + 2 * (1 - kb) * cb;
+      double g = (luma - kr * r - kb * b) / kg;
+      std::uint8_t* px = &out[(static_cast<std::size_t>(y) * width + x) * 4];
+      for (int k = 0; k < 3; ++k) px[k] = static_cast<std::uint8_t>(std::lround(std::clamp((k == 0 ? r : k == 1 ? g : b) * 255, 0.0, 255.0)));
+      px[3] = 255;
+    }
+  return out;
+}
+
+DecodedVideo decode_video(const std::string& path, long max_frames) {
   VideoInput input = open_video(path);
   auto& in = input.format;
   const int vs = input.stream;
@@ -253,33 +290,69 @@ DecodedVideo decode_video(const std::string& path) {
   if (!decoder) throw Error(path + ": no decoder for " + avcodec_get_name(stream->codecpar->codec_id));
   Codec codec(avcodec_alloc_context3(decoder));
   if (!codec || avcodec_parameters_to_context(codec.get(), stream->codecpar) < 0) throw Error(path + ": cannot set up the decoder");
+  // All cores but one: a player decodes the next stimulus while it draws the current screen.
+  codec->thread_count = static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 2u, 9u)) - 1;
   rc = avcodec_open2(codec.get(), decoder, nullptr);
   if (rc < 0) throw Error(path + ": cannot open the decoder: " + av_error(rc));
 
   DecodedVideo out;
   out.width = codec->width;
   out.height = codec->height;
+  if (out.width <= 0 || out.height <= 0) throw Error(path + ": the video has no picture size");
+  out.chroma_width = (out.width + 1) / 2;
+  out.chroma_height = (out.height + 1) / 2;
   out.fps = stream->avg_frame_rate.den ? av_q2d(stream->avg_frame_rate) : 0;
-  Sws sws;
+  Sws sws;  // only for videos that are not already 8-bit 4:2:0
   Frame frame(av_frame_alloc());
+  Frame converted(av_frame_alloc());
   Packet pkt(av_packet_alloc());
+  auto copy_plane = [](const std::uint8_t* src, int stride, int w, int h, std::vector<std::uint8_t>& dst) {
+    dst.resize(static_cast<std::size_t>(w) * h);
+    for (int y = 0; y < h; ++y) std::memcpy(&dst[static_cast<std::size_t>(y) * w], src + static_cast<std::ptrdiff_t>(y) * stride, static_cast<std::size_t>(w));
+  };
+  auto done = [&] { return max_frames >= 0 && static_cast<long>(out.frames.size()) >= max_frames; };
   auto drain = [&] {
-    while ((rc = avcodec_receive_frame(codec.get(), frame.get())) == 0) {
-      if (!sws) {
-        sws.reset(sws_getContext(frame->width, frame->height, static_cast<AVPixelFormat>(frame->format), out.width, out.height,
-                                 AV_PIX_FMT_RGBA, SWS_BILINEAR, nullptr, nullptr, nullptr));
-        if (!sws) throw Error(path + ": cannot convert its pixel format to RGBA");
+    while (!done() && (rc = avcodec_receive_frame(codec.get(), frame.get())) == 0) {
+      if (frame->width != out.width || frame->height != out.height) throw Error(path + ": the picture size changes within the video");
+      const AVFrame* src = frame.get();
+      const auto format = static_cast<AVPixelFormat>(frame->format);
+      if (out.frames.empty()) {
+        out.full_range = format == AV_PIX_FMT_YUVJ420P || frame->color_range == AVCOL_RANGE_JPEG;
+        out.bt709 = frame->colorspace == AVCOL_SPC_BT709;
       }
-      std::vector<std::uint8_t> rgba(static_cast<std::size_t>(out.width) * out.height * 4);
-      std::uint8_t* dst[1] = {rgba.data()};
-      int dst_stride[1] = {out.width * 4};
-      sws_scale(sws.get(), frame->data, frame->linesize, 0, frame->height, dst, dst_stride);
-      out.frames.push_back(std::move(rgba));
+      if (format != AV_PIX_FMT_YUV420P && format != AV_PIX_FMT_YUVJ420P) {
+        if (!sws) {
+          sws.reset(sws_getContext(out.width, out.height, format, out.width, out.height, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr,
+                                   nullptr, nullptr));
+          if (!sws) throw Error(path + ": cannot convert its pixel format to yuv420p");
+          out.full_range = false;
+          out.bt709 = false;
+        }
+        av_frame_unref(converted.get());
+        converted->format = AV_PIX_FMT_YUV420P;
+        converted->width = out.width;
+        converted->height = out.height;
+        if (av_frame_get_buffer(converted.get(), 0) < 0) throw Error(path + ": out of memory converting a frame");
+        sws_scale(sws.get(), frame->data, frame->linesize, 0, frame->height, converted->data, converted->linesize);
+        src = converted.get();
+      }
+      DecodedVideo::Frame f;
+      copy_plane(src->data[0], src->linesize[0], out.width, out.height, f.y);
+      copy_plane(src->data[1], src->linesize[1], out.chroma_width, out.chroma_height, f.u);
+      copy_plane(src->data[2], src->linesize[2], out.chroma_width, out.chroma_height, f.v);
+      auto neutral = [](const std::vector<std::uint8_t>& p) {
+        return std::all_of(p.begin(), p.end(), [](std::uint8_t c) { return c == 128; });
+      };
+      if (neutral(f.u) && neutral(f.v)) {
+        f.u = {};
+        f.v = {};
+      }
+      out.frames.push_back(std::move(f));
       av_frame_unref(frame.get());
     }
-    if (rc != AVERROR(EAGAIN) && rc != AVERROR_EOF) throw Error(path + ": cannot decode: " + av_error(rc));
+    if (!done() && rc != AVERROR(EAGAIN) && rc != AVERROR_EOF) throw Error(path + ": cannot decode: " + av_error(rc));
   };
-  while (av_read_frame(in.get(), pkt.get()) >= 0) {
+  while (!done() && av_read_frame(in.get(), pkt.get()) >= 0) {
     if (pkt->stream_index == vs) {
       rc = avcodec_send_packet(codec.get(), pkt.get());
       av_packet_unref(pkt.get());
@@ -289,8 +362,10 @@ DecodedVideo decode_video(const std::string& path) {
       av_packet_unref(pkt.get());
     }
   }
-  avcodec_send_packet(codec.get(), nullptr);
-  drain();
+  if (!done()) {
+    avcodec_send_packet(codec.get(), nullptr);
+    drain();
+  }
   if (out.frames.empty()) throw Error(path + ": the video has no frames");
   return out;
 }

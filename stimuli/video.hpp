@@ -48,13 +48,27 @@ struct VideoInfo {
 };
 VideoInfo probe_video(const std::string& path);
 
-// Every frame of a video decoded to RGBA8 (rows top to bottom, width × 4 bytes each), for
-// players that must not decode while a stimulus plays (the study app's video mode).
+// Every frame of a video decoded into memory, for players that must not decode while a stimulus
+// plays (the study app's video mode). Frames stay in the video's own compact form, 8-bit
+// Y'CbCr 4:2:0 at the video's size (1.5 bytes a pixel; a 1080p frame is 3 MB, not the 8 MB of
+// RGBA), and a frame whose chroma is neutral everywhere (a grey picture, as stick figures
+// usually are) keeps its luma alone (1 byte a pixel). Players convert to RGB on the GPU.
 struct DecodedVideo {
+  struct Frame {
+    std::vector<std::uint8_t> y;     // width × height
+    std::vector<std::uint8_t> u, v;  // chroma_width × chroma_height each; both empty: neutral (128)
+  };
   int width = 0, height = 0;
+  int chroma_width = 0, chroma_height = 0;  // (width + 1) / 2, (height + 1) / 2
   double fps = 0;
-  std::vector<std::vector<std::uint8_t>> frames;
+  bool full_range = false;  // Y' 0..255 (JPEG range) instead of 16..235
+  bool bt709 = false;       // BT.709 matrix instead of BT.601 (FFmpeg's default for unspecified)
+  std::vector<Frame> frames;
+  std::size_t bytes() const;  // the pixel memory held
+  // One frame as RGBA8 (rows top to bottom), converted on the CPU as the player's shader does.
+  std::vector<std::uint8_t> rgba(std::size_t frame) const;
 };
-DecodedVideo decode_video(const std::string& path);
+// Decodes the first `max_frames` frames (all when negative). Throws natlab::Error naming the file.
+DecodedVideo decode_video(const std::string& path, long max_frames = -1);
 
 }  // namespace natlab

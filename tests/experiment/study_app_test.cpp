@@ -14,7 +14,9 @@
 #include <nlohmann/json.hpp>
 
 #include "experiment/data_log.hpp"
+#include "motion/motion_io.hpp"
 #include "stimuli/gl_context.hpp"
+#include "stimuli/video.hpp"
 #include "test_support.hpp"
 
 using natlab::test::run_natlab;
@@ -42,6 +44,14 @@ std::vector<std::map<std::string, std::string>> read_tsv(const std::string& path
     rows.push_back(row);
   }
   return rows;
+}
+
+// [stimuli.*] counts that match the categories of these manifest entries (a protocol for a small set).
+std::string counts_toml(const nlohmann::json& stimuli) {
+  std::map<std::string, int> n{{"Gen", 0}, {"Orig", 0}, {"Bln", 0}};
+  for (const auto& s : stimuli) n[s["category"].get<std::string>()]++;
+  return "\n[stimuli.gen]\ncount = " + std::to_string(n["Gen"]) + "\n[stimuli.orig]\ncount = " + std::to_string(n["Orig"]) +
+         "\n[stimuli.bln]\ncount = " + std::to_string(n["Bln"]) + "\n";
 }
 
 class StudyApp : public ::testing::Test {
@@ -266,9 +276,12 @@ TEST_F(StudyApp, PresentsRenderedVideosDecodedBeforeEachTrial) {
   }
   std::ofstream(dir / "manifest.json") << small.dump(1);
   std::ofstream(dir / "video.toml") << "[render]\nwidth = 160\nheight = 90\n\n[session]\npresent = \"video\"\nrepetitions = 1\n"
-                                       "plays_per_trial = 1\npractice_trials = 0\nfixation_ms = 0\ninter_trial_interval_ms = 0\n";
-  int code = -1;
-  std::string out = run(dir / "video.toml", "12", "--simulate 1 --fast", &code);
+                                       "plays_per_trial = 1\npractice_trials = 0\nfixation_ms = 0\ninter_trial_interval_ms = 0\n"
+                                    << counts_toml(small["stimuli"]);
+  auto missing = run_natlab("run " + (dir / "video.toml") + " --stimuli " + dir.path.string() + " --participant 12 --data " +
+                            data_.path.string() + " --windowed --size 160x90 --simulate 1 --fast </dev/null");
+  int code = missing.exit_code;
+  std::string out = missing.output;
   EXPECT_EQ(code, 1);
   EXPECT_NE(out.find("the protocol presents videos, but these are missing (make them with `natlab render`)"), std::string::npos) << out;
 
@@ -281,14 +294,43 @@ TEST_F(StudyApp, PresentsRenderedVideosDecodedBeforeEachTrial) {
   auto rows = read_tsv(natlab::experiment::participant_paths(data.path.string(), "12").ratings);
   ASSERT_EQ(rows.size(), 3u);
   for (const auto& row : rows) EXPECT_EQ(row.at("frames_shown"), "240");  // one video frame per refresh
+
+  // Issue 13: frames are held compactly (Y'CbCr 4:2:0, or luma alone for a grey picture: at most
+  // 1.5 bytes a pixel, not RGBA's 4), and shown in the colours of the live drawing.
+  natlab::DecodedVideo v = natlab::decode_video(dir / (small["stimuli"][0]["id"].get<std::string>() + ".mp4"));
+  ASSERT_EQ(v.frames.size(), 240u);
+  EXPECT_LE(v.bytes(), static_cast<std::size_t>(160 * 90 * 3 / 2) * 240);
+  natlab::test::TempDir video_shots, live_shots, data2, data3;
+  for (auto [shots, data_dir, toml] : {std::tuple{&video_shots, &data2, std::string("video.toml")}, std::tuple{&live_shots, &data3, std::string("live.toml")}}) {
+    if (toml == "live.toml") {
+      std::ifstream in(dir / "video.toml");
+      std::string text((std::istreambuf_iterator<char>(in)), {});
+      text.replace(text.find("present = \"video\""), 17, "present = \"live\"");
+      std::ofstream(dir / "live.toml") << text;
+    }
+    auto shot = run_natlab("run " + (dir / toml) + " --stimuli " + dir.path.string() + " --participant 12 --data " + data_dir->path.string() +
+                           " --windowed --size 160x90 --simulate 1 --fast --stop-after 1 --screenshots " + shots->path.string() + " </dev/null");
+    ASSERT_EQ(shot.exit_code, 3) << shot.output;
+  }
+  natlab::Image got = natlab::read_png(video_shots / "stimulus.png"), want = natlab::read_png(live_shots / "stimulus.png");
+  ASSERT_EQ(got.rgba.size(), want.rgba.size());
+  long ink = 0, mismatched = 0;
+  for (std::size_t i = 0; i < got.rgba.size(); i += 4) {
+    int g = got.rgba[i] + got.rgba[i + 1] + got.rgba[i + 2], w = want.rgba[i] + want.rgba[i + 1] + want.rgba[i + 2];
+    if (g > 3 * 64 || w > 3 * 64) ++ink;
+    if (std::abs(g - w) > 3 * 96) ++mismatched;
+  }
+  ASSERT_GT(ink, 50);
+  EXPECT_LT(static_cast<double>(mismatched) / static_cast<double>(ink), 0.15) << mismatched << " of " << ink << " ink pixels differ";
 }
 
 // ---- issue 13: nothing a researcher does by mistake corrupts a session ---------------------
 
 namespace {
 
-// A stimulus set with the first n stimuli of the suite's set (a session of n trials).
-void copy_small_set(const std::filesystem::path& from, const std::filesystem::path& to, int n) {
+// A stimulus set with the first n stimuli of the suite's set (a session of n trials); returns
+// the path of a protocol for it (to/protocol.toml: the short protocol, with the set's counts).
+std::string copy_small_set(const std::filesystem::path& from, const std::filesystem::path& to, int n) {
   auto manifest = natlab::experiment::read_json((from / "manifest.json").string());
   nlohmann::json small = manifest;
   small["stimuli"] = nlohmann::json::array();
@@ -298,6 +340,10 @@ void copy_small_set(const std::filesystem::path& from, const std::filesystem::pa
     std::filesystem::copy_file(from / file, to / file);
   }
   std::ofstream(to / "manifest.json") << small.dump(1);
+  std::ifstream in(natlab::test::fixture("experiment/short.toml"));
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  std::ofstream(to / "protocol.toml") << text << counts_toml(small["stimuli"]);
+  return (to / "protocol.toml").string();
 }
 
 pid_t start(const std::string& cmd) {
@@ -365,8 +411,8 @@ TEST_F(StudyApp, SecondProcessForTheSameParticipantIsLockedOutAndSignalsEndTheSe
 TEST_F(StudyApp, SessionWithEveryTrialRatedIsCompleteAndItsParticipantIsNotReusedSilently) {
   // Killed on the end screen: a one-trial set at real speed, SIGKILL once its rating is on disk.
   natlab::test::TempDir set;
-  copy_small_set(stimuli_->path, set.path, 1);
-  const std::string one = std::string(NATLAB_BINARY) + " run " + short_protocol() + " --stimuli " + set.path.string() + " --data " +
+  const std::string small_protocol = copy_small_set(stimuli_->path, set.path, 1);
+  const std::string one = std::string(NATLAB_BINARY) + " run " + small_protocol + " --stimuli " + set.path.string() + " --data " +
                           data_.path.string() + " --windowed --size 160x90 --simulate 2 --participant 31";
   pid_t pid = start(one);
   for (int i = 0; i < 1500; ++i) {
@@ -379,7 +425,7 @@ TEST_F(StudyApp, SessionWithEveryTrialRatedIsCompleteAndItsParticipantIsNotReuse
   ASSERT_EQ(read_tsv(ratings("31")).size(), 1u);
   auto paths = natlab::experiment::participant_paths(data_.path.string(), "31");
   EXPECT_EQ(natlab::experiment::read_json(paths.session_json(1))["status"], "complete");
-  auto r = run_natlab("run " + short_protocol() + " --stimuli " + set.path.string() + " --data " + data_.path.string() +
+  auto r = run_natlab("run " + small_protocol + " --stimuli " + set.path.string() + " --data " + data_.path.string() +
                       " --participant 31 --windowed --size 160x90 --simulate 2 --fast --resume </dev/null");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("participant 31 has no unfinished session to resume"), std::string::npos) << r.output;
@@ -456,4 +502,156 @@ TEST_F(StudyApp, TwoProcessesStartedTogetherForOneParticipantRunOneSession) {
   ASSERT_EQ(rows.size(), 45u);
   std::set<std::string> seen;
   for (const auto& r : rows) EXPECT_TRUE(seen.insert(r.at("session") + "/" + r.at("trial")).second);
+}
+
+// ---- issue 13, class 6: the set is checked before the first trial; text fits the screen --------
+
+TEST_F(StudyApp, SetThatIsNotTheProtocolsIsRefusedBeforeTheWindowOpens) {
+  auto manifest = natlab::experiment::read_json(stimuli_->path.string() + "/manifest.json");
+  // 2 stimuli of each category where the protocol asks for 15.
+  natlab::test::TempDir two;
+  nlohmann::json small = manifest;
+  small["stimuli"] = nlohmann::json::array();
+  std::map<std::string, int> n;
+  for (const auto& e : manifest["stimuli"])
+    if (n[e["category"].get<std::string>()]++ < 2) {
+      small["stimuli"].push_back(e);
+      std::filesystem::copy_file(stimuli_->path / e["file"].get<std::string>(), two.path / e["file"].get<std::string>());
+    }
+  std::ofstream(two / "manifest.json") << small.dump(1);
+  auto r = run_natlab("run " + short_protocol() + " --stimuli " + two.path.string() + " --participant 51 --data " + data_.path.string() +
+                      " --windowed --size 160x90 --simulate 1 --fast </dev/null");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("the set has 2 Gen, 2 Orig, 2 Bln stimuli, but " + short_protocol() + " asks for 15 Gen, 15 Orig, 15 Bln"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(std::filesystem::exists(ratings("51"))) << "it started anyway";
+
+  // A stimulus of 100 frames (the protocol's are 240), in a set whose counts the protocol gives.
+  natlab::test::TempDir one;
+  const std::string protocol = copy_small_set(stimuli_->path, one.path, 1);
+  const std::string id = manifest["stimuli"][0]["id"], file = (one.path / manifest["stimuli"][0]["file"].get<std::string>()).string();
+  natlab::Motion m = natlab::load_motion_npy(file);
+  m.frames = 100;
+  m.xyz.resize(static_cast<std::size_t>(100) * m.joints * 3);
+  natlab::save_motion_npy(file, m);
+  auto run_one = [&] {
+    return run_natlab("run " + protocol + " --stimuli " + one.path.string() + " --participant 52 --data " + data_.path.string() +
+                      " --windowed --size 160x90 --simulate 1 --fast </dev/null");
+  };
+  r = run_one();
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("stimulus '" + id + "' (" + file + ") has 100 frames, but " + protocol + " asks for 240 ([stimuli] frames)"),
+            std::string::npos)
+      << r.output;
+  // A manifest of another version, or of another frame rate.
+  std::filesystem::copy_file(stimuli_->path / manifest["stimuli"][0]["file"].get<std::string>(), file,
+                             std::filesystem::copy_options::overwrite_existing);
+  auto one_manifest = natlab::experiment::read_json(one / "manifest.json");
+  one_manifest["version"] = 2;
+  std::ofstream(one / "manifest.json") << one_manifest.dump(1);
+  r = run_one();
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("manifest.json: stimulus set version 2, but this natlab reads version 1"), std::string::npos) << r.output;
+  one_manifest["version"] = 1;
+  one_manifest["fps"] = 30;
+  std::ofstream(one / "manifest.json") << one_manifest.dump(1);
+  r = run_one();
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("manifest.json: the set is at 30 fps, but " + protocol + " asks for 60 ([stimuli] fps)"), std::string::npos)
+      << r.output;
+  one_manifest["fps"] = 60;
+  std::ofstream(one / "manifest.json") << one_manifest.dump(1);
+  r = run_one();
+  EXPECT_EQ(r.exit_code, 0) << r.output;  // the protocol's own set runs
+}
+
+TEST_F(StudyApp, CorruptOrWrongVideosAreFoundBeforeTheWindowOpens) {
+  natlab::test::TempDir dir;
+  copy_small_set(stimuli_->path, dir.path, 2);
+  auto manifest = natlab::experiment::read_json(dir / "manifest.json");
+  std::ofstream(dir / "video.toml") << "[render]\nwidth = 160\nheight = 90\npreset = \"ultrafast\"\n\n[session]\npresent = \"video\"\n"
+                                       "repetitions = 1\nplays_per_trial = 1\npractice_trials = 0\n"
+                                    << counts_toml(manifest["stimuli"]);
+  auto rendered = run_natlab("render " + dir.path.string() + " --protocol " + (dir / "video.toml"));
+  ASSERT_EQ(rendered.exit_code, 0) << rendered.output;
+  const std::string second = dir / (manifest["stimuli"][1]["id"].get<std::string>() + ".mp4");
+  auto run_it = [&](const std::string& participant) {
+    return run_natlab("run " + (dir / "video.toml") + " --stimuli " + dir.path.string() + " --participant " + participant + " --data " +
+                      data_.path.string() + " --windowed --size 160x90 --simulate 1 --fast </dev/null");
+  };
+  // Cut short: fewer frames than the motion.
+  const auto size = std::filesystem::file_size(second);
+  std::filesystem::resize_file(second, size / 2);
+  auto r = run_it("53");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("video " + second), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("frames, but its motion has 240"), std::string::npos) << r.output;
+  EXPECT_EQ(read_tsv(ratings("53")).size(), 0u) << "a trial ran";
+  // Not a video at all.
+  std::ofstream(second, std::ios::trunc) << "not an mp4";
+  r = run_it("54");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("stimulus '" + manifest["stimuli"][1]["id"].get<std::string>() + "': video " + second + " cannot be played"),
+            std::string::npos)
+      << r.output;
+}
+
+namespace {
+
+// An instruction page of about `n` characters of capitals (wide glyphs: one such line is wider
+// than the largest texture a GL driver takes).
+std::string long_page(std::size_t n) {
+  const char* words[] = {"PLEASE", "WATCH", "EACH", "FIGURE", "MOVE", "AND", "RATE", "HOW", "NATURAL", "IT", "LOOKS"};
+  std::string s;
+  for (std::size_t i = 0; s.size() < n; ++i) s += std::string(s.empty() ? "" : " ") + words[i % std::size(words)];
+  return s.substr(0, n);
+}
+
+}  // namespace
+
+TEST_F(StudyApp, LongInstructionPagesAreWrappedToTheScreen) {
+  natlab::test::TempDir dir;
+  std::ofstream(dir / "long.toml") << "[session]\nrepetitions = 1\nplays_per_trial = 1\npractice_trials = 0\nfixation_ms = 0\n"
+                                      "inter_trial_interval_ms = 0\ninstructions = [\"" << long_page(800) << "\"]\n";
+  int n = 55;
+  for (const std::string size : {"1920x1080", "160x90"}) {
+    natlab::test::TempDir shots;
+    int code = -1;
+    std::string out = run(dir / "long.toml", std::to_string(++n), "--simulate 1 --fast --stop-after 1 --screenshots " + shots.path.string(),
+                          &code, size);
+    ASSERT_EQ(code, 3) << size << ": " << out;
+    natlab::Image page = natlab::read_png(shots / "instructions.png");
+    // Ink (text) in some rows, several lines of it, and never in the outermost columns.
+    int ink_rows = 0, edge_ink = 0;
+    for (int y = 0; y < page.height; ++y) {
+      bool ink = false;
+      for (int x = 0; x < page.width; ++x) {
+        const std::uint8_t* p = &page.rgba[(static_cast<std::size_t>(y) * page.width + x) * 4];
+        if (p[0] + p[1] + p[2] > 3 * 64) {
+          ink = true;
+          if (x < 2 || x >= page.width - 2) ++edge_ink;
+        }
+      }
+      ink_rows += ink;
+    }
+    EXPECT_EQ(edge_ink, 0) << size << ": text touches the left or right edge";
+    EXPECT_GT(ink_rows, page.height / 5) << size << ": the page is not wrapped onto several lines";
+  }
+  // A page that cannot fit even at a smaller size is an error before the window opens.
+  std::ofstream(dir / "huge.toml") << "[session]\ninstructions = [\"" << long_page(20000) << "\"]\n";
+  int code = -1;
+  std::string out = run(dir / "huge.toml", "58", "--simulate 1 --fast", &code);
+  EXPECT_EQ(code, 1);
+  EXPECT_NE(out.find("instruction page 1 (20000 characters) does not fit on a 160x90 screen"), std::string::npos) << out;
+}
+
+TEST_F(StudyApp, NoVisibleWindowAndNoSimulatedParticipantIsAnError) {
+  // Under the offscreen driver nobody can see the window: it used to wait for keys forever.
+  auto r = natlab::test::run_shell("timeout 60 " + std::string(NATLAB_BINARY) + " run " + short_protocol() + " --stimuli " +
+                                   stimuli_->path.string() + " --participant 59 --data " + data_.path.string() +
+                                   " --windowed --size 160x90 </dev/null");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("the SDL video driver 'offscreen' shows no window: no participant could see the session"), std::string::npos)
+      << r.output;
 }
