@@ -360,6 +360,7 @@ class Session {
   PageLayout page_;
   std::string prefetch_id_;  // whose video prefetch_ decodes
   std::future<DecodedVideo> prefetch_;
+  DecodedVideo spare_;       // the last video shown, its memory reused by the next decode
 };
 
 double Session::now() const {
@@ -561,7 +562,10 @@ void Session::prefetch_video(const StudyStimulus* stimulus) {
   if (prefetch_.valid() && prefetch_id_ == stimulus->id) return;
   if (prefetch_.valid()) prefetch_.wait();  // another one: let it finish, then drop it
   prefetch_id_ = stimulus->id;
-  prefetch_ = std::async(std::launch::async, [path = stimulus->video] { return decode_video(path); });
+  // Into the memory of the video shown last (spare_), so no fresh pages are touched.
+  prefetch_ = std::async(std::launch::async,
+                         [path = stimulus->video, reuse = std::move(spare_)]() mutable { return decode_video(path, -1, std::move(reuse)); });
+  spare_ = {};
 }
 
 std::optional<DecodedVideo> Session::load_video(const StudyStimulus& stimulus, int trial) {
@@ -900,6 +904,7 @@ StudyResult Session::run() {
         const StudyStimulus& s = *by_id.at(p.stimulus_id);
         auto video = load_video(s, 0);
         play(s, 0, video ? &*video : nullptr);
+        if (video) spare_ = std::move(*video);
         video.reset();
         prefetch_next();  // during the rating
         Response r = rate(s, 0);
@@ -919,6 +924,7 @@ StudyResult Session::run() {
       blank(setup_.protocol.fixation_ms / 1000.0, true, number);
       auto video = load_video(s, number);  // decoded during the last rating: no wait
       Playback pb = play(s, number, video ? &*video : nullptr);
+      if (video) spare_ = std::move(*video);
       video.reset();
       prefetch_next();  // the next trial's video, during this rating
       Response r = rate(s, number);

@@ -280,7 +280,7 @@ std::vector<std::uint8_t> DecodedVideo::rgba(std::size_t index) const {
   return out;
 }
 
-DecodedVideo decode_video(const std::string& path, long max_frames) {
+DecodedVideo decode_video(const std::string& path, long max_frames, DecodedVideo reuse) {
   VideoInput input = open_video(path);
   auto& in = input.format;
   const int vs = input.stream;
@@ -306,9 +306,18 @@ DecodedVideo decode_video(const std::string& path, long max_frames) {
   Frame frame(av_frame_alloc());
   Frame converted(av_frame_alloc());
   Packet pkt(av_packet_alloc());
+  std::vector<DecodedVideo::Frame> pool = std::move(reuse.frames);
+  out.frames.reserve(pool.size());
   auto copy_plane = [](const std::uint8_t* src, int stride, int w, int h, std::vector<std::uint8_t>& dst) {
     dst.resize(static_cast<std::size_t>(w) * h);
     for (int y = 0; y < h; ++y) std::memcpy(&dst[static_cast<std::size_t>(y) * w], src + static_cast<std::ptrdiff_t>(y) * stride, static_cast<std::size_t>(w));
+  };
+  auto neutral = [](const std::uint8_t* src, int stride, int w, int h) {
+    for (int y = 0; y < h; ++y) {
+      const std::uint8_t* row = src + static_cast<std::ptrdiff_t>(y) * stride;
+      if (!std::all_of(row, row + w, [](std::uint8_t c) { return c == 128; })) return false;
+    }
+    return true;
   };
   auto done = [&] { return max_frames >= 0 && static_cast<long>(out.frames.size()) >= max_frames; };
   auto drain = [&] {
@@ -337,15 +346,15 @@ DecodedVideo decode_video(const std::string& path, long max_frames) {
         src = converted.get();
       }
       DecodedVideo::Frame f;
+      if (out.frames.size() < pool.size()) f = std::move(pool[out.frames.size()]);
       copy_plane(src->data[0], src->linesize[0], out.width, out.height, f.y);
-      copy_plane(src->data[1], src->linesize[1], out.chroma_width, out.chroma_height, f.u);
-      copy_plane(src->data[2], src->linesize[2], out.chroma_width, out.chroma_height, f.v);
-      auto neutral = [](const std::vector<std::uint8_t>& p) {
-        return std::all_of(p.begin(), p.end(), [](std::uint8_t c) { return c == 128; });
-      };
-      if (neutral(f.u) && neutral(f.v)) {
-        f.u = {};
-        f.v = {};
+      if (neutral(src->data[1], src->linesize[1], out.chroma_width, out.chroma_height) &&
+          neutral(src->data[2], src->linesize[2], out.chroma_width, out.chroma_height)) {
+        f.u.clear();  // grey: luma alone
+        f.v.clear();
+      } else {
+        copy_plane(src->data[1], src->linesize[1], out.chroma_width, out.chroma_height, f.u);
+        copy_plane(src->data[2], src->linesize[2], out.chroma_width, out.chroma_height, f.v);
       }
       out.frames.push_back(std::move(f));
       av_frame_unref(frame.get());

@@ -69,6 +69,8 @@ struct DecodedVideo {
   std::vector<std::uint8_t> rgba(std::size_t frame) const;
 };
 // Decodes the first `max_frames` frames (all when negative). Throws natlab::Error naming the file.
-DecodedVideo decode_video(const std::string& path, long max_frames = -1);
+// `reuse`: a decoded video no longer needed whose frame memory is filled again instead of new
+// memory (a player decoding one stimulus after another touches no fresh pages).
+DecodedVideo decode_video(const std::string& path, long max_frames = -1, DecodedVideo reuse = {});
 
 }  // namespace natlab
