@@ -277,7 +277,7 @@ std::vector<float> Model::sample_latents(int n, std::uint64_t seed) const {
 
 // ---------------------------------------------------------------- files
 
-void save_model_file(const Model::Impl& impl, const std::string& path) {
+void save_model_file(const Model::Impl& impl, const std::string& path, bool with_training_state) {
   nlohmann::json meta;
   meta["format"] = kModelFormat;
   meta["version"] = kModelVersion;
@@ -293,12 +293,12 @@ void save_model_file(const Model::Impl& impl, const std::string& path) {
   torch::serialize::OutputArchive weights;
   impl.net->save(weights);
   archive.write("model", weights);
-  if (impl.optimizer) {
+  if (impl.optimizer && with_training_state) {
     torch::serialize::OutputArchive opt;
     impl.optimizer->save(opt);
     archive.write("optimizer", opt);
   }
-  if (impl.generator_state.defined()) archive.write("rng", impl.generator_state, /*is_buffer=*/true);
+  if (impl.generator_state.defined() && with_training_state) archive.write("rng", impl.generator_state, /*is_buffer=*/true);
 
   namespace fs = std::filesystem;
   fs::path target(path);
@@ -318,7 +318,9 @@ void save_model_file(const Model::Impl& impl, const std::string& path) {
   }
 }
 
-void Model::save(const std::string& path) const { save_model_file(*impl_, path); }
+void Model::save(const std::string& path, bool with_training_state) const {
+  save_model_file(*impl_, path, with_training_state);
+}
 
 namespace {
 

@@ -149,7 +149,9 @@ class Model {
   std::vector<float> normalise(const float* clips, int n) const;
   std::vector<float> unnormalise(const std::vector<float>& clips) const;
 
-  void save(const std::string& path) const;  // atomic: temp file + rename
+  // Atomic: temp file + rename. Without the training state (Adam's moments, the random
+  // generator) the file is a third of the size and can be sampled from but not resumed.
+  void save(const std::string& path, bool with_training_state = true) const;
   static Model load(const std::string& path);
 
   struct Impl;

@@ -229,7 +229,9 @@ TrainResult train(const Dataset& ds, const ModelConfig& model_config, const Trai
   result.best_epoch = best_epoch;
   result.best_test_recon_mse = best_mse;
 
-  auto save_state = [&](const std::string& path, int epoch_done, int next_batch, bool with_partial) {
+  // MODEL.pt (the best snapshot, what sample/evaluate/stimuli use) without Adam's moments and
+  // the generator state, a third of the size; MODEL.last.pt with them, for --resume.
+  auto save_state = [&](const std::string& path, int epoch_done, int next_batch, bool with_partial, bool with_training_state = true) {
     impl.info["epoch"] = epoch_done;
     impl.info["batch"] = next_batch;
     impl.info["best_test_recon_mse"] = std::isfinite(best_mse) ? nlohmann::json(best_mse) : nlohmann::json();
@@ -242,7 +244,7 @@ TrainResult train(const Dataset& ds, const ModelConfig& model_config, const Trai
     else
       impl.info.erase("partial");
     impl.generator_state = gen.get_state();
-    save_model_file(impl, path);
+    save_model_file(impl, path, with_training_state);
   };
 
   for (int epoch = start_epoch; epoch < config.epochs; ++epoch) {
@@ -350,7 +352,7 @@ TrainResult train(const Dataset& ds, const ModelConfig& model_config, const Trai
       impl.info["test_recon_mm"] = s.test_recon_mm;
       impl.info["test_kl"] = s.test_kl;
       impl.info["alpha"] = s.alpha;
-      save_state(out, s.epoch, 0, false);
+      save_state(out, s.epoch, 0, false, /*with_training_state=*/false);
     }
     save_state(last, s.epoch, 0, false);
     result.epochs_done = s.epoch;
@@ -360,7 +362,7 @@ TrainResult train(const Dataset& ds, const ModelConfig& model_config, const Trai
       break;
     }
   }
-  if (start_epoch >= config.epochs && !std::filesystem::exists(out)) save_state(out, start_epoch, 0, false);
+  if (start_epoch >= config.epochs && !std::filesystem::exists(out)) save_state(out, start_epoch, 0, false, false);
   result.best_epoch = best_epoch;
   result.best_test_recon_mse = best_mse;
   result.seconds = std::chrono::duration<double>(clock::now() - t_start).count();

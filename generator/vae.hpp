@@ -73,6 +73,6 @@ struct Model::Impl {
 torch::Tensor to_tensor(const std::vector<float>& v, std::vector<std::int64_t> shape);
 std::vector<float> to_vector(const torch::Tensor& t);
 // Writes `impl` to `path` atomically.
-void save_model_file(const Model::Impl& impl, const std::string& path);
+void save_model_file(const Model::Impl& impl, const std::string& path, bool with_training_state = true);
 
 }  // namespace natlab
