@@ -24,6 +24,21 @@ else  # hyperfine is in Debian (apt-get install hyperfine); else bash's clock, 2
   done
 fi
 
+# analyze with many levels (issue 13: 100 levels took 21 s, 1,000 ran past 120 s): Likert means
+# repeat, so Tukey's p-values are computed once per distinct q.
+echo "== analyze, many levels (3 ratings each)"
+tmp=$(mktemp -d)
+for levels in 100 1000; do
+  awk -v L="$levels" 'BEGIN { srand(1); print "participant\tstimulus\tcategory\trating";
+    for (l = 0; l < L; l++) for (p = 0; p < 3; p++) printf "p%d\ts%d\tL%04d\t%d\n", p, l, l, 1 + int(rand() * 5) }' \
+    > "$tmp/levels$levels.tsv"
+  t0=$EPOCHREALTIME
+  "$build/natlab" analyze "$tmp/levels$levels.tsv" --out "$tmp/out$levels" >/dev/null
+  t1=$EPOCHREALTIME
+  printf '%5d levels: %6.2f s\n' "$levels" "$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')"
+done
+rm -rf "$tmp"
+
 for b in "$build"/bench/bench_*; do
   [[ -x "$b" ]] || continue
   echo "== $(basename "$b")"
