@@ -164,7 +164,9 @@ RatingTable parse_ratings(const std::string& text, const std::string& name, char
     const auto f = split_line(line, sep);
     if (f.size() != header.size()) {
       table.bad_rows.push_back(name + ":" + std::to_string(lineno) + ": " + std::to_string(f.size()) + " of " +
-                               std::to_string(header.size()) + " fields (an incomplete row, left out)");
+                               std::to_string(header.size()) + " fields (" +
+                               (f.size() < header.size() ? "an incomplete row" : "a row with more fields than the header") +
+                               ", left out)");
       continue;
     }
     const std::string& r = f[cols.index[3]];
@@ -176,7 +178,8 @@ RatingTable parse_ratings(const std::string& text, const std::string& name, char
     char* end = nullptr;
     errno = 0;
     double v = std::strtod(begin, &end);
-    if (r.empty() || end != begin + r.size() || errno == ERANGE || !std::isfinite(v))
+    const bool decimal = r.find_first_not_of("0123456789+-.eE") == std::string::npos;  // strtod takes 0x3 and inf
+    if (r.empty() || !decimal || end != begin + r.size() || errno == ERANGE || !std::isfinite(v))
       throw error_at(name, lineno, "rating '" + r + "' is not a number (use n/a for no response)");
     if (v != std::floor(v) || v < options.scale_min || v > options.scale_max) {
       if (options.exclude_out_of_scale) {
@@ -239,12 +242,17 @@ RatingTable read_ratings(const std::vector<std::string>& paths, const ReadOption
       std::sort(found.begin(), found.end());
       for (const auto& f : found) take(f, true);
     } else if (fs::exists(p, ec)) {
+      if (!fs::is_regular_file(p, ec)) throw Error("cannot read '" + arg + "': not a regular file (a fifo or a device?)");
       take(p, false);
     } else {
       throw Error("cannot open '" + arg + "': no such file or folder");
     }
   }
-  if (table.rows.empty()) throw Error("no ratings found in the input");
+  if (table.rows.empty()) {
+    std::string named;
+    for (const auto& p : paths) named += (named.empty() ? "" : ", ") + p;
+    throw Error("no ratings found in " + named + (table.files.empty() ? " (no .tsv or .csv file with the columns participant, stimulus, " + options.by + ", rating)" : ""));
+  }
   check_unique_trials(table);
   return table;
 }

@@ -195,13 +195,16 @@ double solve(const StudentizedRange& d, double p, bool upper) {
   double a = initial_quantile(std::clamp(p_lower, 0.01, 0.999), d.k(), d.df());
   double ga = g(a);
   double b = a, gb = ga;
-  const double factor = 1.25;
+  // Steps of 25 %, growing by half each time: far tails (qtukey(1e-300, 3, 27, upper) is about
+  // 1e11) are bracketed in a few dozen steps instead of hundreds of slow evaluations.
+  double factor = 1.25;
   for (int i = 0; (ga > 0) == (gb > 0) && ga != 0 && gb != 0; ++i) {
-    if (i > 200) throw Error("studentized range: cannot bracket the quantile");
+    if (i > 200 || !std::isfinite(b) || b <= 0) throw Error("studentized range: cannot bracket the quantile");
     a = b;
     ga = gb;
     b = ga > 0 ? b / factor : b * factor;
     gb = g(b);
+    factor = std::min(factor * 1.5, 1e6);
   }
   if (ga == 0) return a;
   if (gb == 0) return b;

@@ -97,6 +97,14 @@ StudyResults analyze_study(const RatingTable& table, const StudyConfig& config, 
     for (const auto& [v, c] : distribution(raw[i])) s.counts.emplace_back(v, c);
     res.descriptives.push_back(std::move(s));
   }
+  {
+    std::size_t n_units = 0;
+    for (const auto& g : units) n_units += g.size();
+    if (n_units <= res.levels.size())
+      throw Error(std::to_string(n_units) + " " + to_string(config.unit) + " value(s) for " + std::to_string(res.levels.size()) +
+                  " levels of '" + config.by + "': the ANOVA needs more values than levels (with --unit " + to_string(config.unit) +
+                  ", each level needs at least one and some level two)");
+  }
   res.anova = one_way_anova(units);
   // With no variation inside any level F is infinite and every Tukey interval has width 0:
   // nothing can be tested, whatever the means.

@@ -58,7 +58,10 @@ void add_demo_command(CLI::App& app) {
   demo->callback([out, participants] {
     namespace fs = std::filesystem;
     const std::string o = *out, home = paths::home();
-    fs::create_directories(o);
+    std::error_code ec;
+    if (fs::exists(o, ec) && !fs::is_directory(o, ec)) throw Error("--out " + o + ": exists and is not a folder");
+    fs::create_directories(o, ec);
+    if (ec) throw Error("--out " + o + ": cannot create the folder: " + ec.message());
     // The study app needs a display; without one, SDL's offscreen driver runs it headless.
     if (!std::getenv("DISPLAY") && !std::getenv("WAYLAND_DISPLAY")) setenv("SDL_VIDEODRIVER", "offscreen", 0);
 

@@ -1,4 +1,5 @@
 // natlab train | sample | encode | interpolate | evaluate: the DGHMM (SPEC §2, issue 3).
+#include <cmath>
 #include <unistd.h>
 
 #include <atomic>
@@ -226,9 +227,11 @@ void add_model_commands(CLI::App& app) {
     }
     restore();
     if (bar) bar->finish(last_epoch);
-    std::printf("%s after epoch %d in %.0f s; best test recon %.5f (epoch %d); wrote %s, %s, %s\n",
-                r.interrupted ? "interrupted" : "finished", r.epochs_done, r.seconds, r.best_test_recon_mse,
-                r.best_epoch, ta->out.c_str(), last_path(ta->out).c_str(), log_path(ta->out).c_str());
+    const std::string best = std::isfinite(r.best_test_recon_mse)
+                                 ? "best test recon " + std::to_string(r.best_test_recon_mse) + " (epoch " + std::to_string(r.best_epoch) + ")"
+                                 : std::string("no test clips: the last epoch's model was kept");
+    std::printf("%s after epoch %d in %.0f s; %s; wrote %s, %s, %s\n", r.interrupted ? "interrupted" : "finished", r.epochs_done,
+                r.seconds, best.c_str(), ta->out.c_str(), last_path(ta->out).c_str(), log_path(ta->out).c_str());
     if (r.interrupted) throw CLI::RuntimeError(128 + (g_signal.load() ? g_signal.load() : SIGINT));
   });
 

@@ -1,6 +1,7 @@
 // natlab run: the study app.
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 
@@ -21,8 +22,8 @@ struct RunArgs {
 };
 
 void parse_size(const std::string& s, int& w, int& h) {
-  if (std::sscanf(s.c_str(), "%dx%d", &w, &h) != 2 || w < 64 || h < 64)
-    throw Error("--size must be WIDTHxHEIGHT (e.g. 1920x1080), not '" + s + "'");
+  if (std::sscanf(s.c_str(), "%dx%d", &w, &h) != 2 || w < 64 || h < 64 || w > 16384 || h > 16384)
+    throw Error("--size must be WIDTHxHEIGHT, each 64 to 16384 (e.g. 1920x1080), not '" + s + "'");
 }
 
 }  // namespace
@@ -45,7 +46,8 @@ void add_run_command(CLI::App& app) {
   run->add_flag("--new-session", a->new_session, "start a new session even if one is unfinished (nothing is overwritten)");
   run->add_option("--simulate", a->simulate, "replace the participant by a scripted responder seeded with SEED");
   run->add_flag("--fast", a->fast, "with --simulate: no waiting, every frame drawn once as fast as possible");
-  run->add_option("--stop-after", a->stop_after, "with --simulate: end the session after N ratings (to try resuming)");
+  run->add_option("--stop-after", a->stop_after, "with --simulate: end the session after N ratings (to try resuming)")
+      ->check(CLI::NonNegativeNumber);
   run->add_option("--screenshots", a->screenshots, "save the first frame of every kind of screen as PNG into this folder");
   run->callback([a] {
     if (a->fast && a->simulate < 0) throw Error("--fast needs --simulate SEED");
@@ -82,6 +84,8 @@ void add_run_command(CLI::App& app) {
     setup.simulate.fast = a->fast;
     setup.simulate.stop_after = a->stop_after;
     setup.screenshots_dir = a->screenshots;
+    if (!a->screenshots.empty() && std::filesystem::exists(a->screenshots) && !std::filesystem::is_directory(a->screenshots))
+      throw Error("--screenshots " + a->screenshots + ": exists and is not a folder");
 
     // An unfinished or completed session is resumed or followed by a new one as the flags say,
     // or as answered on screen (run_study decides, once).

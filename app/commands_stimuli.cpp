@@ -1,4 +1,5 @@
 // natlab stimuli build | render | figure
+#include <cmath>
 #include <algorithm>
 #include <atomic>
 #include <filesystem>
@@ -44,7 +45,7 @@ std::vector<double> parse_times(const std::string& text) {
     try {
       std::size_t used = 0;
       out.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
+      if (used != item.size() || !std::isfinite(out.back())) throw std::invalid_argument(item);
     } catch (const std::exception&) {
       throw Error("--times: '" + item + "' is not a number of seconds");
     }
@@ -130,7 +131,8 @@ void add_stimuli_commands(CLI::App& app) {
   render->add_option("--protocol", r->protocol, "protocol file whose [render] table to use");
   render->add_option("--crf", r->crf, "override the protocol's x264 CRF (0..51)")->check(CLI::Range(0, 51));
   render->add_option("--preset", r->preset, "override the protocol's x264 preset");
-  render->add_option("--frame", r->frame, "with --format png: the frame to draw (default: the middle one)");
+  render->add_option("--frame", r->frame, "with --format png: the frame to draw (default: the middle one)")
+      ->check(CLI::NonNegativeNumber);
   render->add_option("--jobs,-j", r->jobs, "stimuli rendered at once (default: cores / 2; each job renders and encodes "
                                             "on two threads)");
   render->callback([r] {

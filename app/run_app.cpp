@@ -10,7 +10,38 @@
 
 namespace natlab::cli {
 
+namespace {
+
+// "natlab frobnicate" and "natlab stats frobnicate" would get CLI11's "A subcommand is required":
+// name the word and the commands there are instead. Returns false after printing the error.
+bool known_commands(const CLI::App& app, int argc, char** argv) {
+  const CLI::App* level = &app;
+  std::string path = "natlab";
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word.empty() || word[0] == '-') return true;
+    auto subs = level->get_subcommands([](const CLI::App*) { return true; });
+    if (subs.empty()) return true;  // a command's own arguments
+    const CLI::App* next = nullptr;
+    std::string names;
+    for (const CLI::App* sub : subs) {
+      if (sub->get_name() == word) next = sub;
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!next) {
+      std::cerr << "natlab: error: unknown command '" << word << "' for " << path << " (commands: " << names << ")\n";
+      return false;
+    }
+    level = next;
+    path += " " + word;
+  }
+  return true;
+}
+
+}  // namespace
+
 int run_app(CLI::App& app, int argc, char** argv) {
+  if (!known_commands(app, argc, argv)) return 106;  // CLI11's code for a command line it cannot use
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

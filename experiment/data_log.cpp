@@ -342,7 +342,13 @@ std::vector<std::pair<int, nlohmann::json>> existing_sessions(const ParticipantP
   for (const auto& e : fs::directory_iterator(paths.dir)) {
     std::smatch m;
     std::string f = e.path().string();
-    if (std::regex_match(f, m, name)) out.emplace_back(std::stoi(m[1].str()), read_json(f));
+    if (!std::regex_match(f, m, name)) continue;
+    nlohmann::json j = read_json(f);
+    if (!j.is_object() || (j.contains("status") && !j["status"].is_string()) ||
+        (j.contains("schedule") && !j["schedule"].is_object()))
+      throw Error(f + ": not a natlab session file (expected a JSON object with a status and a schedule); "
+                      "it was edited or replaced: restore it, or move it away to start a new session");
+    out.emplace_back(std::stoi(m[1].str()), std::move(j));
   }
   std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   return out;

@@ -125,6 +125,9 @@ struct Window {
       SDL_GL_SetAttribute(SDL_GL_MULTISAMPLEBUFFERS, attempt == 0 && samples > 0 ? 1 : 0);
       SDL_GL_SetAttribute(SDL_GL_MULTISAMPLESAMPLES, attempt == 0 ? samples : 0);
       int displays = SDL_GetNumVideoDisplays();
+      if (d.display < 0 || (displays > 0 && d.display >= displays))
+        throw Error("--display " + std::to_string(d.display) + ": there " + (displays == 1 ? "is 1 display" : "are " + std::to_string(displays) + " displays") +
+                    " (0 = primary)");
       int index = std::clamp(d.display, 0, std::max(0, displays - 1));
       Uint32 flags = SDL_WINDOW_OPENGL | SDL_WINDOW_SHOWN;
       if (!d.windowed) flags |= SDL_WINDOW_FULLSCREEN_DESKTOP;
@@ -407,7 +410,9 @@ double Session::flip(const char* screen, int trial) {
 }
 
 void Session::screenshot(const std::string& kind) {
-  std::filesystem::create_directories(setup_.screenshots_dir);
+  std::error_code ec;
+  std::filesystem::create_directories(setup_.screenshots_dir, ec);
+  if (ec) throw Error("--screenshots " + setup_.screenshots_dir + ": cannot create the folder: " + ec.message());
   write_png(setup_.screenshots_dir + "/" + kind + ".png", overlay_->read_screen(window_->width, window_->height));
 }
 

@@ -209,7 +209,12 @@ Dataset load_dataset(const std::string& path) {
   if (n > INT32_MAX) throw Error(path + ": too many clips");
   ds.clips = npy::to_f32(clips, path + ": clips");
   ds.labels = npy::to_i32(labels, path + ": labels");
-  for (auto v : npy::to_i32(split, path + ": split")) ds.is_test.push_back(v != 0);
+  for (auto v : npy::to_i32(split, path + ": split")) {
+    if (v != 0 && v != 1)
+      throw Error(path + ": member 'split' holds " + std::to_string(v) + " at [" + std::to_string(ds.is_test.size()) +
+                  "]: 0 (training) or 1 (test) expected");
+    ds.is_test.push_back(v != 0);
+  }
   ds.origins = npy::to_f32(origins, path + ": origins");
   ds.mean = npy::to_f32(a.arrays.at("mean"), path + ": mean");
   ds.std = npy::to_f32(a.arrays.at("std"), path + ": std");

@@ -1,5 +1,6 @@
 #include "motion/retarget.hpp"
 
+#include <filesystem>
 #include <toml++/toml.h>
 
 #include <cmath>
@@ -41,6 +42,11 @@ const JointMap& builtin_joint_map(const std::string& name) {
 }
 
 JointMap load_joint_map(const std::string& path) {
+  {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) throw Error("cannot open joint map '" + path + "': no such file");
+    if (!std::filesystem::is_regular_file(path, ec)) throw Error("cannot open joint map '" + path + "': not a regular file");
+  }
   toml::table doc;
   try {
     doc = toml::parse_file(path);

@@ -66,7 +66,8 @@ void write_figure(const Motion& m, const std::string& path, const FigureOptions&
     std::vector<int> frames;
     if (!o.times.empty()) {
       for (double t : o.times) {
-        int f = static_cast<int>(std::lround(t * m.fps));
+        const double at = t * m.fps;
+        const int f = std::isfinite(at) && at > -1 && at < m.frames ? static_cast<int>(std::lround(at)) : -1;
         if (f < 0 || f >= m.frames) throw Error("time " + std::to_string(t) + " s is outside the clip (0.." + std::to_string(m.duration()) + " s)");
         frames.push_back(f);
       }

@@ -1,5 +1,6 @@
 // natlab analyze / natlab stats end to end, and the reader's errors.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <filesystem>
 #include <fstream>
@@ -291,4 +292,17 @@ TEST(AnalyzeCli, OutputNeverOverwritesAnInput) {
   EXPECT_NE(r.output.find("would overwrite the input " + (d / "report.md")), std::string::npos) << r.output;
   EXPECT_EQ(read_text(d / "report.md"), read_text(fixture("analysis/strong.tsv")));
   EXPECT_FALSE(std::filesystem::exists(d / "results.json"));
+}
+
+// Found by scripts/robustness-sweep.py: strtod read '0x3' as 3, and a fifo as input hung.
+TEST(AnalyzeCli, HexRatingsAndFifosAreErrors) {
+  TempDir d, out;
+  write(d / "hex.tsv", "participant\tstimulus\tcategory\trating\ns1\tx\tGen\t0x3\ns2\ty\tOrig\t4\n");
+  auto r = run_natlab("analyze " + (d / "hex.tsv") + " --out " + out.path.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find(d / "hex.tsv" + ":2: rating '0x3' is not a number"), std::string::npos) << r.output;
+  ASSERT_EQ(mkfifo((d / "fifo.tsv").c_str(), 0644), 0);
+  r = run_natlab("analyze " + (d / "fifo.tsv") + " --out " + out.path.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("not a regular file"), std::string::npos) << r.output;
 }

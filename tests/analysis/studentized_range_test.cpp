@@ -136,6 +136,13 @@ TEST(Ptukey, HugeDegreesOfFreedomAreInfinite) {
   }
 }
 
+TEST(Qtukey, FarUpperTailIsBracketedQuickly) {
+  // Found by scripts/robustness-sweep.py: qtukey(1e-300, 3, 27, upper) ran for minutes.
+  const double q = qtukey(1e-300, 3, 27, false);
+  EXPECT_GT(q, 1e9);
+  EXPECT_LE(rel(ptukey(q, 3, 27, false), 1e-300), 1e-6);
+}
+
 TEST(Ptukey, RejectsBadParameters) {
   EXPECT_THROW(ptukey(1, 1, 10), natlab::Error);
   EXPECT_THROW(ptukey(1, 3, 0.5), natlab::Error);
