@@ -1,4 +1,5 @@
 // natlab train | sample | encode | interpolate | evaluate: the DGHMM (SPEC §2, issue 3).
+#include <algorithm>
 #include <cmath>
 #include <unistd.h>
 
@@ -201,14 +202,17 @@ void add_model_commands(CLI::App& app) {
       long done = static_cast<long>(epoch - (ta->train.epochs - epochs_left)) * batches + b;
       bar->update(done, detail);
     };
-    cb.on_epoch = [&](const EpochStats& s) {
-      char buf[200];
-      std::snprintf(buf, sizeof buf, "test %.4f (%.1f mm) kl %.1f", s.test_recon_mse, s.test_recon_mm, s.test_kl);
-      last_epoch = buf;
+    const bool has_test = std::find(ds.is_test.begin(), ds.is_test.end(), true) != ds.is_test.end();
+    cb.on_epoch = [&, has_test](const EpochStats& s) {
+      char test[120];
+      if (has_test)
+        std::snprintf(test, sizeof test, "test %.4f (%.1f mm)  test kl %.1f", s.test_recon_mse, s.test_recon_mm, s.test_kl);
+      else
+        std::snprintf(test, sizeof test, "no test clips");
+      last_epoch = test;
       if (!tty) {
-        std::printf("epoch %d  α %.3f  loss %.1f  recon %.1f  kl %.1f  test %.4f (%.1f mm)  test kl %.1f  %.1fs%s\n",
-                    s.epoch, s.alpha, s.train_loss, s.train_recon, s.train_kl, s.test_recon_mse, s.test_recon_mm,
-                    s.test_kl, s.seconds, s.best ? "  *" : "");
+        std::printf("epoch %d  α %.3f  loss %.1f  recon %.1f  kl %.1f  %s  %.1fs%s\n", s.epoch, s.alpha, s.train_loss,
+                    s.train_recon, s.train_kl, test, s.seconds, s.best ? "  *" : "");
         std::fflush(stdout);
       }
     };
