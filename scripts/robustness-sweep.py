@@ -1516,7 +1516,7 @@ def run_cases():
     runc("session JSON an array, resume", argv=RS + ["--resume"],
          setup=lambda c, b: (stopped(c, b), wbytes(c / "data/sub-09/beh/sub-09_task-naturalness_run-1_session.json",
                                                     "[1]")),
-         names=("session.json",))
+         names=("sub-09_task-naturalness_run-1_session.json",))
 
 
 def _set_fps(m, v):
@@ -2092,7 +2092,7 @@ def render_report(results, meta):
     out.append("\n`$BASE` is the sweep's valid workspace (dataset ds.npz, model m.pt, protocol p.toml, set st/); "
                "each case runs in its own folder.")
     out.append("\n*clear* counts errors that name the file/line or option/key/value, plus valid edge inputs "
-               "that succeeded with finite outputs (*ok*).\n")
+               "that succeeded with finite outputs (*ok*).\n\n")
     for kind in ("bad", "vague", "setup-failed"):
         sel = [r for r in results if r["verdict"] == kind]
         if not sel:
