@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 
 namespace natlab::npy {
 namespace {
@@ -172,12 +173,7 @@ void save(const std::string& path, const Array& array) {
 }
 
 std::vector<std::uint8_t> read_file(const std::string& path) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const fs::file_status st = fs::status(path, ec);
-  if (!fs::exists(st)) throw Error("cannot open " + path + ": no such file");
-  if (fs::is_directory(st)) throw Error("cannot open " + path + ": it is a folder, not a file");
-  if (!fs::is_regular_file(st)) throw Error("cannot open " + path + ": not a regular file");
+  output::check_input_file(path, path, "a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("cannot open " + path + ": " + std::strerror(errno));
   try {
@@ -185,7 +181,8 @@ std::vector<std::uint8_t> read_file(const std::string& path) {
   } catch (const std::ios_base::failure& e) {
     throw Error("cannot read " + path + ": " + e.code().message());
   } catch (const std::bad_alloc&) {
-    throw Error("cannot read " + path + ": not enough memory for a file of " + std::to_string(fs::file_size(path, ec)) +
+    std::error_code ec;
+    throw Error("cannot read " + path + ": not enough memory for a file of " + std::to_string(std::filesystem::file_size(path, ec)) +
                 " bytes");
   }
 }

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 
 namespace natlab::npz {
 namespace {
@@ -61,12 +62,8 @@ void save(const std::string& path, const Archive& archive, bool compress) {
 
 Archive load(const std::string& path) {
   namespace fs = std::filesystem;
+  output::check_input_file(path, path, "an .npz archive");  // a fifo would block zip_open
   std::error_code ec;
-  const fs::file_status status = fs::status(path, ec);
-  if (!fs::exists(status)) throw Error("cannot open " + path + ": no such file");
-  if (fs::is_directory(status)) throw Error("cannot open " + path + ": it is a folder, not an .npz archive");
-  // A fifo or device would block or stream forever in zip_open.
-  if (!fs::is_regular_file(status)) throw Error("cannot open " + path + ": not a regular file");
   const std::uintmax_t file_size = fs::file_size(path, ec);
   int err = 0;
   ZipPtr z(zip_open(path.c_str(), ZIP_RDONLY, &err));

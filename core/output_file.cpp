@@ -43,6 +43,14 @@ long temp_pid(const std::string& name, const std::string& prefix) {
 
 }  // namespace
 
+void check_input_file(const std::string& path, const std::string& label, const std::string& kind) {
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (!fs::exists(st)) throw Error("cannot open " + label + ": no such file");
+  if (fs::is_directory(st)) throw Error("cannot open " + label + ": it is a folder, not " + kind);
+  if (!fs::is_regular_file(st)) throw Error("cannot open " + label + ": not a regular file");
+}
+
 bool same_file(const std::string& a, const std::string& b) {
   std::error_code ec;
   if (!fs::exists(a, ec) || !fs::exists(b, ec)) return false;

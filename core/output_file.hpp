@@ -24,6 +24,11 @@ struct Input {
   std::string path;
 };
 
+// Throws natlab::Error "cannot open LABEL: no such file" / ": it is a folder, not KIND" / ": not a
+// regular file" (a fifo or device would block a reader or stream forever). LABEL is how the
+// message names the input (a path, or e.g. "model 'm.pt'"), KIND what it should be ("a file").
+void check_input_file(const std::string& path, const std::string& label, const std::string& kind);
+
 // True when a and b name one existing file (also through links or other spellings).
 bool same_file(const std::string& a, const std::string& b);
 

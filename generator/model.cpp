@@ -14,6 +14,7 @@
 #include <caffe2/serialize/inline_container.h>
 
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 #include "core/npy.hpp"
 #include "core/median.hpp"
 #include "generator/vae.hpp"
@@ -474,12 +475,7 @@ void check_info(const nlohmann::json& info, const std::string& context) {
 
 Model Model::load(const std::string& path) {
   init_threads();
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const fs::file_status status = fs::status(path, ec);
-  if (!fs::exists(status)) throw Error("cannot open model '" + path + "': no such file");
-  if (fs::is_directory(status)) throw Error("cannot open model '" + path + "': it is a folder, not a model file");
-  if (!fs::is_regular_file(status)) throw Error("cannot open model '" + path + "': not a regular file");
+  output::check_input_file(path, "model '" + path + "'", "a model file");
   std::vector<std::uint8_t> bytes;
   try {
     bytes = npy::read_file(path);
