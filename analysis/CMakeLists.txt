@@ -1,7 +1,9 @@
 # natlab::analysis — statistics (ANOVA, Tukey's HSD on our own studentized range distribution,
 # repeated measures, rank tests) and the report (JSON, CSV, Markdown/HTML, cairo figure).
-# Stands alone: links only natlab::core, Boost.Math (headers), cairo and nlohmann_json.
+# Stands alone: links only natlab::core, Boost.Math (headers), cairo and nlohmann_json; the ordinal
+# mixed model (ordinal_model.cpp) also Eigen (headers).
 find_package(Boost 1.71 REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
 add_library(natlab_analysis STATIC
@@ -9,6 +11,7 @@ add_library(natlab_analysis STATIC
   cues.cpp
   figure.cpp
   format.cpp
+  ordinal_model.cpp
   ratings.cpp
   report.cpp
   statistics.cpp
@@ -19,5 +22,5 @@ add_library(natlab::analysis ALIAS natlab_analysis)
 target_include_directories(natlab_analysis PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(natlab_analysis
   PUBLIC natlab::core nlohmann_json::nlohmann_json
-  PRIVATE Boost::headers PkgConfig::CAIRO)
+  PRIVATE Boost::headers PkgConfig::CAIRO Eigen3::Eigen)
 natlab_warnings(natlab_analysis)
