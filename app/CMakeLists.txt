@@ -38,7 +38,7 @@ natlab_helper(natlab-model main_model.cpp SOURCES ${NATLAB_MODEL_COMMANDS} LIBS 
 natlab_helper(natlab-study main_study.cpp SOURCES ${NATLAB_STUDY_COMMANDS} LIBS natlab::protocol natlab::experiment)
 
 add_executable(natlab main.cpp dispatch.cpp helper_commands.cpp ${COMMAND_SOURCES} ${HELPER_PARTS})
-target_link_libraries(natlab PRIVATE natlab_cli natlab::motion natlab::analysis)
+target_link_libraries(natlab PRIVATE natlab_cli natlab::motion natlab::analysis natlab::web)
 natlab_warnings(natlab)
 set_target_properties(natlab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 

@@ -11,5 +11,6 @@ void add_run_command(CLI::App& app);        // run (the study app)
 void add_demo_command(CLI::App& app);       // demo
 void add_analysis_commands(CLI::App& app);  // analyze, stats
 void add_stimuli_commands(CLI::App& app);   // stimuli build, render, figure
+void add_export_commands(CLI::App& app);    // export web (the online study)
 
 }  // namespace natlab::cli

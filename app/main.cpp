@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   add_dataset_commands(app);
   add_helper_commands(app, "model", argv);  // train, sample, encode, interpolate, evaluate
   add_helper_commands(app, "study", argv);  // run
+  add_export_commands(app);                // export web
   add_analysis_commands(app);
   add_helper_commands(app, "stimuli", argv);  // stimuli build, render, figure
   add_demo_command(app);

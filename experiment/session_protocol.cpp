@@ -110,11 +110,27 @@ SessionProtocol parse_session_protocol(const std::string& text, const std::strin
                 return true;
               },
               "points, low_label, high_label, question");
+        } else if (k == "online") {
+          TableReader online(session.table(k, n), "session.online.", source);
+          online.each(
+              [&](const std::string& ok, const toml::node& on) {
+                std::string url;
+                if (ok == "completion_url" || ok == "save_url") url = online.string(ok, on);
+                else return false;
+                const bool web = url.rfind("https://", 0) == 0 || url.rfind("http://", 0) == 0;
+                if (ok == "completion_url" && !url.empty() && !web)
+                  throw error_at(source, line_of(on), "'session.online.completion_url' must start with https:// or http://, not '" + url + "'");
+                if (url.find_first_of(" \t\n\"'<>") != std::string::npos)
+                  throw error_at(source, line_of(on), "'session.online." + ok + "' must be a URL without spaces or quotes");
+                (ok == "completion_url" ? p.online.completion_url : p.online.save_url) = url;
+                return true;
+              },
+              "completion_url, save_url");
         } else return false;
         return true;
       },
       "repetitions, plays_per_trial, practice_trials, break_every, inter_trial_interval_ms, fixation_ms, "
-      "confirm_response, present, seed, instructions, scale");
+      "confirm_response, present, seed, instructions, scale, online");
   p.validate(source);
   return p;
 }

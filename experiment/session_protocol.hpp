@@ -15,6 +15,13 @@ struct RatingScale {
   std::string question = "How natural was the motion you just saw?";
 };
 
+// [session.online]: only the online version of the study (`natlab export web`,
+// docs/online-study.md) reads these; the lab app ignores them.
+struct OnlineOptions {
+  std::string completion_url;  // the end screen goes on to this URL (e.g. Prolific's completion link); "": none
+  std::string save_url;        // the data is POSTed here (static target); "": offered for download at the end
+};
+
 struct SessionProtocol {
   int repetitions = 3;          // times each stimulus is rated over the session
   int plays_per_trial = 2;      // plays of the stimulus before the rating scale appears
@@ -36,6 +43,7 @@ struct SessionProtocol {
   // stimulus set's rendered MP4s (`natlab render`), decoded fully into memory before each trial.
   std::string present = "live";
   std::uint64_t seed = 2017;    // with the participant ID, seeds the participant's schedule
+  OnlineOptions online;
   std::string source;           // protocol file it came from
 
   void validate(const std::string& file) const;

@@ -46,7 +46,7 @@ TEST(SessionProtocol, ReadsEveryKey) {
 TEST(SessionProtocol, ErrorsNameFileLineAndKey) {
   EXPECT_EQ(error_of("[session]\nrepetitons = 3\n"),
             "study.toml:2: unknown key 'session.repetitons' (known: repetitions, plays_per_trial, practice_trials, "
-            "break_every, inter_trial_interval_ms, fixation_ms, confirm_response, present, seed, instructions, scale)");
+            "break_every, inter_trial_interval_ms, fixation_ms, confirm_response, present, seed, instructions, scale, online)");
   EXPECT_EQ(error_of("[session]\npresent = \"film\"\n"), "study.toml:2: 'session.present' must be \"live\" or \"video\", not \"film\"");
   EXPECT_EQ(error_of("[session]\n\nrepetitions = \"three\"\n"), "study.toml:3: 'session.repetitions' must be an integer");
   EXPECT_EQ(error_of("[session]\nplays_per_trial = 0\n"), "study.toml:2: 'session.plays_per_trial' must be between 1 and 10, not 0");

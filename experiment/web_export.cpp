@@ -1,0 +1,495 @@
+#include "experiment/web_export.hpp"
+
+#include <unistd.h>
+#include <zip.h>
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "core/build_info.hpp"
+#include "core/error.hpp"
+#include "core/output_file.hpp"
+#include "core/paths.hpp"
+#include "experiment/mp4_info.hpp"
+#include "experiment/session_protocol.hpp"
+
+namespace natlab::experiment {
+namespace fs = std::filesystem;
+namespace {
+
+const char* const kCategories[] = {"Gen", "Orig", "Bln"};
+// natlab's own files of the site, from experiment/web.
+const char* const kSiteFiles[] = {"natlab-study.js", "plugin-natlab-rating.js", "natlab-schedule.js", "natlab.css"};
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("cannot open " + path);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// What the protocol's [stimuli] and [render] tables ask of the set and the screen: only the keys
+// export needs, type-checked (`stimuli build` and `render` check the rest of those tables).
+struct SetNeeds {
+  std::string name = "naturalness";
+  int frames = 240, fps = 60;
+  std::map<std::string, int> counts{{"Gen", 15}, {"Orig", 15}, {"Bln", 15}};
+  std::string background = "#000000", figure = "#ffffff";
+};
+
+SetNeeds read_set_needs(const std::string& text, const std::string& path) {
+  toml::table doc;
+  try {
+    doc = toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    throw error_at(path, static_cast<long>(e.source().begin.line), std::string(e.description()));
+  }
+  SetNeeds n;
+  auto line = [](const toml::node& node) { return static_cast<long>(node.source().begin.line); };
+  auto integer = [&](const toml::node* node, const std::string& key, int& out, long lo, long hi) {
+    if (!node) return;
+    auto v = node->value_exact<std::int64_t>();
+    if (!v || *v < lo || *v > hi)
+      throw error_at(path, line(*node), key + ": expected a whole number " + std::to_string(lo) + ".." + std::to_string(hi));
+    out = static_cast<int>(*v);
+  };
+  auto colour = [&](const toml::node* node, const std::string& key, std::string& out) {
+    if (!node) return;
+    auto v = node->value_exact<std::string>();
+    const bool ok = v && v->size() == 7 && (*v)[0] == '#' && v->find_first_not_of("0123456789abcdefABCDEF", 1) == std::string::npos;
+    if (!ok) throw error_at(path, line(*node), key + ": expected a colour \"#rrggbb\"");
+    out = *v;
+  };
+  if (const toml::node* nm = doc.get("name")) {
+    auto v = nm->value_exact<std::string>();
+    if (!v) throw error_at(path, line(*nm), "name: expected a string");
+    n.name = *v;
+  }
+  integer(doc.at_path("stimuli.frames").node(), "stimuli.frames", n.frames, 1, 100000);
+  integer(doc.at_path("stimuli.fps").node(), "stimuli.fps", n.fps, 1, 1000);
+  integer(doc.at_path("stimuli.gen.count").node(), "stimuli.gen.count", n.counts["Gen"], 0, 100000);
+  integer(doc.at_path("stimuli.orig.count").node(), "stimuli.orig.count", n.counts["Orig"], 0, 100000);
+  integer(doc.at_path("stimuli.bln.count").node(), "stimuli.bln.count", n.counts["Bln"], 0, 100000);
+  colour(doc.at_path("render.background").node(), "render.background", n.background);
+  colour(doc.at_path("render.figure").node(), "render.figure", n.figure);
+  return n;
+}
+
+std::string counts_text(const std::map<std::string, int>& counts) {
+  std::string s;
+  for (const char* c : kCategories) {
+    auto it = counts.find(c);
+    s += (s.empty() ? "" : ", ") + std::to_string(it == counts.end() ? 0 : it->second) + " " + c;
+  }
+  return s;
+}
+
+bool safe_id(const std::string& id) {
+  return !id.empty() && id.size() <= 64 &&
+         id.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") == std::string::npos;
+}
+
+struct SetStimulus {
+  std::string id, category, video;  // video: its path in the stimulus set
+  int frames = 0;
+};
+
+struct CheckedSet {
+  std::vector<SetStimulus> stimuli;
+  Mp4Info video;  // of the first video: size, frame rate, codec (all are alike)
+  nlohmann::json header;
+};
+
+// The stimulus set as `natlab run` checks it (experiment/stimulus_list.cpp), from the manifest
+// alone: format, version, frame rate, counts per category, frames per stimulus; then every video
+// exists, is an MP4 with the stimulus's frames at the set's frame rate, and all have one size and codec.
+CheckedSet check_set(const std::string& dir, const SetNeeds& needs, const std::string& protocol) {
+  const std::string manifest_path = (fs::path(dir) / "manifest.json").string();
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw Error("--stimuli " + dir + ": no such folder (make a stimulus set with `natlab stimuli build " + protocol + " --out " + dir + "`)");
+  if (!fs::exists(manifest_path, ec))
+    throw Error(dir + ": not a stimulus set (no manifest.json; make one with `natlab stimuli build " + protocol + " --out " + dir + "`)");
+  output::check_input_file(manifest_path, manifest_path, "a file");
+  nlohmann::json m;
+  try {
+    m = nlohmann::json::parse(read_text(manifest_path));
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(manifest_path + ": not JSON: " + e.what());
+  }
+  if (!m.is_object() || m.value("format", "") != "natlab-stimulus-set")
+    throw Error(manifest_path + ": not a natlab stimulus set manifest (format is not 'natlab-stimulus-set')");
+  const std::string rebuild = " (build the set again with `natlab stimuli build " + protocol + "`)";
+  CheckedSet set;
+  std::map<std::string, int> counts;
+  std::set<std::string> ids;
+  double fps = 0;
+  try {
+    if (!m.contains("version") || !m["version"].is_number_integer() || m["version"].get<int>() != 1)
+      throw Error(manifest_path + ": not a version 1 stimulus set, the version this natlab reads" + rebuild);
+    if (!m.contains("fps") || !m["fps"].is_number()) throw Error(manifest_path + ": the manifest does not say the set's frame rate (fps)" + rebuild);
+    fps = m["fps"].get<double>();
+    if (std::abs(fps - needs.fps) > 1e-9)
+      throw Error(manifest_path + ": the set is at " + number(fps) + " fps, but " + protocol + " asks for " + std::to_string(needs.fps) + " ([stimuli] fps)");
+    for (const auto& e : m.at("stimuli")) {
+      SetStimulus s;
+      s.id = e.at("id").get<std::string>();
+      s.category = e.at("category").get<std::string>();
+      if (!safe_id(s.id)) throw Error(manifest_path + ": stimulus id '" + s.id + "' is not letters, digits, - and _");
+      if (!ids.insert(s.id).second) throw Error(manifest_path + ": stimulus id '" + s.id + "' appears twice");
+      if (std::find(std::begin(kCategories), std::end(kCategories), s.category) == std::end(kCategories))
+        throw Error(manifest_path + ": stimulus '" + s.id + "': unknown category '" + s.category + "' (Gen, Orig or Bln)");
+      const std::string video = e.contains("video") ? e.at("video").get<std::string>() : s.id + ".mp4";
+      if (!output::is_inside(dir, video)) throw Error(manifest_path + ": stimulus '" + s.id + "': video '" + video + "' is not inside the set's folder");
+      s.video = (fs::path(dir) / video).string();
+      s.frames = e.at("frames").get<int>();
+      if (s.frames != needs.frames)
+        throw Error("stimulus '" + s.id + "' has " + std::to_string(s.frames) + " frames, but " + protocol + " asks for " +
+                    std::to_string(needs.frames) + " ([stimuli] frames)");
+      ++counts[s.category];
+      set.stimuli.push_back(std::move(s));
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(manifest_path + ": " + e.what());
+  }
+  if (set.stimuli.empty()) throw Error(manifest_path + ": the set has no stimuli");
+  bool same = true;
+  for (const char* c : kCategories) same = same && counts[c] == needs.counts.at(c);
+  if (!same)
+    throw Error(dir + ": the set has " + counts_text(counts) + " stimuli, but " + protocol + " asks for " + counts_text(needs.counts) +
+                " ([stimuli.gen], [stimuli.orig], [stimuli.bln] count); build the set from this protocol, or export it with the "
+                "protocol it was built from");
+
+  std::string missing;
+  int n_missing = 0;
+  for (const auto& s : set.stimuli)
+    if (!fs::is_regular_file(s.video, ec)) missing += (n_missing++ < 5 ? (missing.empty() ? "" : ", ") + s.video : "");
+  if (n_missing)
+    throw Error("the online study shows the set's rendered videos, but " + std::to_string(n_missing) + " of " +
+                std::to_string(set.stimuli.size()) + " are missing (" + missing + (n_missing > 5 ? ", ..." : "") +
+                "); make them with `natlab render " + dir + "`");
+  for (std::size_t i = 0; i < set.stimuli.size(); ++i) {
+    const auto& s = set.stimuli[i];
+    const std::string bad = "stimulus '" + s.id + "': video " + s.video;
+    Mp4Info info;
+    try {
+      info = probe_mp4(s.video);
+    } catch (const Error& e) {
+      throw Error(bad + " cannot be used: " + e.what() + " (make it again with `natlab render " + dir + "`)");
+    }
+    if (info.frames != s.frames)
+      throw Error(bad + " has " + std::to_string(info.frames) + " frames, but its motion has " + std::to_string(s.frames) +
+                  " (make it again with `natlab render " + dir + "`)");
+    if (std::abs(info.fps - fps) > 0.01 * fps) throw Error(bad + " is at " + number(info.fps) + " fps, but the set at " + number(fps));
+    if (info.width <= 0 || info.height <= 0) throw Error(bad + " has no picture size");
+    if (i == 0) {
+      set.video = info;
+    } else if (info.width != set.video.width || info.height != set.video.height || info.codec != set.video.codec) {
+      throw Error(bad + " is " + std::to_string(info.width) + "x" + std::to_string(info.height) + " " + info.codec + ", but " +
+                  set.stimuli[0].video + " is " + std::to_string(set.video.width) + "x" + std::to_string(set.video.height) + " " +
+                  set.video.codec + ": the set's videos must be alike (render them again with `natlab render " + dir + "`)");
+    }
+  }
+  if (set.video.codec.rfind("avc1.", 0) != 0 && set.video.codec.rfind("avc3.", 0) != 0)
+    throw Error(set.stimuli[0].video + ": its codec is '" + set.video.codec + "', not H.264: browsers play H.264 MP4 (`natlab render` writes them)");
+  set.header = m;
+  set.header.erase("stimuli");
+  return set;
+}
+
+std::string html_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+void replace_all(std::string& s, const std::string& from, const std::string& to) {
+  for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size())) s.replace(at, from.size(), to);
+}
+
+void write_file(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  out.close();
+  if (!out) throw Error("cannot write " + path.string());
+}
+
+void copy_new(const fs::path& from, const fs::path& to) {
+  std::error_code ec;
+  fs::copy_file(from, to, fs::copy_options::none, ec);
+  if (ec) throw Error("cannot copy " + from.string() + " to " + to.string() + ": " + ec.message());
+}
+
+// A UUID (version-4 layout) derived from `text`, so the same export gives the same archive and
+// JATOS recognises a re-import of the same study.
+std::string uuid_of(const std::string& text) {
+  std::uint64_t a = 1469598103934665603ULL, b = 0x9e3779b97f4a7c15ULL;
+  for (unsigned char c : text) {
+    a = (a ^ c) * 1099511628211ULL;
+    b = (b ^ c) * 0x100000001b3ULL + (b >> 29);
+  }
+  a = (a & 0xffffffffffff0fffULL) | 0x4000ULL;
+  b = (b & 0x3fffffffffffffffULL) | 0x8000000000000000ULL;
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%08llx-%04llx-%04llx-%04llx-%012llx", static_cast<unsigned long long>(a >> 32),
+                static_cast<unsigned long long>((a >> 16) & 0xffff), static_cast<unsigned long long>(a & 0xffff),
+                static_cast<unsigned long long>(b >> 48), static_cast<unsigned long long>(b & 0xffffffffffffULL));
+  return buf;
+}
+
+// The JATOS study archive: STUDY.jas (the study's properties, format version 3) and the study's
+// folder, as JATOS's "Import study" reads it.
+void write_jzip(const std::string& path, const fs::path& site, const std::string& dir_name, const nlohmann::json& jas) {
+  int err = 0;
+  zip_t* z = zip_open(path.c_str(), ZIP_CREATE | ZIP_EXCL, &err);
+  if (!z) throw Error("cannot write " + path + " (libzip error " + std::to_string(err) + ")");
+  auto fail = [&](const std::string& what) {
+    std::string msg = std::string(zip_strerror(z));
+    zip_discard(z);
+    throw Error("cannot write " + path + ": " + what + ": " + msg);
+  };
+  const std::string jas_text = jas.dump(2) + "\n";
+  zip_source_t* src = zip_source_buffer(z, jas_text.data(), jas_text.size(), 0);
+  if (!src || zip_file_add(z, (dir_name + ".jas").c_str(), src, ZIP_FL_ENC_UTF_8) < 0) {
+    if (src) zip_source_free(src);
+    fail("the .jas file");
+  }
+  if (zip_dir_add(z, dir_name.c_str(), ZIP_FL_ENC_UTF_8) < 0) fail("the study folder");
+  std::vector<fs::path> entries;
+  for (const auto& e : fs::recursive_directory_iterator(site)) entries.push_back(e.path());
+  std::sort(entries.begin(), entries.end());
+  for (const auto& p : entries) {
+    const std::string name = dir_name + "/" + fs::relative(p, site).generic_string();
+    if (fs::is_directory(p)) {
+      if (zip_dir_add(z, name.c_str(), ZIP_FL_ENC_UTF_8) < 0) fail(name);
+      continue;
+    }
+    zip_source_t* f = zip_source_file(z, p.c_str(), 0, -1);
+    zip_int64_t index = f ? zip_file_add(z, name.c_str(), f, ZIP_FL_ENC_UTF_8) : -1;
+    if (index < 0) {
+      if (f) zip_source_free(f);
+      fail(name);
+    }
+    if (p.extension() == ".mp4") zip_set_file_compression(z, static_cast<zip_uint64_t>(index), ZIP_CM_STORE, 0);  // compressed already
+  }
+  if (zip_close(z) < 0) fail("closing");
+}
+
+struct TempFolder {
+  fs::path path;
+  bool keep = false;
+  ~TempFolder() {
+    std::error_code ec;
+    if (!keep && !path.empty()) fs::remove_all(path, ec);
+  }
+};
+
+}  // namespace
+
+std::string web_assets_dir() { return paths::home() + "/experiment/web"; }
+
+nlohmann::json web_study_config(const WebExportOptions& o) {
+  if (o.target != "static" && o.target != "jatos") throw Error("--target must be static or jatos, not '" + o.target + "'");
+  output::check_input_file(o.protocol, "protocol " + o.protocol, "a protocol file");
+  const std::string text = read_text(o.protocol);
+  const SessionProtocol session = parse_session_protocol(text, o.protocol);  // the [session] table, strictly
+  const SetNeeds needs = read_set_needs(text, o.protocol);
+  const CheckedSet set = check_set(o.stimuli, needs, o.protocol);
+  const int n = static_cast<int>(set.stimuli.size());
+  if (session.repetitions > 1 && n < 2) throw Error("a stimulus shown more than once needs at least 2 stimuli to avoid repeats");
+
+  nlohmann::json stimuli = nlohmann::json::array();
+  for (const auto& s : set.stimuli)
+    stimuli.push_back({{"id", s.id}, {"category", s.category}, {"video", "stimuli/" + s.id + ".mp4"}, {"frames", s.frames}});
+  const RatingScale& sc = session.scale;
+  return {
+      {"format", "natlab-web-study"},
+      {"version", 1},
+      {"natlab_version", build_info::version},
+      {"protocol", needs.name},
+      {"protocol_file", fs::path(o.protocol).filename().string()},
+      {"target", o.target},
+      {"save_url", o.target == "jatos" ? "" : session.online.save_url},
+      {"completion_url", session.online.completion_url},
+      {"video_codec", set.video.codec},
+      {"video", {{"width", set.video.width}, {"height", set.video.height}, {"fps", set.video.fps}, {"frames", needs.frames}}},
+      {"session",
+       {{"repetitions", session.repetitions},
+        {"plays_per_trial", session.plays_per_trial},
+        {"practice_trials", session.practice_trials},
+        {"break_every", session.break_every},
+        {"inter_trial_interval_ms", session.inter_trial_interval_ms},
+        {"fixation_ms", session.fixation_ms},
+        {"confirm_response", session.confirm_response},
+        {"seed", session.seed},
+        {"instructions", session.instructions},
+        {"scale", {{"points", sc.points}, {"low_label", sc.low_label}, {"high_label", sc.high_label}, {"question", sc.question}}}}},
+      {"render", {{"background", needs.background}, {"figure", needs.figure}}},
+      {"stimulus_set", {{"seed", set.header.value("seed", nlohmann::json())}, {"counts", set.header.value("counts", nlohmann::json())}}},
+      {"stimuli", stimuli},
+  };
+}
+
+WebExportResult export_web_study(const WebExportOptions& o) {
+  WebExportResult r;
+  if (o.out.empty()) throw Error("--out: no folder given");
+  const fs::path site = fs::path(o.out).lexically_normal();
+  std::error_code ec;
+  if (fs::exists(fs::symlink_status(site, ec)))
+    throw Error("--out " + o.out + " exists; natlab export writes a new folder (remove it, or choose another --out)");
+  const std::string jzip = o.target == "jatos" ? site.string() + ".jzip" : "";
+  if (!jzip.empty() && fs::exists(fs::symlink_status(jzip, ec)))
+    throw Error(jzip + " exists; natlab export writes a new JATOS archive beside --out (remove it, or choose another --out)");
+  const fs::path assets = o.assets.empty() ? fs::path(web_assets_dir()) : fs::path(o.assets);
+  for (const char* f : kSiteFiles)
+    if (!fs::is_regular_file(assets / f, ec))
+      throw Error("cannot find natlab's web files (" + (assets / f).string() + "); set NATLAB_HOME to the natlab source folder");
+  const fs::path vendor = assets / "vendor" / kJsPsychFolder;
+  if (!fs::is_regular_file(vendor / "jspsych.js", ec)) throw Error("cannot find the vendored jsPsych (" + (vendor / "jspsych.js").string() + ")");
+
+  nlohmann::json config = web_study_config(o);
+  const std::string protocol_text = read_text(o.protocol);
+  const SessionProtocol session = parse_session_protocol(protocol_text, o.protocol);
+
+  // Everything into OUT.tmp-PID beside OUT, renamed at the end.
+  const fs::path parent = site.has_parent_path() ? site.parent_path() : fs::path(".");
+  fs::create_directories(parent, ec);
+  if (ec) throw Error("cannot create " + parent.string() + ": " + ec.message());
+  TempFolder tmp{fs::path(output::temp_path(site.string()))};
+  fs::remove_all(tmp.path, ec);
+  if (!fs::create_directory(tmp.path, ec)) throw Error("cannot create " + tmp.path.string() + ": " + ec.message());
+
+  std::string index = read_text((assets / "index.html").string());
+  replace_all(index, "{{TITLE}}", html_escape(config["protocol"].get<std::string>()));
+  replace_all(index, "{{JSPSYCH}}", kJsPsychFolder);
+  replace_all(index, "{{BACKGROUND}}", config["render"]["background"].get<std::string>());
+  replace_all(index, "{{JATOS_SCRIPT}}", o.target == "jatos" ? "<script src=\"jatos.js\"></script>\n" : "");
+  write_file(tmp.path / "index.html", index);
+  for (const char* f : kSiteFiles) copy_new(assets / f, tmp.path / f);
+  fs::create_directory(tmp.path / kJsPsychFolder);
+  for (const auto& e : fs::directory_iterator(vendor))
+    if (e.is_regular_file()) copy_new(e.path(), tmp.path / kJsPsychFolder / e.path().filename());
+  // The </ of a protocol string could end the script element; JSON allows <\/.
+  std::string config_text = config.dump(1);
+  replace_all(config_text, "</", "<\\/");
+  write_file(tmp.path / "study-config.js",
+             "// The session design of " + o.protocol + " and the stimulus set " + o.stimuli + ", written by natlab export web.\n"
+             "window.NATLAB_STUDY = " + config_text + ";\n");
+  write_file(tmp.path / "protocol.toml", protocol_text);
+  fs::create_directory(tmp.path / "stimuli");
+  const std::string manifest = (fs::path(o.stimuli) / "manifest.json").string();
+  nlohmann::json m = nlohmann::json::parse(read_text(manifest));
+  for (const auto& e : m["stimuli"]) {
+    const std::string id = e["id"], video = e.contains("video") ? e["video"].get<std::string>() : id + ".mp4";
+    copy_new(fs::path(o.stimuli) / video, tmp.path / "stimuli" / (id + ".mp4"));
+  }
+
+  for (const auto& e : fs::recursive_directory_iterator(tmp.path))
+    if (e.is_regular_file()) r.bytes += e.file_size();
+
+  std::string jzip_tmp;
+  if (!jzip.empty()) {
+    const std::string dir_name = "natlab_" + config["protocol"].get<std::string>();
+    std::string safe_dir;
+    for (char c : dir_name) safe_dir += std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' ? c : '_';
+    const std::string seed = protocol_text + read_text(manifest);
+    nlohmann::json jas = {
+        {"version", "3"},
+        {"data",
+         {{"uuid", uuid_of("study" + seed)},
+          {"title", config["protocol"].get<std::string>() + " (natlab)"},
+          {"description", "natlab export web --target jatos: " + fs::path(o.protocol).filename().string() + ", " +
+                              std::to_string(config["stimuli"].size()) + " stimuli"},
+          {"groupStudy", false},
+          {"linearStudy", false},
+          {"allowPreview", false},
+          {"dirName", safe_dir},
+          {"comments", "Written by natlab " + std::string(build_info::version) + " (docs/online-study.md)."},
+          {"jsonData", nullptr},
+          {"endRedirectUrl", session.online.completion_url},
+          {"studyEntryMsg", nullptr},
+          {"componentList",
+           {{{"uuid", uuid_of("component" + seed)},
+             {"title", "naturalness ratings"},
+             {"htmlFilePath", "index.html"},
+             {"reloadable", false},
+             {"active", true},
+             {"comments", ""},
+             {"jsonData", nullptr}}}},
+          {"batchList",
+           {{{"uuid", uuid_of("batch" + seed)},
+             {"title", "Default"},
+             {"active", true},
+             {"maxActiveMembers", nullptr},
+             {"maxTotalMembers", nullptr},
+             {"maxTotalWorkers", nullptr},
+             {"allowedWorkerTypes", {"Jatos", "PersonalSingle", "PersonalMultiple", "GeneralSingle", "GeneralMultiple"}},
+             {"comments", nullptr},
+             {"jsonData", nullptr}}}}}}};
+    jzip_tmp = output::temp_path(jzip, true);
+    fs::remove(jzip_tmp, ec);
+    try {
+      write_jzip(jzip_tmp, tmp.path, safe_dir, jas);
+    } catch (...) {
+      fs::remove(jzip_tmp, ec);
+      throw;
+    }
+  }
+
+  // The archive first, then the folder: a failure removes both.
+  if (!jzip_tmp.empty()) {
+    fs::rename(jzip_tmp, jzip, ec);
+    if (ec) {
+      fs::remove(jzip_tmp, ec);
+      throw Error("cannot write " + jzip + ": " + ec.message());
+    }
+  }
+  fs::rename(tmp.path, site, ec);
+  if (ec) {
+    std::error_code ignore;
+    if (!jzip.empty()) fs::remove(jzip, ignore);
+    throw Error("cannot write " + site.string() + ": " + ec.message());
+  }
+  tmp.keep = true;
+
+  r.site = site.string();
+  r.jzip = jzip;
+  r.stimuli = static_cast<int>(config["stimuli"].size());
+  r.trials = r.stimuli * session.repetitions;
+  r.practice = session.practice_trials;
+  const double play_s = static_cast<double>(config["video"]["frames"].get<int>()) / config["video"]["fps"].get<double>();
+  const double trial_s = (session.inter_trial_interval_ms + session.fixation_ms) / 1000.0 + session.plays_per_trial * play_s + 2.0;
+  r.minutes = (r.trials + r.practice) * trial_s / 60.0;
+  if (session.present == "live")
+    r.notes.push_back("the protocol draws stimuli live in the lab (present = \"live\"); online, its rendered videos are shown");
+  if (o.target == "static" && session.online.save_url.empty())
+    r.notes.push_back("the protocol names no [session.online] save_url: each participant is offered their data file for download at the end");
+  if (o.target == "jatos" && !session.online.save_url.empty())
+    r.notes.push_back("--target jatos saves through jatos.js; [session.online] save_url is not used");
+  return r;
+}
+
+}  // namespace natlab::experiment
