@@ -97,12 +97,15 @@ double AlphaSchedule::at(double epoch) const {
 }
 
 nlohmann::json Evaluation::to_json() const {
+  nlohmann::json by_class = nlohmann::json::object();
+  for (const auto& [name, e] : recon_mm_by_class) by_class[name] = {{"clips", e.clips}, {"recon_mm", e.recon_mm}};
   return {{"test_clips", test_clips},
           {"train_clips", train_clips},
           {"classes", classes},
           {"recon_mse", recon_mse},
           {"recon_mm", recon_mm},
           {"root_velocity_mse", root_velocity_mse},
+          {"recon_mm_by_class", by_class},
           {"kl", kl},
           {"knn_k", knn_k},
           {"knn_accuracy", knn_accuracy},
@@ -808,7 +811,22 @@ Evaluation evaluate(const Model& model, const Dataset& ds, int knn_k) {
   }
   ev.recon_mse = se / static_cast<double>(x.size());
   ev.root_velocity_mse = se_root / (static_cast<double>(x.size()) / c.dims * 3);
-  ev.recon_mm = joint_error_mm(raw, model.unnormalise(recon), nt, c.window, c.dims);
+  const auto recon_raw = model.unnormalise(recon);
+  ev.recon_mm = joint_error_mm(raw, recon_raw, nt, c.window, c.dims);
+  {
+    const std::size_t clip = ds.clip_floats();
+    for (int i = 0; i < nt; ++i) {
+      const auto at = static_cast<std::ptrdiff_t>(static_cast<std::size_t>(i) * clip);
+      const std::vector<float> a(raw.begin() + at, raw.begin() + at + static_cast<std::ptrdiff_t>(clip));
+      const std::vector<float> b(recon_raw.begin() + at, recon_raw.begin() + at + static_cast<std::ptrdiff_t>(clip));
+      const int label = ds.labels[static_cast<std::size_t>(test_idx[static_cast<std::size_t>(i)])];
+      const std::string name = label >= 0 && static_cast<std::size_t>(label) < ds.label_names.size()
+                                   ? ds.label_names[static_cast<std::size_t>(label)]
+                                   : std::to_string(label);
+      auto& e = ev.recon_mm_by_class[name];
+      e.recon_mm += (joint_error_mm(a, b, 1, c.window, c.dims) - e.recon_mm) / ++e.clips;  // running mean
+    }
+  }
   double kl = 0;
   for (std::size_t i = 0; i < mu.size(); ++i) kl += -0.5 * (1 + lv[i] - mu[i] * mu[i] - std::exp(lv[i]));
   ev.kl = kl / nt;

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -99,6 +100,14 @@ struct Evaluation {
   double recon_mse = 0;      // per element, normalised units
   double recon_mm = 0;       // mean Euclidean joint error in the body-local frame, millimetres
   double root_velocity_mse = 0;  // per element on the 3 root-velocity channels, normalised
+  // recon_mm per content class of the evaluated clips: error depends on the motion (a dash
+  // reconstructs at about 3x the error of a wave), so a take from another rig is judged
+  // against Bandai takes of the same kind of motion, not only against the mean.
+  struct ClassError {
+    int clips = 0;
+    double recon_mm = 0;
+  };
+  std::map<std::string, ClassError> recon_mm_by_class;
   double kl = 0;             // mean KL(q(z|x) ‖ N(0, I)) per clip, nats
   int knn_k = 1;
   double knn_accuracy = 0;   // of test latent means against training latent means

@@ -1,6 +1,7 @@
 // The DGHMM: shapes, loss, files, mismatches, sampling, and short real training runs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -279,6 +280,18 @@ TEST(ModelTraining, ShortRealRunLowersTheLoss) {
   EXPECT_EQ(ev.test_clips, 4);
   EXPECT_EQ(ev.train_clips, 12);
   EXPECT_GT(ev.recon_mm, 0);
+  // Per class: every test clip counted once, under its class's name, and the clip-weighted mean
+  // of the classes is the overall error.
+  int class_clips = 0;
+  double weighted = 0;
+  for (const auto& [name, e] : ev.recon_mm_by_class) {
+    EXPECT_NE(std::find(ds.label_names.begin(), ds.label_names.end(), name), ds.label_names.end()) << name;
+    class_clips += e.clips;
+    weighted += e.clips * e.recon_mm;
+  }
+  EXPECT_EQ(class_clips, ev.test_clips);
+  EXPECT_NEAR(weighted / class_clips, ev.recon_mm, 1e-6 * ev.recon_mm);
+  EXPECT_TRUE(ev.to_json().at("recon_mm_by_class").is_object());
   EXPECT_GE(ev.knn_accuracy, 0);
   EXPECT_LE(ev.knn_accuracy, 1);
 }
