@@ -396,7 +396,8 @@ WebExportResult export_web_study(const WebExportOptions& o) {
   std::string config_text = config.dump(1);
   replace_all(config_text, "</", "<\\/");
   write_file(tmp.path / "study-config.js",
-             "// The session design of " + o.protocol + " and the stimulus set " + o.stimuli + ", written by natlab export web.\n"
+             "// The session design of " + fs::path(o.protocol).filename().string() + " and its stimulus set, written by natlab " +
+                 build_info::version + " export web.\n"
              "window.NATLAB_STUDY = " + config_text + ";\n");
   write_file(tmp.path / "protocol.toml", protocol_text);
   fs::create_directory(tmp.path / "stimuli");

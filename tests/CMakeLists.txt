@@ -42,3 +42,10 @@ natlab_add_test(test_app LIBS natlab::core SOURCES ${APP_TESTS})
 
 file(GLOB CORE_TESTS CONFIGURE_DEPENDS core/*.cpp)
 natlab_add_test(test_core LIBS natlab::core SOURCES ${CORE_TESTS})
+
+# The online study (natlab export web): the export, the schedule in JavaScript (node), and the
+# exported study end to end in headless chromium (tests/web/run_browser.py); the browser and node
+# cases skip with a message where chromium or node is absent.
+file(GLOB WEB_TESTS CONFIGURE_DEPENDS web/*.cpp)
+natlab_add_test(test_web LIBS natlab::web natlab::session natlab::stimuli SOURCES ${WEB_TESTS})
+target_compile_definitions(test_web PRIVATE NATLAB_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")

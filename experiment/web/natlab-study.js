@@ -46,6 +46,14 @@
     if (dataFormat !== "json" && dataFormat !== "csv") stop("data_format must be json or csv, not '" + dataFormat + "'.");
     const simulate = q("simulate");
     const simRate = Number(q("sim_rate") || 1);
+    if (!(simRate > 0 && simRate <= 16)) stop("sim_rate must be a number in (0, 16].");
+    const simRt = q("sim_rt");  // the simulated participant's response time, ms (default: ex-Gaussian, ~1 s)
+    if (q("sim_hold") === "1") {
+      // Tests: the simulated participant waits on the first main trial's rating screen until
+      // window.natlabRelease() is called (window.natlabHeld says it is there).
+      window.natlabSimHold = (t) =>
+        t.phase === "main" && t.trial === 1 ? new Promise((resolve) => { window.natlabHeld = true; window.natlabRelease = resolve; }) : null;
+    }
 
     const scheduleSeed = natlabSchedule.participantSeed(protocolSeed, participant, session);
     const schedule = natlabSchedule.makeSchedule(
@@ -210,7 +218,7 @@
     window.natlabRun = { jsPsych, schedule, participant, session, scheduleSeed: scheduleSeed.toString() };
     if (simulate) {
       if (simulate !== "visual" && simulate !== "data-only") stop("simulate must be visual or data-only, not '" + simulate + "'.");
-      jsPsych.simulate(timeline, simulate);
+      jsPsych.simulate(timeline, simulate, simRt ? { default: { data: { response_time_ms: Number(simRt) } } } : {});
     } else {
       jsPsych.run(timeline);
     }

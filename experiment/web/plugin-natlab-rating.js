@@ -288,18 +288,24 @@ var jsPsychNatlabRating = (function (jspsych) {
           if (Math.random() < 0.1) api.pressKey(String(1 + Math.floor(Math.random() * trial.points)), 50);
         },
         onScale: (scale) => {
-          const delay = Math.max(50, Math.round(want.response_time_ms));
-          if (want.response_device === "key") {
-            api.pressKey(String(want.rating), delay);
-            if (trial.confirm) api.pressKey("Enter", delay + 200);
-          } else {
-            const box = () => scale.querySelector(`.natlab-box[data-rating="${want.rating}"]`);
-            api.setTimeout(() => {
-              api.clickTarget(box());
-              if (trial.confirm) api.setTimeout(() => api.clickTarget(box()), 200);
-            }, delay);
-          }
+          // A test may hold a trial on its rating screen (to take a screenshot): natlab-study.js's sim_hold.
+          const hold = window.natlabSimHold ? window.natlabSimHold(trial) : null;
+          if (hold) hold.then(() => respond(scale));
+          else respond(scale);
         },
+      };
+      const respond = (scale) => {
+        const delay = Math.max(50, Math.round(want.response_time_ms));
+        if (want.response_device === "key") {
+          api.pressKey(String(want.rating), delay);
+          if (trial.confirm) api.pressKey("Enter", delay + 200);
+        } else {
+          const box = () => scale.querySelector(`.natlab-box[data-rating="${want.rating}"]`);
+          api.setTimeout(() => {
+            api.clickTarget(box());
+            if (trial.confirm) api.setTimeout(() => api.clickTarget(box()), 200);
+          }, delay);
+        }
       };
       this.trial(this.jsPsych.getDisplayElement(), trial, load_callback, sim);
     }
