@@ -12,6 +12,7 @@ add_library(natlab_analysis STATIC
   figure.cpp
   format.cpp
   ordinal_model.cpp
+  power.cpp
   ratings.cpp
   report.cpp
   statistics.cpp

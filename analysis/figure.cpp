@@ -355,4 +355,88 @@ void write_scatter_png(const ScatterSpec& f, const std::string& path, double sca
   write_png(path, f.width_pt, f.height_pt, scale, [&](cairo_t* cr) { draw_scatter(cr, f); });
 }
 
+namespace {
+
+void draw_lines(cairo_t* cr, const LinePlotSpec& f) {
+  const double W = f.width_pt, H = f.height_pt;
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_paint(cr);
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  double legend_w = 0;
+  for (const auto& s : f.series) legend_w = std::max(legend_w, 22 + 5.6 * static_cast<double>(s.label.size()));
+  const double left = 52, right = 12 + legend_w, top = f.title.empty() ? 10 : 26, bottom = 46;
+  const double pw = W - left - right, ph = H - top - bottom;
+  std::vector<double> xs;
+  for (const auto& s : f.series)
+    for (double x : s.x)
+      if (x > 0 && std::find(xs.begin(), xs.end(), x) == xs.end()) xs.push_back(x);
+  std::sort(xs.begin(), xs.end());
+  const double lx0 = xs.empty() ? 0 : std::log(xs.front()), lx1 = xs.empty() ? 1 : std::log(xs.back());
+  const double span = lx1 > lx0 ? lx1 - lx0 : 1, inset = 12;
+  auto X = [&](double v) { return left + inset + (pw - 2 * inset) * (xs.size() > 1 ? (std::log(v) - lx0) / span : 0.5); };
+  auto Y = [&](double v) { return top + ph * (1.0 - (v - f.y_min) / (f.y_max - f.y_min)); };
+  cairo_set_line_width(cr, 1.0);
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_SQUARE);
+  line(cr, left, top + ph, left + pw, top + ph);
+  line(cr, left, top, left, top + ph);
+  for (double v : xs) {
+    line(cr, X(v), top + ph, X(v), top + ph + 4);
+    text_at(cr, format_number(v, 6), X(v), top + ph + 7, 9.5, 0.5, 0.0);
+  }
+  const auto yt = nice_ticks(f.y_min, f.y_max);
+  for (double v : yt) {
+    if (v < f.y_min - 1e-12 || v > f.y_max + 1e-12) continue;
+    line(cr, left - 4, Y(v), left, Y(v));
+    text_at(cr, tick_text(v, yt.size() > 1 ? yt[1] - yt[0] : 1), left - 7, Y(v), 9.5, 1.0, 0.5);
+  }
+  text_at(cr, f.x_label, left + pw / 2, H - 8, 11, 0.5, 1.0);
+  cairo_save(cr);
+  cairo_translate(cr, 14, top + ph / 2);
+  cairo_rotate(cr, -M_PI / 2);
+  text_at(cr, f.y_label, 0, 0, 11, 0.5, 0.5);
+  cairo_restore(cr);
+  if (!f.title.empty()) text_at(cr, f.title, left + pw / 2, 6, 10.5, 0.5, 0.0);
+  if (f.reference_y) {
+    cairo_save(cr);
+    const double dash[] = {4.0, 3.0};
+    cairo_set_dash(cr, dash, 2, 0);
+    cairo_set_source_rgb(cr, 0.45, 0.45, 0.45);
+    line(cr, left, Y(*f.reference_y), left + pw, Y(*f.reference_y));
+    cairo_restore(cr);
+  }
+  for (std::size_t g = 0; g < f.series.size(); ++g) {
+    const auto& s = f.series[g];
+    const auto& c = palette[g % std::size(palette)];
+    cairo_set_source_rgb(cr, c[0], c[1], c[2]);
+    cairo_set_line_width(cr, 1.4);
+    bool pen = false;
+    for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+      if (!std::isfinite(s.y[i]) || !(s.x[i] > 0)) {
+        pen = false;
+        continue;
+      }
+      if (pen) cairo_line_to(cr, X(s.x[i]), Y(s.y[i]));
+      else cairo_move_to(cr, X(s.x[i]), Y(s.y[i]));
+      pen = true;
+    }
+    cairo_stroke(cr);
+    for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i)
+      if (std::isfinite(s.y[i]) && s.x[i] > 0) marker(cr, g, X(s.x[i]), Y(s.y[i]), 3.0);
+    const double ly = top + 8 + 16.0 * static_cast<double>(g), lxx = left + pw + 16;
+    marker(cr, g, lxx, ly, 3.0);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    text_at(cr, s.label, lxx + 9, ly, 10, 0.0, 0.5);
+  }
+}
+
+}  // namespace
+
+void write_line_plot_svg(const LinePlotSpec& f, const std::string& path) {
+  write_svg(path, f.width_pt, f.height_pt, [&](cairo_t* cr) { draw_lines(cr, f); });
+}
+
+void write_line_plot_png(const LinePlotSpec& f, const std::string& path, double scale) {
+  write_png(path, f.width_pt, f.height_pt, scale, [&](cairo_t* cr) { draw_lines(cr, f); });
+}
+
 }  // namespace natlab::analysis

@@ -60,4 +60,21 @@ std::optional<ScatterSpec> cue_figure_spec(const StudyResults& r);
 void write_scatter_svg(const ScatterSpec& f, const std::string& path);
 void write_scatter_png(const ScatterSpec& f, const std::string& path, double scale = 3.0);
 
+// A line plot: one line with markers per series (Okabe-Ito colours and shapes as above) against
+// a logarithmic x axis with a tick at every x of the data, y from y_min to y_max, an optional
+// dashed reference line, a legend on the right. `natlab power` draws power against participants.
+struct LineSeries {
+  std::string label;
+  std::vector<double> x, y;  // y NaN: no point
+};
+struct LinePlotSpec {
+  std::vector<LineSeries> series;
+  std::string x_label, y_label, title;
+  double y_min = 0, y_max = 1;
+  std::optional<double> reference_y;
+  double width_pt = 440, height_pt = 300;
+};
+void write_line_plot_svg(const LinePlotSpec& f, const std::string& path);
+void write_line_plot_png(const LinePlotSpec& f, const std::string& path, double scale = 3.0);
+
 }  // namespace natlab::analysis

@@ -79,6 +79,10 @@ struct OrdinalAnalysis {
   std::vector<std::string> notes;          // e.g. a rating value of the scale that nobody used
 };
 
+// natlab analyze fits the ordinal model for up to this many levels (each adds a parameter to a
+// dense quasi-Newton fit and its finite-difference Hessian); beyond, the report says so.
+constexpr std::size_t max_ordinal_levels = 30;
+
 // Fits both models to the rows of `table` whose group is one of `levels` (in that order).
 // `scale_min`..`scale_max` is the rating scale, to name unused values. Throws natlab::Error
 // when the data cannot support the model (see fit_clmm; also all ratings equal).

@@ -153,6 +153,45 @@ std::string cue_value(double x) {
   return std::abs(x) >= 100 ? format_fixed(x, 0) : format_number(x, 3);
 }
 
+// The ordinal mixed model (clmm) as results.json holds it; parameter names as R prints them.
+json ordinal_json(const StudyResults& r) {
+  const OrdinalAnalysis& o = *r.ordinal;
+  const ClmmFit& m = o.fit;
+  auto value_name = [](double v) { return format_number(v, 6); };
+  json thresholds = json::array();
+  for (std::size_t j = 0; j < m.thresholds.size(); ++j)
+    thresholds.push_back({{"name", value_name(o.rating_values[j]) + "|" + value_name(o.rating_values[j + 1])},
+                          {"estimate", m.thresholds[j]}, {"se", num(m.threshold_se[j])}});
+  json effects = json::array();
+  for (std::size_t j = 0; j < m.effects.size(); ++j) {
+    const double z = m.effects[j] / m.effect_se[j];
+    const double p = std::erfc(std::abs(z) / std::sqrt(2.0));
+    effects.push_back({{"name", r.config.by + o.levels[j + 1]}, {"level", o.levels[j + 1]}, {"estimate", m.effects[j]},
+                       {"se", num(m.effect_se[j])}, {"z", num(z)}, {"p", num(p)}, {"p_text", format_p(p)}});
+  }
+  json contrasts = json::array();
+  for (const auto& c : o.contrasts)
+    contrasts.push_back({{"a", o.levels[c.a]}, {"b", o.levels[c.b]}, {"log_odds_ratio", c.estimate}, {"se", num(c.se)},
+                         {"z", num(c.z)}, {"p", num(c.p)}, {"p_text", format_p(c.p)}, {"lower", num(c.lower)}, {"upper", num(c.upper)},
+                         {"odds_ratio", num(c.odds_ratio)}, {"or_lower", num(c.or_lower)}, {"or_upper", num(c.or_upper)}});
+  return {{"formula", "ordered(rating) ~ " + r.config.by + " + (1 | participant) + (1 | stimulus)"},
+          {"link", "logit"},
+          {"method", "Laplace"},
+          {"n", m.n},
+          {"rating_values", o.rating_values},
+          {"thresholds", thresholds},
+          {"effects", effects},
+          {"random_effects", {{"participant_sd", m.sd_participant}, {"stimulus_sd", m.sd_stimulus},
+                              {"participant_at_boundary", m.participant_at_boundary}, {"stimulus_at_boundary", m.stimulus_at_boundary}}},
+          {"log_likelihood", m.log_likelihood},
+          {"null_log_likelihood", o.null_fit.log_likelihood},
+          {"lr_test", {{"statistic", o.lr}, {"df", o.lr_df}, {"p", num(o.lr_p)}, {"p_text", format_p(o.lr_p)}}},
+          {"conf_level", o.conf_level},
+          {"contrasts", contrasts},
+          {"max_gradient", m.max_gradient},
+          {"iterations", m.iterations}};
+}
+
 }  // namespace
 
 json to_json(const StudyResults& r) {
@@ -214,9 +253,66 @@ json to_json(const StudyResults& r) {
     j["friedman"] = nullptr;
   }
   j["motion_cues"] = r.cues ? cues_json(*r.cues) : json(nullptr);
+  j["ordinal_model"] = r.ordinal ? ordinal_json(r) : json(nullptr);
   j["notes"] = r.notes;
   return j;
 }
+
+namespace {
+
+// "Ordinal mixed model": the clmm's likelihood-ratio test, each pair in words with its odds ratio
+// and Wald interval, and the tables of coefficients and contrasts.
+template <class Heading, class Para, class Table>
+void ordinal_section(const StudyResults& r, Heading& heading, Para& para, Table& table) {
+  const OrdinalAnalysis& o = *r.ordinal;
+  const ClmmFit& m = o.fit;
+  const std::string by = r.config.by, ci = format_number(100 * o.conf_level, 4) + " % CI";
+  const bool category = by == "category";
+  auto who = [&](std::size_t l) { return category ? o.levels[l] + " stimuli" : by + " " + o.levels[l]; };
+  auto boundary = [](bool at) { return at ? " (at the boundary, 0)" : ""; };
+  heading("Ordinal mixed model");
+  para("A cumulative link mixed model (logit link) of the " + std::to_string(m.n) +
+       " single ratings as ordered categories, with random intercepts for participants and stimuli, fitted by the Laplace "
+       "approximation (as R's ordinal::clmm(ordered(rating) ~ " + by + " + (1 | participant) + (1 | stimulus))). " +
+       "The likelihood-ratio test against the model without " + by + " " + (o.lr_p < 0.05 ? "showed a significant" : "showed no significant") +
+       " effect of " + by + ", \u03C7\u00B2(" + format_number(o.lr_df, 6) + ") = " + format_fixed(o.lr, 2) + ", *p*" + apa_p(o.lr_p).substr(1) +
+       ". Random-effect SDs on the logit scale: participants " + format_fixed(m.sd_participant, 2) + boundary(m.participant_at_boundary) +
+       ", stimuli " + format_fixed(m.sd_stimulus, 2) + boundary(m.stimulus_at_boundary) + "; log-likelihood " +
+       format_fixed(m.log_likelihood, 2) + ".");
+  std::string words;
+  for (const auto& c : o.contrasts) {
+    // Say it with the level that is rated higher as the subject's comparison: "A were less likely than B".
+    const bool higher = c.estimate > 0;
+    const std::string ors = "odds ratio " + format_fixed(c.odds_ratio, 2) + ", " + ci + " [" + format_fixed(c.or_lower, 2) + ", " +
+                            format_fixed(c.or_upper, 2) + "], *p*" + apa_p(c.p).substr(1);
+    if (c.p < 0.05)
+      words += (words.empty() ? "" : " ") + who(c.a) + " were " + (higher ? "more" : "less") + " likely to be rated " +
+               (category ? "natural" : "higher") + " than " + who(c.b) + " (" + ors + ").";
+    else
+      words += (words.empty() ? "" : " ") + who(c.a) + " and " + who(c.b) + " did not differ significantly (" + ors + ").";
+  }
+  para(words + " Odds ratios are those of a higher rating (above any threshold of the scale) for the first level against the "
+               "second; intervals and *p* are Wald's on the log-odds scale (as confint() gives for a clmm fit), not adjusted for "
+               "multiple comparisons.");
+  ReportTable coef{{"Parameter", "Estimate", "*SE*", "*z*", "*p*"}, {}, "lrrrr"};
+  for (std::size_t j = 0; j < m.thresholds.size(); ++j)
+    coef.rows.push_back({"threshold " + format_number(o.rating_values[j], 6) + "|" + format_number(o.rating_values[j + 1], 6),
+                         format_fixed(m.thresholds[j], 3), format_fixed(m.threshold_se[j], 3), "", ""});
+  for (std::size_t j = 0; j < m.effects.size(); ++j) {
+    const double z = m.effects[j] / m.effect_se[j], p = std::erfc(std::abs(z) / std::sqrt(2.0));
+    coef.rows.push_back({o.levels[j + 1] + " vs " + o.levels[0], format_fixed(m.effects[j], 3), format_fixed(m.effect_se[j], 3),
+                         format_fixed(z, 2), format_p(p)});
+  }
+  table(coef);
+  ReportTable pairs{{"Comparison", "log OR", "*SE*", "Odds ratio", ci + " (Wald)", "*p*", ""}, {}, "lrrrrrl"};
+  for (const auto& c : o.contrasts)
+    pairs.rows.push_back({o.levels[c.a] + "\u2013" + o.levels[c.b], format_fixed(c.estimate, 3), format_fixed(c.se, 3),
+                          format_fixed(c.odds_ratio, 3), "[" + format_fixed(c.or_lower, 3) + ", " + format_fixed(c.or_upper, 3) + "]",
+                          format_p(c.p), stars(c.p)});
+  table(pairs);
+}
+
+}  // namespace
 
 std::vector<ReportBlock> report_document(const StudyResults& r) {
   using K = ReportBlock::Kind;
@@ -344,6 +440,7 @@ std::vector<ReportBlock> report_document(const StudyResults& r) {
     para("Not drawn: " + std::to_string(r.levels.size()) + " levels are more than the " + std::to_string(max_figure_levels) +
          " a figure can show; the means are in descriptives.csv.");
   }
+  if (r.ordinal) ordinal_section(r, heading, para, table);
   if (r.cues) {
     const CueAnalysis& c = *r.cues;
     heading("Ratings and motion cues");

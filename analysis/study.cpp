@@ -53,6 +53,25 @@ Cells cell_sums(const RatingTable& t, const std::map<std::string, std::size_t>& 
   return cells;
 }
 
+// The ordinal mixed model, or a note naming why the data cannot support it; the rest of the
+// analysis stands either way.
+void fit_ordinal_model(const RatingTable& table, const StudyConfig& config, StudyResults& res) {
+  const std::string prefix = "ordinal model: ";
+  if (res.levels.size() > max_ordinal_levels) {
+    res.notes.push_back("The ordinal mixed model (clmm) was not fitted: " + std::to_string(res.levels.size()) + " levels are more than the " +
+                        std::to_string(max_ordinal_levels) + " it is fitted for.");
+    return;
+  }
+  try {
+    res.ordinal = analyze_ordinal(table, res.levels, config.conf_level, config.scale_min, config.scale_max);
+    res.notes.insert(res.notes.end(), res.ordinal->notes.begin(), res.ordinal->notes.end());
+  } catch (const Error& e) {
+    std::string why = e.what();
+    if (why.rfind(prefix, 0) == 0) why = why.substr(prefix.size());
+    res.notes.push_back("The ordinal mixed model (clmm) was not fitted: " + why + ".");
+  }
+}
+
 }  // namespace
 
 StudyResults analyze_study(const RatingTable& table, const StudyConfig& config, const CueManifest* cues) {
@@ -150,6 +169,7 @@ StudyResults analyze_study(const RatingTable& table, const StudyConfig& config, 
   } else {
     res.notes.push_back("no stimulus set given (--stimuli DIR) or found through the session files: the section on ratings and motion cues is omitted");
   }
+  if (config.ordinal_model) fit_ordinal_model(table, config, res);
   if (res.n_out_of_scale > 0)
     res.notes.push_back(std::to_string(res.n_out_of_scale) + " rating(s) off the scale were left out (--exclude-out-of-scale)");
   for (const auto& b : res.bad_rows) res.notes.push_back(b);

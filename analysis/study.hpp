@@ -10,6 +10,7 @@
 #include "analysis/cues.hpp"
 #include "analysis/descriptives.hpp"
 #include "analysis/nonparametric.hpp"
+#include "analysis/ordinal_model.hpp"
 #include "analysis/ratings.hpp"
 #include "analysis/repeated_measures.hpp"
 
@@ -24,6 +25,10 @@ struct StudyConfig {
   Unit unit = Unit::rating;
   std::vector<std::string> levels;  // order of the levels; empty: sorted as R sorts factor levels
   double conf_level = 0.95;
+  // The ordinal mixed model (clmm) on single ratings, after the thesis's analysis (`--mixed`);
+  // the scale names rating values nobody used.
+  bool ordinal_model = true;
+  int scale_min = 1, scale_max = 5;
 };
 
 struct LevelSummary {
@@ -51,6 +56,9 @@ struct StudyResults {
   std::vector<std::string> excluded_participants;  // lacking some level, left out of the above
   // Per-stimulus mean ratings against the stimulus set's motion cues; absent without a manifest.
   std::optional<CueAnalysis> cues;
+  // The ordinal mixed model; absent when not asked for or when the data cannot support it (a
+  // note names the problem).
+  std::optional<OrdinalAnalysis> ordinal;
   std::vector<std::string> notes;
 };
 

@@ -33,6 +33,7 @@ struct AnalyzeOptions {
   std::string stimuli;  // the stimulus set folder (manifest.json); empty: the one the session files name
   std::vector<int> scale{1, 5};
   bool exclude_out_of_scale = false;
+  std::string mixed = "all";  // the mixed models after the thesis's analysis: all, lmm, clmm or none
 };
 
 double parse_number(const std::string& s, const std::string& what) {
@@ -75,6 +76,9 @@ void run_analyze(const AnalyzeOptions& o) {
   config.unit = an::parse_unit(o.unit);
   config.levels = o.levels;
   config.conf_level = o.conf_level;
+  config.ordinal_model = o.mixed == "all" || o.mixed == "clmm";
+  config.scale_min = o.scale[0];
+  config.scale_max = o.scale[1];
   std::optional<an::CueManifest> manifest;
   std::vector<std::string> cue_notes;
   if (!o.stimuli.empty()) {
@@ -103,6 +107,15 @@ void run_analyze(const AnalyzeOptions& o) {
   }
   if (r.tukey.pairs.size() > shown_pairs)
     std::cout << "  ... and " << r.tukey.pairs.size() - shown_pairs << " more pairs in tukey.csv\n";
+  if (r.ordinal) {
+    const auto& m = *r.ordinal;
+    std::cout << "ordinal mixed model (clmm): LR chi2(" << an::format_number(m.lr_df, 6) << ") = " << an::format_fixed(m.lr, 3)
+              << ", p = " << an::format_p(m.lr_p) << "; SD participant " << an::format_fixed(m.fit.sd_participant, 3) << ", stimulus "
+              << an::format_fixed(m.fit.sd_stimulus, 3) << "\n";
+    for (const auto& c : m.contrasts)
+      std::cout << "  " << m.levels[c.a] << "-" << m.levels[c.b] << ": odds ratio " << an::format_fixed(c.odds_ratio, 3) << " ["
+                << an::format_fixed(c.or_lower, 3) << ", " << an::format_fixed(c.or_upper, 3) << "], p = " << an::format_p(c.p) << "\n";
+  }
   if (r.cues) {
     const auto& c = *r.cues;
     std::cout << "motion cues of " << c.stimuli.size() << " stimuli against their mean rating:\n";
@@ -159,6 +172,10 @@ void add_analysis_commands(CLI::App& app) {
   analyze->add_option("--stimuli", opts->stimuli,
                       "the stimulus set folder (with manifest.json) whose motion cues the report relates to the ratings "
                       "(default: the one the session files name, when it exists here)");
+  analyze->add_option("--mixed", opts->mixed,
+                      "mixed models after the thesis's analysis: all, lmm (linear mixed model), clmm (ordinal mixed model) or none")
+      ->check(CLI::IsMember({"all", "lmm", "clmm", "none"}))
+      ->capture_default_str();
   analyze->callback([opts] { run_analyze(*opts); });
 
   CLI::App* stats = app.add_subcommand("stats", "Distributions used by the analysis, for use outside a study");
