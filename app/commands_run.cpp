@@ -7,6 +7,7 @@
 
 #include "app/commands.hpp"
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 #include "experiment/stimulus_list.hpp"
 #include "experiment/study_app.hpp"
 #include "generator/protocol.hpp"
@@ -55,13 +56,12 @@ void add_run_command(CLI::App& app) {
     // One run per participant at a time, taken before anything of theirs is read.
     experiment::SessionLock lock(experiment::participant_paths(a->data, a->participant));
     experiment::StudySetup setup;
-    {
-      std::ifstream in(a->protocol);
-      setup.protocol_text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    }
-    // One read of the file: the session part is the study app's, the render part the renderer's.
-    setup.protocol = experiment::parse_session_protocol(setup.protocol_text, a->protocol);
-    Protocol stimulus_protocol = parse_protocol(setup.protocol_text, a->protocol);
+    // One read and one parse of the file: the session part is the study app's, the rest the
+    // stimulus set's and the renderer's.
+    setup.protocol_text = output::read_text_file(a->protocol, "protocol " + a->protocol);
+    const TomlFile protocol_file(setup.protocol_text, a->protocol);
+    setup.protocol = experiment::parse_session_protocol(protocol_file);
+    Protocol stimulus_protocol = parse_protocol(protocol_file);
     setup.protocol_path = a->protocol;
     setup.camera = stimulus_protocol.render.camera;
     setup.style = stimulus_protocol.render.style;

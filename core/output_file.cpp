@@ -4,8 +4,10 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "core/error.hpp"
 
@@ -49,6 +51,16 @@ void check_input_file(const std::string& path, const std::string& label, const s
   if (!fs::exists(st)) throw Error("cannot open " + label + ": no such file");
   if (fs::is_directory(st)) throw Error("cannot open " + label + ": it is a folder, not " + kind);
   if (!fs::is_regular_file(st)) throw Error("cannot open " + label + ": not a regular file");
+}
+
+std::string read_text_file(const std::string& path, const std::string& label) {
+  check_input_file(path, label, "a file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("cannot open " + label + ": " + std::strerror(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw Error("cannot read " + label + ": " + std::strerror(errno));
+  return text.str();
 }
 
 bool same_file(const std::string& a, const std::string& b) {

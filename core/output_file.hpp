@@ -29,6 +29,9 @@ struct Input {
 // message names the input (a path, or e.g. "model 'm.pt'"), KIND what it should be ("a file").
 void check_input_file(const std::string& path, const std::string& label, const std::string& kind);
 
+// The whole of a text file, after check_input_file; throws "cannot read LABEL: why".
+std::string read_text_file(const std::string& path, const std::string& label);
+
 // True when a and b name one existing file (also through links or other spellings).
 bool same_file(const std::string& a, const std::string& b);
 

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "core/toml_section.hpp"
+
 namespace natlab::experiment {
 
 struct RatingScale {
@@ -53,5 +55,6 @@ struct SessionProtocol {
 // Keys outside [session] belong to the stimulus part and are not checked here.
 SessionProtocol load_session_protocol(const std::string& path);
 SessionProtocol parse_session_protocol(const std::string& toml_text, const std::string& source);
+SessionProtocol parse_session_protocol(const TomlFile& file);  // a file already parsed
 
 }  // namespace natlab::experiment

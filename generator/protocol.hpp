@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/toml_section.hpp"
 #include "motion/foot_lock.hpp"
 #include "stimuli/render.hpp"
 #include "stimuli/video.hpp"
@@ -57,6 +58,8 @@ struct Protocol {
 };
 
 Protocol load_protocol(const std::string& path);
+// From a file already parsed (a command that also reads the [session] part parses it once).
+Protocol parse_protocol(const TomlFile& file);
 // `path` names the text in error messages and anchors relative paths.
 Protocol parse_protocol(const std::string& text, const std::string& path);
 

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/error.hpp"
+#include "core/field_check.hpp"
 #include "motion/skeleton.hpp"
 #include "motion/vec3.hpp"
 
@@ -20,12 +21,11 @@ constexpr int kToe[2] = {joint::LeftToeBase, joint::RightToeBase};
 void check(const Motion& m, const FootLockOptions& o) {
   if (m.joints != joint::count) throw Error("foot lock needs the 21-joint standard skeleton, not " + std::to_string(m.joints) + " joints");
   if (!(m.fps > 0)) throw Error("foot lock needs a positive frame rate");
-  if (!(o.contact_height >= 0)) throw Error("foot lock: contact_height must not be negative");
-  if (!(o.contact_speed > 0)) throw Error("foot lock: contact_speed must be positive");
-  if (o.speed_smoothing < 1) throw Error("foot lock: speed_smoothing must be at least 1 frame");
-  if (!(o.root_smoothing >= 0)) throw Error("foot lock: root_smoothing must not be negative");
-  if (o.min_gap_frames < 0 || o.min_contact_frames < 1 || o.blend_frames < 0)
-    throw Error("foot lock: min_gap_frames >= 0, min_contact_frames >= 1 and blend_frames >= 0 are required");
+  try {
+    o.validate();
+  } catch (const FieldError& e) {
+    throw Error(std::string("foot lock: ") + e.what());
+  }
 }
 
 // Horizontal speed (m/s) of one joint per frame: central differences, one-sided at the ends,
@@ -210,6 +210,17 @@ FootContacts detect_foot_contacts(const Motion& m, const FootLockOptions& o) {
   FootContacts c;
   for (std::size_t k = 0; k < 2; ++k) c.contact[k] = std::move(s[k].contact);
   return c;
+}
+
+// The ranges of the protocol's [stimuli.foot_lock] keys, stated here once.
+void FootLockOptions::validate() const {
+  require_in_range("contact_height", contact_height, 0.0, 1.0);
+  require_in_range("contact_speed", contact_speed, 0.0, 100.0, true);
+  require_in_range("speed_smoothing", static_cast<long>(speed_smoothing), 1, 61);
+  require_in_range("min_gap_frames", static_cast<long>(min_gap_frames), 0, 1000);
+  require_in_range("min_contact_frames", static_cast<long>(min_contact_frames), 1, 1000);
+  require_in_range("blend_frames", static_cast<long>(blend_frames), 0, 1000);
+  require_in_range("root_smoothing", root_smoothing, 0.0, 60.0);
 }
 
 FootLockResult lock_feet(const Motion& m, const FootLockOptions& o) {

@@ -35,6 +35,8 @@ struct FootLockOptions {
   bool root_correction = true;   // step 2; off: every planted foot is fixed by the leg IK alone
   double root_smoothing = 3.0;   // frames: sigma of the Gaussian over the root correction's steps (0: none)
 
+  void validate() const;  // throws natlab::FieldError naming the protocol key ([stimuli.foot_lock])
+
   nlohmann::json to_json() const;
 };
 

@@ -1,22 +1,9 @@
 #include "motion/retarget.hpp"
 
-#include <filesystem>
-#include <toml++/toml.h>
-
-#include <cmath>
-#include <cstdio>
-#include <set>
-
 #include "core/error.hpp"
+#include "core/toml_section.hpp"
 
 namespace natlab {
-namespace {
-std::string format_number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-}  // namespace
 
 const std::vector<JointMap>& builtin_joint_maps() {
   static const std::vector<JointMap> maps = {
@@ -42,59 +29,28 @@ const JointMap& builtin_joint_map(const std::string& name) {
 }
 
 JointMap load_joint_map(const std::string& path) {
-  {
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) throw Error("cannot open joint map '" + path + "': no such file");
-    if (!std::filesystem::is_regular_file(path, ec)) throw Error("cannot open joint map '" + path + "': not a regular file");
-  }
-  toml::table doc;
-  try {
-    doc = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    throw error_at(path, static_cast<long>(e.source().begin.line), std::string(e.description()));
-  }
-  auto line_of = [](const toml::node& n) { return static_cast<long>(n.source().begin.line); };
+  const TomlFile file = TomlFile::read(path, "joint map");
+  TomlSection top = file.root();
   JointMap map;
   map.name = path;
+  top.string("name", map.name);
+  // A metre is at most 1e-6 source units (µm) or at least 1e3 (km): beyond that a typo.
+  top.number("scale", map.scale, 1e-6, 1e3);
+  std::string up = "y";
+  if (top.choice("up", up, {"y", "z"})) map.up = up[0];
+  auto joints = top.table("joints");
   const auto& standard = standard_skeleton();
-  std::set<std::string> seen;
-  for (const auto& [key, node] : doc) {
-    std::string k(key.str());
-    if (k == "name") {
-      if (!node.is_string()) throw error_at(path, line_of(node), "'name' must be a string");
-      map.name = *node.value<std::string>();
-    } else if (k == "scale") {
-      auto v = node.value<double>();
-      if (!v || !std::isfinite(*v) || *v <= 0)
-        throw error_at(path, line_of(node), "'scale' must be a positive number (source units to metres)");
-      // A metre is at most 1e-6 source units (µm) or at least 1e3 (km): beyond that a typo.
-      if (*v < 1e-6 || *v > 1e3)
-        throw error_at(path, line_of(node), "'scale' " + format_number(*v) + " is out of range (1e-6 to 1000 metres per source unit)");
-      map.scale = *v;
-    } else if (k == "up") {
-      auto v = node.value<std::string>();
-      if (!v || (*v != "y" && *v != "z")) throw error_at(path, line_of(node), "'up' must be \"y\" or \"z\"");
-      map.up = (*v)[0];
-    } else if (k == "joints") {
-      const toml::table* joints = node.as_table();
-      if (!joints) throw error_at(path, line_of(node), "'joints' must be a table");
-      for (const auto& [jkey, jnode] : *joints) {
-        std::string name(jkey.str());
-        int index = standard.index_of(name);
-        if (index < 0)
-          throw error_at(path, line_of(jnode), "'" + name + "' is not a standard joint (Hips, LeftUpLeg, … RightHand)");
-        auto v = jnode.value<std::string>();
-        if (!v) throw error_at(path, line_of(jnode), "joint '" + name + "' must name a source joint as a string");
-        map.source[static_cast<std::size_t>(index)] = *v;
-        seen.insert(name);
-      }
-    } else {
-      throw error_at(path, line_of(node), "unknown key '" + k + "' (expected name, scale, up, joints)");
+  if (joints) {
+    for (const auto& name : standard.names) {
+      std::string source;
+      if (joints->string(name, source)) map.source[static_cast<std::size_t>(standard.index_of(name))] = source;
     }
+    joints->finish();  // a key that is no standard joint: "did you mean 'LeftUpLeg'?"
   }
+  top.finish();
   std::string missing;
   for (const auto& n : standard.names)
-    if (!seen.count(n)) missing += (missing.empty() ? "" : ", ") + n;
+    if (map.source[static_cast<std::size_t>(standard.index_of(n))].empty()) missing += (missing.empty() ? "" : ", ") + n;
   if (!missing.empty()) throw Error(path + ": [joints] lacks standard joints: " + missing);
   return map;
 }

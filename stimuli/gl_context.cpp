@@ -167,6 +167,7 @@ void HeadlessGlContext::read(Image& out) {
 
 Image render_frame(const Motion& motion, int frame, const CameraOptions& camera, const RenderStyle& style) {
   style.validate();
+  camera.validate();
   HeadlessGlContext ctx(style.width, style.height, style.samples);
   StickFigureRenderer renderer(HeadlessGlContext::loader());
   ctx.bind();

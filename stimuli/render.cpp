@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/field_check.hpp"
 #include "stimuli/render_gl.hpp"
 
 namespace natlab {
@@ -97,13 +98,26 @@ Rgb parse_colour(const std::string& hex) {
   return {v[0] / 255.0f, v[1] / 255.0f, v[2] / 255.0f};
 }
 
+// The ranges of the protocol's [render] keys, stated here once (the protocol reader calls this).
 void RenderStyle::validate() const {
-  if (width < 16 || height < 16 || width > 8192 || height > 8192) throw Error("image size must be 16..8192 pixels");
-  if (width % 2 || height % 2) throw Error("image width and height must be even (yuv420p video)");
-  if (samples < 0 || samples > 16) throw Error("samples must be 0..16");
-  if (!(bone_width_px > 0 && bone_width_px < 200)) throw Error("bone width must be in (0, 200) pixels");
-  if (!(head_diameter_px >= 0 && head_diameter_px < 400)) throw Error("head diameter must be in [0, 400) pixels");
-  if (!(floor_width_px > 0 && floor_width_px < 200)) throw Error("floor width must be in (0, 200) pixels");
+  require_in_range("width", static_cast<long>(width), 16, 8192);
+  require_in_range("height", static_cast<long>(height), 16, 8192);
+  if (width % 2) throw FieldError("width", "must be even (yuv420p video), not " + std::to_string(width));
+  if (height % 2) throw FieldError("height", "must be even (yuv420p video), not " + std::to_string(height));
+  require_in_range("samples", static_cast<long>(samples), 0, 16);
+  require_in_range("bone_width", bone_width_px, 0.0, 200.0, true);
+  require_in_range("head_diameter", head_diameter_px, 0.0, 400.0);
+  require_in_range("floor_width", floor_width_px, 0.0, 200.0, true);
+}
+
+// The ranges of the protocol's [render.camera] keys.
+void CameraOptions::validate() const {
+  require_in_range("azimuth", azimuth_deg, -360.0, 360.0);
+  require_in_range("elevation", elevation_deg, -89.0, 89.0);
+  require_in_range("distance", distance, 0.5, 100.0);
+  require_in_range("fov", fov_deg, 1.0, 150.0);
+  require_in_range("ortho_height", ortho_height, 0.0, 100.0, true);
+  require_in_range("target_height", target_height, -10.0, 10.0);
 }
 
 namespace {

@@ -44,6 +44,8 @@ struct CameraOptions {
   double ortho_height = 2.4;   // metres visible vertically (orthographic)
   double target_height = 0.9;  // metres above the floor
   CameraFollow follow = CameraFollow::root;
+
+  void validate() const;  // throws natlab::FieldError naming the protocol key
 };
 
 struct RenderStyle {
@@ -61,7 +63,7 @@ struct RenderStyle {
   bool shadow = false;            // the figure flattened onto the floor, drawn first
   Rgb shadow_colour{0.25f, 0.25f, 0.25f};
 
-  void validate() const;  // throws natlab::Error on impossible values
+  void validate() const;  // throws natlab::FieldError naming the protocol key
 };
 
 // Column-major 4×4 view-projection matrix for one frame, plus what produced it.

@@ -34,6 +34,7 @@ RenderJobTimes render_motion_video(const Motion& motion, const std::string& path
                                    const RenderStyle& style, const VideoOptions& video,
                                    const std::function<void(int, int)>& on_frame) {
   style.validate();
+  camera.validate();
   video.validate();
   if (motion.frames <= 0) throw Error("motion for " + path + " has no frames");
   if (std::abs(motion.fps - video.fps) > 1e-6)

@@ -17,6 +17,7 @@ extern "C" {
 #include <thread>
 
 #include "core/error.hpp"
+#include "core/field_check.hpp"
 
 namespace natlab {
 
@@ -73,14 +74,16 @@ void quiet_ffmpeg() {
 }  // namespace
 
 void VideoOptions::validate() const {
-  if (fps < 1 || fps > 1000) throw Error("video fps must be 1..1000");
-  if (crf < 0 || crf > 51) throw Error("crf must be 0..51");
+  require_in_range("fps", static_cast<long>(fps), 1, 1000);
+  require_in_range("crf", static_cast<long>(crf), 0, 51);
   static const char* presets[] = {"ultrafast", "superfast", "veryfast", "faster", "fast",
                                   "medium", "slow", "slower", "veryslow", "placebo"};
   bool ok = false;
   for (const char* p : presets) ok = ok || preset == p;
-  if (!ok) throw Error("unknown x264 preset '" + preset + "'");
-  if (threads < 0) throw Error("encoder threads must be >= 0");
+  if (!ok)
+    throw FieldError("preset", "must be one of ultrafast, superfast, veryfast, faster, fast, medium, slow, slower, "
+                               "veryslow, placebo, not '" + preset + "'");
+  if (threads < 0) throw FieldError("threads", "must be >= 0");
 }
 
 struct VideoWriter::Impl {

@@ -14,7 +14,7 @@ struct VideoOptions {
   int crf = 18;                   // x264 constant rate factor, 0 (lossless) .. 51
   std::string preset = "medium";  // x264 preset: ultrafast … veryslow
   int threads = 0;                // encoder threads; 0: FFmpeg chooses
-  void validate() const;          // throws natlab::Error
+  void validate() const;          // throws natlab::FieldError naming the protocol key
 };
 
 class VideoWriter {

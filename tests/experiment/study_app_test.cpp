@@ -254,7 +254,7 @@ TEST_F(StudyApp, BadInputIsAClearErrorBeforeAnythingStarts) {
   int code = -1;
   std::string out = run(dir / "typo.toml", "01", "--simulate 1 --fast", &code);
   EXPECT_EQ(code, 1);
-  EXPECT_NE(out.find(dir / "typo.toml" + ":2: unknown key 'session.repetitons'"), std::string::npos) << out;
+  EXPECT_NE(out.find(dir / "typo.toml" + ":2: session.repetitons: unknown key"), std::string::npos) << out;
   out = run(short_protocol(), "../x", "--simulate 1 --fast", &code);
   EXPECT_EQ(code, 1);
   EXPECT_NE(out.find("must be letters and digits only"), std::string::npos) << out;

@@ -94,15 +94,19 @@ TEST(Protocol, ShippedProtocolIsTheThesisStudy) {
 }
 
 TEST(Protocol, ErrorsNameFileLineAndKey) {
-  EXPECT_EQ(error_of("[render]\nwidth = 1280\nbone_widht = 3\n"), "study.toml:3: render.bone_widht: unknown key");
+  EXPECT_EQ(error_of("[render]\nwidth = 1280\nbone_widht = 3\n"), "study.toml:3: render.bone_widht: unknown key (did you mean 'bone_width'?)");
   EXPECT_EQ(error_of("[stimuli.orig]\ncount = \"15\"\n"), "study.toml:2: stimuli.orig.count: expected an integer");
   EXPECT_EQ(error_of("\n[render.camera]\nfollow = \"head\"\n"),
             "study.toml:3: render.camera.follow: must be one of root, fixed, not 'head'");
-  EXPECT_EQ(error_of("[render]\nheight = 721\n"), "study.toml:2: render.height: must be even (yuv420p video)");
+  EXPECT_EQ(error_of("[render]\nheight = 721\n"), "study.toml:2: render.height: must be even (yuv420p video), not 721");
   EXPECT_EQ(error_of("[stimuli.bln]\nweight = 1.5\n"), "study.toml:2: stimuli.bln.weight: must be in [0, 1], not 1.5");
   EXPECT_EQ(error_of("[render]\nfigure = \"white\"\n").rfind("study.toml:2: render.figure: colour", 0), 0u);
   EXPECT_EQ(error_of("stimuli = 3\n"), "study.toml:1: stimuli: expected a table [stimuli]");
   EXPECT_EQ(error_of("[render]\nshadow = 1\n"), "study.toml:2: render.shadow: expected true or false");
+  // The renderer's own range, with the protocol's line (issue 10: the two can no longer disagree).
+  EXPECT_EQ(error_of("[render]\nwidth = 1280\nbone_width = 250\n"), "study.toml:3: render.bone_width: must be in (0, 200], not 250");
+  EXPECT_EQ(error_of("[render]\ncrf = 60\n"), "study.toml:2: render.crf: must be 0..51, not 60");
+  EXPECT_EQ(error_of("[render.camera]\n\nfov = 0.5\n"), "study.toml:3: render.camera.fov: must be in [1, 150], not 0.5");
   EXPECT_EQ(error_of("[render\n").rfind("study.toml:1: ", 0), 0u);  // TOML syntax errors too
   EXPECT_EQ(error_of("version = 2\n"), "study.toml:1: version: must be 1..1, not 2");
   EXPECT_EQ(error_of("[session]\nanything = 1\n"), "no error");  // the study app's part
@@ -312,7 +316,7 @@ TEST(Protocol, FootLockIsOffByDefaultTrueOrATable) {
   EXPECT_EQ(t.stimuli.foot_lock_options.blend_frames, FootLockOptions{}.blend_frames);
   EXPECT_FALSE(parse_protocol("[stimuli.foot_lock]\nenabled = false\n", "p.toml").stimuli.foot_lock);
   EXPECT_EQ(error_of("[stimuli]\nfoot_lock = 1\n"), "study.toml:2: stimuli.foot_lock: expected true, false or a table [stimuli.foot_lock]");
-  EXPECT_EQ(error_of("[stimuli.foot_lock]\nblend = 3\n"), "study.toml:2: stimuli.foot_lock.blend: unknown key");
+  EXPECT_EQ(error_of("[stimuli.foot_lock]\nblend = 3\n"), "study.toml:2: stimuli.foot_lock.blend: unknown key (did you mean 'blend_frames'?)");
   EXPECT_EQ(error_of("[stimuli.foot_lock]\ncontact_speed = 0\n"), "study.toml:2: stimuli.foot_lock.contact_speed: must be in (0, 100], not 0");
 }
 

@@ -79,22 +79,26 @@ TEST(Retarget, JointMapFileErrorsNameFileLineAndKey) {
   std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 
   write(path, "sclae = 0.01\n");
-  EXPECT_THROW_MSG(load_joint_map(path), path + ":1: unknown key 'sclae' (expected name, scale, up, joints)");
+  EXPECT_THROW_MSG(load_joint_map(path), path + ":1: sclae: unknown key (did you mean 'scale'?)");
   write(path, "scale = \"cm\"\n");
-  EXPECT_THROW_MSG(load_joint_map(path), path + ":1: 'scale' must be a positive number (source units to metres)");
+  EXPECT_THROW_MSG(load_joint_map(path), path + ":1: scale: expected a number");
   // Issue 13 §4: non-finite and absurd scales (TOML has nan and inf).
-  for (const char* bad_scale : {"nan", "+inf", "-nan", "0.0"}) {
-    write(path, std::string("scale = ") + bad_scale + "\n");
-    EXPECT_THROW_MSG(load_joint_map(path), path + ":1: 'scale' must be a positive number (source units to metres)");
-  }
+  write(path, "scale = nan\n");
+  EXPECT_THROW_MSG(load_joint_map(path), path + ":1: scale: must be a finite number, not nan");
+  write(path, "scale = +inf\n");
+  EXPECT_THROW_MSG(load_joint_map(path), path + ":1: scale: must be a finite number, not inf");
+  write(path, "scale = 0.0\n");
+  EXPECT_THROW_MSG(load_joint_map(path), path + ":1: scale: must be in [1e-06, 1000], not 0");
   write(path, "scale = 1e300\n");
-  EXPECT_THROW_MSG(load_joint_map(path), path + ":1: 'scale' 1e+300 is out of range (1e-6 to 1000 metres per source unit)");
+  EXPECT_THROW_MSG(load_joint_map(path), path + ":1: scale: must be in [1e-06, 1000], not 1e+300");
   write(path, "\nscale = 1e-9\n");
-  EXPECT_THROW_MSG(load_joint_map(path), path + ":2: 'scale' 1e-09 is out of range (1e-6 to 1000 metres per source unit)");
+  EXPECT_THROW_MSG(load_joint_map(path), path + ":2: scale: must be in [1e-06, 1000], not 1e-09");
   write(path, "up = \"x\"\n");
-  EXPECT_THROW_MSG(load_joint_map(path), path + ":1: 'up' must be \"y\" or \"z\"");
+  EXPECT_THROW_MSG(load_joint_map(path), path + ":1: up: must be one of y, z, not 'x'");
+  write(path, "[joints]\nHips = \"a\"\nLeftUpleg = \"b\"\n");
+  EXPECT_THROW_MSG(load_joint_map(path), path + ":3: joints.LeftUpleg: unknown key (did you mean 'LeftUpLeg'?)");
   write(path, "[joints]\nHips = \"a\"\nLeftKnee = \"b\"\n");
-  EXPECT_THROW_MSG(load_joint_map(path), path + ":3: 'LeftKnee' is not a standard joint (Hips, LeftUpLeg, … RightHand)");
+  EXPECT_TRUE(starts_with(test::thrown_message([&] { load_joint_map(path); }), path + ":3: joints.LeftKnee: unknown key (known: Head, Hips,"));
   write(path, "[joints]\nHips = \"a\"\n");
   EXPECT_TRUE(starts_with(test::thrown_message([&] { load_joint_map(path); }), path + ": [joints] lacks standard joints: LeftUpLeg, LeftLeg"));
   write(path, "name = \"x\"\nscale = [\n");
