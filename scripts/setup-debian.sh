@@ -11,6 +11,7 @@ packages=(
   libavcodec-dev libavformat-dev libswscale-dev libavutil-dev   # H.264 video
   libboost-math-dev                             # F distribution, quadrature (analysis/)
   libcairo2-dev                                 # figures
+  libeigen3-dev libnlopt-dev                    # the linear mixed model (Eigen, BOBYQA as lme4)
   libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libzip-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   r-base-core                                   # reference values for the statistics tests
