@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   add_helper_commands(app, "study", argv);  // run
   add_export_commands(app);                // export web
   add_analysis_commands(app);
+  add_power_command(app);
   add_helper_commands(app, "stimuli", argv);  // stimuli build, render, figure
   add_demo_command(app);
   return run_app(app, argc, argv);

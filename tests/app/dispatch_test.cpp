@@ -18,7 +18,7 @@ bool loads(const test::CommandResult& r, const std::string& library) {
 }
 
 TEST(Dispatch, CommandsWithoutAModelDoNotLoadLibtorch) {
-  for (const char* args : {"stats ptukey 3 4 10", "--help", "analyze --help", "dataset --help", "run --help"}) {
+  for (const char* args : {"stats ptukey 3 4 10", "--help", "analyze --help", "power --help", "dataset --help", "run --help"}) {
     auto r = run_natlab_listing_libraries(args);
     EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.output;
     EXPECT_TRUE(loads(r, "libstdc++")) << "LD_DEBUG had no effect:\n" << r.output;
@@ -44,7 +44,7 @@ TEST(Dispatch, ModelCommandsRunInNatlabModel) {
 TEST(Dispatch, HelpListsEverySubcommand) {
   auto r = test::run_natlab("--help");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* name : {"dataset", "train", "sample", "encode", "interpolate", "evaluate", "run", "analyze", "stats",
+  for (const char* name : {"dataset", "train", "sample", "encode", "interpolate", "evaluate", "run", "analyze", "power", "stats",
                            "stimuli", "render", "figure", "demo"})
     EXPECT_NE(r.output.find(std::string("\n  ") + name + " "), std::string::npos) << name << " missing:\n" << r.output;
   // Descriptions come from natlab-model itself.
