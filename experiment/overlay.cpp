@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "core/error.hpp"
-#include "stimuli/render_gl.hpp"
+#include "stimuli/gl_api.hpp"
 
 namespace natlab::experiment {
 namespace {

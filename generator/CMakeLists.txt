@@ -9,7 +9,9 @@ target_link_libraries(natlab_protocol PUBLIC natlab::stimuli natlab::motion natl
 natlab_warnings(natlab_protocol)
 
 add_library(natlab_generator
+  evaluation.cpp
   model.cpp
+  model_file.cpp
   vae.cpp
   training.cpp
   stimulus_set.cpp

@@ -3,9 +3,28 @@
 // include it; everything outside generator/ uses generator/model.hpp.
 #include <torch/torch.h>
 
+#include "core/error.hpp"
 #include "generator/model.hpp"
 
 namespace natlab::detail {
+
+void init_threads();  // torch's thread count, once per process
+
+// The value of `key` in a JSON object, as a T, or a natlab::Error naming the key.
+template <class T>
+T json_get(const nlohmann::json& j, const std::string& key, const char* type, const std::string& context) {
+  if (!j.contains(key)) throw Error(context + ": '" + key + "' is missing");
+  try {
+    return j.at(key).get<T>();
+  } catch (const nlohmann::json::exception&) {
+    throw Error(context + ": '" + key + "' must be " + type + ", got " + j.at(key).dump().substr(0, 60));
+  }
+}
+
+template <class T>
+T json_get_or(const nlohmann::json& j, const std::string& key, T fallback, const char* type, const std::string& context) {
+  return j.contains(key) ? json_get<T>(j, key, type, context) : fallback;
+}
 
 struct VaeOutput {
   torch::Tensor recon, mu, logvar;

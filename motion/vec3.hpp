@@ -13,6 +13,10 @@ struct Vec3 {
   double dot(const Vec3& o) const { return x * o.x + y * o.y + z * o.z; }
   Vec3 cross(const Vec3& o) const { return {y * o.z - z * o.y, z * o.x - x * o.z, x * o.y - y * o.x}; }
   double norm() const { return std::sqrt(dot(*this)); }
+  Vec3 normalised() const {  // unit length; the zero vector stays zero
+    const double n = norm();
+    return n > 0 ? *this * (1.0 / n) : *this;
+  }
 };
 
 // Row-major 3x3 matrix.

@@ -1,4 +1,6 @@
 add_library(natlab_stimuli
+  camera.cpp
+  gl_api.cpp
   render.cpp
   gl_context.cpp
   render_video.cpp

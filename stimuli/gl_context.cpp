@@ -8,7 +8,7 @@
 #include <string>
 
 #include "core/error.hpp"
-#include "stimuli/render_gl.hpp"
+#include "stimuli/gl_api.hpp"
 
 namespace natlab {
 

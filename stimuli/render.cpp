@@ -8,78 +8,10 @@
 
 #include "core/error.hpp"
 #include "core/field_check.hpp"
-#include "stimuli/render_gl.hpp"
+#include "stimuli/gl_api.hpp"
 
 namespace natlab {
 
-namespace detail {
-
-GlApi::GlApi(GlProcLoader loader) {
-  if (!loader) throw Error("no GL loader given");
-#define NATLAB_GL_LOAD(type, name)                                                        \
-  name = reinterpret_cast<type>(loader("gl" #name));                                      \
-  if (!name) throw Error("OpenGL entry point gl" #name " is missing (need OpenGL 3.3)");
-  NATLAB_GL_FUNCTIONS(NATLAB_GL_LOAD)
-#undef NATLAB_GL_LOAD
-}
-
-void GlApi::check(const std::string& what) const {
-  GLenum e = GetError();
-  if (e != GL_NO_ERROR) {
-    char buf[16];
-    std::snprintf(buf, sizeof buf, "0x%04x", e);
-    throw Error(what + ": GL error " + buf);
-  }
-}
-
-namespace {
-GLuint compile_shader(const GlApi& gl, GLenum type, const char* body, const std::string& what) {
-  const char* version = reinterpret_cast<const char*>(gl.GetString(GL_VERSION));
-  bool es = version && std::strstr(version, "OpenGL ES");
-  const char* header = es ? "#version 300 es\nprecision highp float;\nprecision highp int;\n" : "#version 330 core\n";
-  const char* sources[2] = {header, body};
-  GLuint sh = gl.CreateShader(type);
-  gl.ShaderSource(sh, 2, sources, nullptr);
-  gl.CompileShader(sh);
-  GLint ok = 0;
-  gl.GetShaderiv(sh, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[2048] = {};
-    gl.GetShaderInfoLog(sh, sizeof log, nullptr, log);
-    gl.DeleteShader(sh);
-    throw Error("cannot compile the " + what + " shader: " + log);
-  }
-  return sh;
-}
-}  // namespace
-
-GLuint GlApi::link_program(const char* vertex_body, const char* fragment_body, const std::string& what) const {
-  GLuint vs = compile_shader(*this, GL_VERTEX_SHADER, vertex_body, what);
-  GLuint fs = 0;
-  try {
-    fs = compile_shader(*this, GL_FRAGMENT_SHADER, fragment_body, what);
-  } catch (...) {
-    DeleteShader(vs);
-    throw;
-  }
-  GLuint program = CreateProgram();
-  AttachShader(program, vs);
-  AttachShader(program, fs);
-  LinkProgram(program);
-  DeleteShader(vs);
-  DeleteShader(fs);
-  GLint ok = 0;
-  GetProgramiv(program, GL_LINK_STATUS, &ok);
-  if (!ok) {
-    char log[2048] = {};
-    GetProgramInfoLog(program, sizeof log, nullptr, log);
-    DeleteProgram(program);
-    throw Error("cannot link the " + what + " shader: " + log);
-  }
-  return program;
-}
-
-}  // namespace detail
 
 Rgb parse_colour(const std::string& hex) {
   auto bad = [&] { return Error("colour '" + hex + "' is not of the form #rrggbb"); };
@@ -108,92 +40,6 @@ void RenderStyle::validate() const {
   require_in_range("bone_width", bone_width_px, 0.0, 200.0, true);
   require_in_range("head_diameter", head_diameter_px, 0.0, 400.0);
   require_in_range("floor_width", floor_width_px, 0.0, 200.0, true);
-}
-
-// The ranges of the protocol's [render.camera] keys.
-void CameraOptions::validate() const {
-  require_in_range("azimuth", azimuth_deg, -360.0, 360.0);
-  require_in_range("elevation", elevation_deg, -89.0, 89.0);
-  require_in_range("distance", distance, 0.5, 100.0);
-  require_in_range("fov", fov_deg, 1.0, 150.0);
-  require_in_range("ortho_height", ortho_height, 0.0, 100.0, true);
-  require_in_range("target_height", target_height, -10.0, 10.0);
-}
-
-namespace {
-
-using Mat4 = std::array<double, 16>;  // column-major
-
-Mat4 multiply(const Mat4& a, const Mat4& b) {
-  Mat4 r{};
-  for (int c = 0; c < 4; ++c)
-    for (int row = 0; row < 4; ++row) {
-      double s = 0;
-      for (int k = 0; k < 4; ++k) s += a[static_cast<std::size_t>(k * 4 + row)] * b[static_cast<std::size_t>(c * 4 + k)];
-      r[static_cast<std::size_t>(c * 4 + row)] = s;
-    }
-  return r;
-}
-
-Vec3 normalised(const Vec3& v) {
-  double n = v.norm();
-  return n > 0 ? v * (1.0 / n) : v;
-}
-
-Mat4 look_at(const Vec3& eye, const Vec3& target, const Vec3& up) {
-  Vec3 f = normalised(target - eye);
-  Vec3 s = normalised(f.cross(up));
-  Vec3 u = s.cross(f);
-  return {s.x, u.x, -f.x, 0, s.y, u.y, -f.y, 0, s.z, u.z, -f.z, 0, -s.dot(eye), -u.dot(eye), f.dot(eye), 1};
-}
-
-Mat4 perspective(double fov_deg, double aspect, double near, double far) {
-  double t = 1.0 / std::tan(fov_deg * M_PI / 360.0);
-  return {t / aspect, 0, 0, 0, 0, t, 0, 0, 0, 0, (far + near) / (near - far), -1, 0, 0, 2 * far * near / (near - far), 0};
-}
-
-Mat4 orthographic(double height, double aspect, double near, double far) {
-  double h = height / 2, w = h * aspect;
-  return {1 / w, 0, 0, 0, 0, 1 / h, 0, 0, 0, 0, -2 / (far - near), 0, 0, 0, -(far + near) / (far - near), 1};
-}
-
-}  // namespace
-
-std::array<double, 2> CameraFrame::to_pixel(const Vec3& p, int width, int height) const {
-  const auto& m = view_proj;
-  double x = m[0] * p.x + m[4] * p.y + m[8] * p.z + m[12];
-  double y = m[1] * p.x + m[5] * p.y + m[9] * p.z + m[13];
-  double w = m[3] * p.x + m[7] * p.y + m[11] * p.z + m[15];
-  return {(x / w * 0.5 + 0.5) * width, (0.5 - y / w * 0.5) * height};
-}
-
-CameraFrame camera_frame(const CameraOptions& camera, const Motion& motion, int frame, double aspect) {
-  CameraFrame out;
-  Vec3 target{0, camera.target_height, 0};
-  if (motion.frames > 0 && motion.joints > 0) {
-    if (camera.follow == CameraFollow::root) {
-      Vec3 r = motion.position(std::min(std::max(frame, 0), motion.frames - 1), 0);
-      target.x = r.x, target.z = r.z;
-    } else {
-      double sx = 0, sz = 0;
-      for (int f = 0; f < motion.frames; ++f) {
-        Vec3 r = motion.position(f, 0);
-        sx += r.x, sz += r.z;
-      }
-      target.x = sx / motion.frames, target.z = sz / motion.frames;
-    }
-  }
-  double az = camera.azimuth_deg * M_PI / 180, el = camera.elevation_deg * M_PI / 180;
-  Vec3 dir{std::cos(el) * std::sin(az), std::sin(el), std::cos(el) * std::cos(az)};
-  double dist = camera.projection == Projection::perspective ? camera.distance : 20.0;
-  Vec3 eye = target + dir * dist;
-  Vec3 up = std::abs(std::sin(el)) > 0.999 ? Vec3{0, 0, -1} : Vec3{0, 1, 0};
-  Mat4 proj = camera.projection == Projection::perspective ? perspective(camera.fov_deg, aspect, 0.05, 200.0)
-                                                           : orthographic(camera.ortho_height, aspect, 0.05, 200.0);
-  Mat4 vp = multiply(proj, look_at(eye, target, up));
-  for (std::size_t i = 0; i < 16; ++i) out.view_proj[i] = static_cast<float>(vp[i]);
-  out.eye = eye, out.target = target;
-  return out;
 }
 
 // ---- the renderer -------------------------------------------------------------------------
@@ -388,7 +234,7 @@ struct StickFigureRenderer::Impl {
     auto bones = skeleton.bones();
     if (style.floor_line) {
       begin_layer();
-      Vec3 fwd = normalised(Vec3{cam.target.x - cam.eye.x, 0, cam.target.z - cam.eye.z});
+      Vec3 fwd = Vec3{cam.target.x - cam.eye.x, 0, cam.target.z - cam.eye.z}.normalised();
       Vec3 right{-fwd.z, 0, fwd.x};
       Vec3 c{cam.target.x, 0, cam.target.z};
       add(cam, vw, vh, c - right * 100.0, c + right * 100.0, style.floor_colour, style.floor_width_px * px / 2);
