@@ -53,13 +53,15 @@ const Box* find(const std::vector<Box>& list, const char* type) {
 }  // namespace
 
 Mp4Info probe_mp4(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw Error("cannot open " + path);
-  // Top-level boxes: read headers, skip mdat, keep moov.
+  const std::uint64_t file_size = static_cast<std::uint64_t>(in.tellg());
+  // Top-level boxes: read every header (a box that runs past the end is a file cut off while it
+  // was written), skip mdat, keep moov.
   Bytes moov;
   bool ftyp = false;
   std::uint64_t at = 0;
-  for (;;) {
+  while (at < file_size) {
     unsigned char h[16];
     in.seekg(static_cast<std::streamoff>(at));
     if (!in.read(reinterpret_cast<char*>(h), 8)) break;
@@ -73,13 +75,14 @@ Mp4Info probe_mp4(const std::string& path) {
     const std::string type(reinterpret_cast<const char*>(h + 4), 4);
     if (at == 0 && type != "ftyp") throw Error(path + ": not an MP4 file (it does not begin with an ftyp box)");
     if (type == "ftyp") ftyp = true;
-    if (size == 0 || size < header) break;
+    if (size == 0) size = file_size - at;  // to the end of the file
+    if (size < header || size > file_size - at)
+      throw Error(path + ": not a whole MP4 file (its " + type + " box runs past the end of the file: cut off while it was written?)");
     if (type == "moov") {
       if (size > (256u << 20)) throw Error(path + ": its moov box is implausibly large");
       moov.resize(static_cast<std::size_t>(size - header));
       if (!in.read(reinterpret_cast<char*>(moov.data()), static_cast<std::streamsize>(moov.size())))
         throw Error(path + ": not a whole MP4 file (its moov box is cut off)");
-      break;
     }
     at += size;
   }

@@ -1,21 +1,25 @@
 // The online study (issue 12): `natlab export web`, the lab app's schedule in JavaScript, and the
 // exported study played end to end in headless chromium with jsPsych's simulation mode.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <set>
 #include <sstream>
 
+#include <cairo.h>
 #include <nlohmann/json.hpp>
 
 #include "experiment/mp4_info.hpp"
 #include "experiment/schedule.hpp"
 #include "experiment/session_protocol.hpp"
 #include "experiment/web_export.hpp"
-#include "stimuli/gl_context.hpp"
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;
@@ -34,6 +38,30 @@ std::string slurp(const std::string& path) {
   return ss.str();
 }
 
+// A PNG's pixels as r+g+b sums, read with cairo (what natlab's figures use); empty when unreadable.
+struct Picture {
+  int width = 0, height = 0;
+  std::vector<int> ink;  // r + g + b per pixel
+};
+Picture read_picture(const std::string& path) {
+  Picture p;
+  cairo_surface_t* s = cairo_image_surface_create_from_png(path.c_str());
+  if (cairo_surface_status(s) == CAIRO_STATUS_SUCCESS) {
+    cairo_surface_flush(s);
+    p.width = cairo_image_surface_get_width(s);
+    p.height = cairo_image_surface_get_height(s);
+    const int stride = cairo_image_surface_get_stride(s);
+    const unsigned char* d = cairo_image_surface_get_data(s);
+    for (int y = 0; y < p.height; ++y)
+      for (int x = 0; x < p.width; ++x) {
+        const unsigned char* px = d + y * stride + 4 * x;  // ARGB32: native-endian 32-bit words
+        p.ink.push_back(px[0] + px[1] + px[2] + px[3] - 255);  // opaque: alpha 255, so this is b + g + r
+      }
+  }
+  cairo_surface_destroy(s);
+  return p;
+}
+
 bool have(const std::string& program) { return run_shell("command -v " + program + " >/dev/null").exit_code == 0; }
 
 std::string chromium() {
@@ -46,7 +74,7 @@ std::string chromium() {
 bool nothing_written(const fs::path& site) {
   if (fs::exists(site)) return false;
   for (const auto& e : fs::directory_iterator(site.parent_path()))
-    if (e.path().filename().string().rfind(site.filename().string() + ".", 0) == 0) return false;
+    if (e.path().filename().string().rfind(site.filename().string() + ".tmp-", 0) == 0) return false;
   return true;
 }
 
@@ -81,14 +109,36 @@ completion_url = "https://app.prolific.com/submissions/complete?cc=TEST"
 class WebExport : public ::testing::Test {
  protected:
   // The shipped protocol's set (45 stimuli), rendered small and fast, and a 6-stimulus subset.
+  // CTest runs every case in its own process, so the set (~20 s to build and render) is made once
+  // into the build folder, keyed by the natlab executables and the model, and reused.
   static void SetUpTestSuite() {
     dir_ = new TempDir();
-    const std::string full = *dir_ / "full";
-    auto r = run_natlab("stimuli build " + repo() + "/protocols/naturalness.toml --out " + full);
-    ASSERT_EQ(r.exit_code, 0) << r.output;
-    std::ofstream(*dir_ / "small-render.toml") << "[render]\nwidth = 160\nheight = 90\npreset = \"ultrafast\"\n";
-    r = run_natlab("render " + full + " --protocol " + (*dir_ / "small-render.toml"));
-    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const fs::path bin = fs::path(NATLAB_BINARY).parent_path();
+    std::string key;
+    for (const fs::path& f : {bin / "natlab", bin / "natlab-model", fs::path(repo()) / "models/default.pt",
+                              fs::path(repo()) / "data/bandai-namco.npz", fs::path(repo()) / "protocols/naturalness.toml"}) {
+      std::error_code ec;
+      key += std::to_string(fs::last_write_time(f, ec).time_since_epoch().count()) + "-" + std::to_string(fs::file_size(f, ec)) + ";";
+    }
+    const fs::path cache = bin / "tests" / ("web-fixture-" + std::to_string(std::hash<std::string>{}(key) % 1000000007));
+    const std::string full = (cache / "full").string();
+    // One test process makes it, the others wait (flock) and reuse it.
+    const int lock = open((bin / "tests" / ".web-fixture.lock").c_str(), O_CREAT | O_RDWR, 0644);
+    ASSERT_GE(lock, 0);
+    flock(lock, LOCK_EX);
+    if (!fs::exists(cache / "done")) {
+      for (const auto& e : fs::directory_iterator(bin / "tests"))  // sets of earlier builds
+        if (e.path().filename().string().rfind("web-fixture-", 0) == 0) fs::remove_all(e.path());
+      fs::create_directories(cache);
+      std::ofstream(cache / "small-render.toml") << "[render]\nwidth = 160\nheight = 90\npreset = \"ultrafast\"\n";
+      auto r = run_natlab("stimuli build " + repo() + "/protocols/naturalness.toml --out " + full);
+      if (r.exit_code == 0) r = run_natlab("render " + full + " --protocol " + (cache / "small-render.toml").string());
+      if (r.exit_code == 0) std::ofstream(cache / "done") << "ok\n";
+      EXPECT_EQ(r.exit_code, 0) << r.output;
+    }
+    close(lock);
+    ASSERT_TRUE(fs::exists(cache / "done"));
+    full_ = full;
     nlohmann::json m = nlohmann::json::parse(slurp(full + "/manifest.json"));
     nlohmann::json small = m;
     small["stimuli"] = nlohmann::json::array();
@@ -108,14 +158,16 @@ class WebExport : public ::testing::Test {
   }
   static void TearDownTestSuite() { delete dir_; }
 
-  static std::string full() { return *dir_ / "full"; }
+  static std::string full() { return full_; }
   static std::string six() { return *dir_ / "six"; }
   static std::string small_protocol() { return *dir_ / "small.toml"; }
 
   static TempDir* dir_;
+  static std::string full_;
   TempDir out_;
 };
 TempDir* WebExport::dir_ = nullptr;
+std::string WebExport::full_;
 
 }  // namespace
 
@@ -180,7 +232,7 @@ TEST(WebProtocol, OnlineKeysAreOptionalAndChecked) {
   EXPECT_THROW_MSG(parse_session_protocol("[session.online]\nsave_ur = \"/x\"\n", "s.toml"),
                    "s.toml:2: session.online.save_ur: unknown key (did you mean 'save_url'?)");
   EXPECT_THROW_MSG(parse_session_protocol("[session.online]\ncompletion_url = \"example.org\"\n", "s.toml"),
-                   "s.toml:2: 'session.online.completion_url' must start with https:// or http://, not 'example.org'");
+                   "s.toml:2: session.online.completion_url: must start with https:// or http://, not 'example.org'");
   EXPECT_THROW_MSG(parse_session_protocol("[session.online]\nsave_url = 3\n", "s.toml"), "s.toml:2: session.online.save_url: expected a string");
 }
 
@@ -373,13 +425,13 @@ TEST_F(WebExport, ThreeSimulatedParticipantsInChromium) {
   // The rating screen, held for the screenshot on the first participant's first trial. The expected
   // image was made by this code and checked by eye; fonts and anti-aliasing may differ slightly
   // between machines, layout and colours may not.
-  natlab::Image got = natlab::read_png(shot.string());
-  natlab::Image want = natlab::read_png(natlab::test::fixture("web/rating_screen_480x270.png"));
+  const Picture got = read_picture(shot.string()), want = read_picture(natlab::test::fixture("web/rating_screen_480x270.png"));
+  ASSERT_EQ(got.width, 480);
   ASSERT_EQ(got.width, want.width);
   ASSERT_EQ(got.height, want.height);
   long ink = 0, mismatched = 0;
-  for (std::size_t i = 0; i < got.rgba.size(); i += 4) {
-    int g = got.rgba[i] + got.rgba[i + 1] + got.rgba[i + 2], w = want.rgba[i] + want.rgba[i + 1] + want.rgba[i + 2];
+  for (std::size_t i = 0; i < got.ink.size(); ++i) {
+    const int g = got.ink[i], w = want.ink[i];
     if (g > 3 * 64 || w > 3 * 64) ++ink;
     if (std::abs(g - w) > 3 * 96) ++mismatched;
   }
