@@ -185,6 +185,27 @@ TEST(OrdinalModel, BoundaryVarianceIsHeldOutOfTheHessian) {
   EXPECT_LT(a.fit.sd_participant, 1e-4);
 }
 
+TEST(OrdinalModel, BothVariancesAtTheBoundary) {
+  // The ANOVA tests' unbalanced.tsv (4 levels, 8 participants, 18 stimuli, dropped rows and n/a):
+  // no participant or stimulus variation left, both SDs 0, both held out of the Hessian.
+  //   d <- read.delim("unbalanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
+  //   m <- clmm(ordered(rating) ~ category + (1 | participant) + (1 | stimulus), data = d)
+  //   m0 <- clmm(ordered(rating) ~ 1 + (1 | participant) + (1 | stimulus), data = d)
+  //   summary(m)$coefficients[, 1:2]; unlist(m$ST); 2 * (logLik(m) - logLik(m0))
+  const std::array<double, 7> coef{-2.0166908669, 0.5110847998, 1.9203157929, 3.7807371335, 0.3854577093, 1.4320296259, 2.4120719960};
+  const std::array<double, 7> se{0.4492368893, 0.3367802673, 0.3835374190, 0.4822323428, 0.4990499052, 0.5351821885, 0.4680303105};
+  const OrdinalAnalysis a = analyze_ordinal(read_ratings({natlab::test::fixture("analysis/unbalanced.tsv")}), {"Bln", "Gen", "Mix", "Orig"});
+  std::vector<double> c = a.fit.thresholds, e = a.fit.threshold_se;
+  c.insert(c.end(), a.fit.effects.begin(), a.fit.effects.end());
+  e.insert(e.end(), a.fit.effect_se.begin(), a.fit.effect_se.end());
+  ASSERT_EQ(c.size(), 7u);
+  EXPECT_LT(max_abs_diff(c, coef.data()), 1e-4);
+  EXPECT_LT(max_abs_diff(e, se.data()), 1e-4);
+  EXPECT_TRUE(a.fit.participant_at_boundary && a.fit.stimulus_at_boundary);  // R: ST 0, 0
+  EXPECT_NEAR(a.lr, 24.38395333, 1e-4);
+  EXPECT_EQ(a.lr_df, 3);
+}
+
 TEST(OrdinalModel, AnalyticGradientMatchesFiniteDifferences) {
   for (const char* file : {"clmm-balanced.tsv", "clmm-unbalanced.tsv"}) {
     const OrdinalData d = coded(file);
