@@ -48,5 +48,5 @@ natlab_add_test(test_core LIBS natlab::core SOURCES ${CORE_TESTS})
 # cases skip with a message where chromium or node is absent.
 file(GLOB WEB_TESTS CONFIGURE_DEPENDS web/*.cpp)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
-natlab_add_test(test_web LIBS natlab::web natlab::session PkgConfig::CAIRO SOURCES ${WEB_TESTS})
+natlab_add_test(test_web LIBS natlab::web natlab::session natlab::analysis PkgConfig::CAIRO SOURCES ${WEB_TESTS})
 target_compile_definitions(test_web PRIVATE NATLAB_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
