@@ -17,6 +17,7 @@
 #include "analysis/anova.hpp"
 #include "analysis/figure.hpp"
 #include "analysis/format.hpp"
+#include "analysis/mixed_model.hpp"
 #include "analysis/ordinal_model.hpp"
 #include "analysis/studentized_range.hpp"
 #include "core/build_info.hpp"
@@ -39,9 +40,10 @@ std::uint64_t splitmix64(std::uint64_t x) {
 struct Study {
   Groups groups;     // ratings per level, for the ANOVA and Tukey
   OrdinalData data;  // the same ratings coded for the ordinal model
+  RatingTable table;  // and as rows, for the linear mixed model (with_table)
 };
 
-Study simulate_study(const PowerDesign& d, const PowerEffects& e, int participants, std::uint64_t seed) {
+Study simulate_study(const PowerDesign& d, const PowerEffects& e, int participants, std::uint64_t seed, bool with_table) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal(0.0, 1.0);
   Study s;
@@ -66,6 +68,14 @@ Study simulate_study(const PowerDesign& d, const PowerEffects& e, int participan
           double v = e.means[l] + a[p] + b[stim] + e.sd_residual * normal(rng);
           if (d.discrete) v = std::clamp(std::round(v), static_cast<double>(d.scale_min), static_cast<double>(d.scale_max));
           s.groups[l].push_back(v);
+          if (with_table) {
+            Rating row;
+            row.participant = "p" + std::to_string(p);
+            row.stimulus = "s" + std::to_string(stim);
+            row.group = d.levels[l];
+            row.value = v;
+            s.table.rows.push_back(std::move(row));
+          }
           if (d.discrete) {
             o.y.push_back(static_cast<int>(v) - d.scale_min);
             o.level.push_back(l);
@@ -95,7 +105,7 @@ double clmm_lr_p(OrdinalData d) {
 }
 
 struct Tally {
-  long anova = 0, any = 0, clmm = 0, clmm_failed = 0;
+  long anova = 0, any = 0, clmm = 0, clmm_failed = 0, lmm = 0, lmm_failed = 0;
   std::vector<long> pairs;
 };
 
@@ -129,7 +139,7 @@ void PowerOptions::validate() const {
     if (n < 2) throw Error("power: a study needs at least 2 participants, not " + std::to_string(n));
   if (simulations < 1) throw Error("power: the number of simulations must be at least 1, not " + std::to_string(simulations));
   if (!(alpha > 0 && alpha < 1)) throw Error("power: alpha must be between 0 and 1");
-  if (!anova && !tukey && !clmm) throw Error("power: no analysis chosen");
+  if (!anova && !tukey && !clmm && !lmm) throw Error("power: no analysis chosen");
   if (threads < 1) throw Error("power: threads must be at least 1");
 }
 
@@ -179,7 +189,7 @@ PowerResult simulate_power(const PowerDesign& design, const PowerEffects& effect
       t.pairs.assign(r.pairs.size(), 0);
       for (long i; (i = next++) < options.simulations;) {
         const std::uint64_t seed = splitmix64(options.seed ^ splitmix64((static_cast<std::uint64_t>(participants) << 40) + static_cast<std::uint64_t>(i)));
-        const Study s = simulate_study(design, effects, participants, seed);
+        const Study s = simulate_study(design, effects, participants, seed, options.lmm);
         bool any = false;
         try {
           const OneWayAnova a = one_way_anova(s.groups);
@@ -207,6 +217,13 @@ PowerResult simulate_power(const PowerDesign& design, const PowerEffects& effect
             ++t.clmm_failed;
           }
         }
+        if (options.lmm) {
+          try {
+            if (fit_lmm(s.table, design.levels).anova.p < options.alpha) ++t.lmm;
+          } catch (const Error&) {
+            ++t.lmm_failed;
+          }
+        }
         const long d = ++done;
         if (options.progress) {
           std::lock_guard<std::mutex> lock(progress_mutex);
@@ -222,6 +239,7 @@ PowerResult simulate_power(const PowerDesign& design, const PowerEffects& effect
     sum.pairs.assign(r.pairs.size(), 0);
     for (const auto& t : tallies) {
       sum.anova += t.anova, sum.any += t.any, sum.clmm += t.clmm, sum.clmm_failed += t.clmm_failed;
+      sum.lmm += t.lmm, sum.lmm_failed += t.lmm_failed;
       for (std::size_t j = 0; j < t.pairs.size(); ++j) sum.pairs[j] += t.pairs[j];
     }
     const double N = static_cast<double>(options.simulations);
@@ -230,6 +248,12 @@ PowerResult simulate_power(const PowerDesign& design, const PowerEffects& effect
     pt.tukey_any = options.tukey ? sum.any / N : nan;
     pt.clmm = options.clmm ? sum.clmm / N : nan;
     pt.clmm_failed = sum.clmm_failed;
+    pt.lmm = options.lmm ? sum.lmm / N : nan;
+    pt.lmm_failed = sum.lmm_failed;
+    if (sum.lmm_failed)
+      r.notes.push_back("With " + std::to_string(participants) + " participants the linear mixed model could not be fitted in " +
+                        std::to_string(sum.lmm_failed) + " of " + std::to_string(options.simulations) +
+                        " simulated studies (counted as not significant).");
     if (sum.clmm_failed)
       r.notes.push_back("With " + std::to_string(participants) + " participants the ordinal model could not be fitted in " +
                         std::to_string(sum.clmm_failed) + " of " + std::to_string(options.simulations) +
@@ -239,7 +263,7 @@ PowerResult simulate_power(const PowerDesign& design, const PowerEffects& effect
   if (effects.sd_participant > 0 || effects.sd_stimulus > 0)
     r.notes.push_back("The one-way ANOVA on single ratings treats the ratings as independent; with participant or stimulus "
                       "variation its rate of significant results is not a valid power (nor its false-positive rate alpha): "
-                      "the ordinal or linear mixed model is the analysis to plan for.");
+                      "the ordinal or linear mixed model (--analyses clmm, lmm) is the analysis to plan for.");
   return r;
 }
 
@@ -277,6 +301,7 @@ LinePlotSpec power_figure(const PowerResult& r) {
   if (r.options.tukey)
     for (std::size_t j = 0; j < r.pairs.size(); ++j) add("Tukey " + pair_label(r, j), [j](const PowerPoint& p) { return p.tukey[j]; });
   if (r.options.clmm) add("clmm LR test", [](const PowerPoint& p) { return p.clmm; });
+  if (r.options.lmm) add("LMM F test", [](const PowerPoint& p) { return p.lmm; });
   return f;
 }
 
@@ -297,12 +322,15 @@ nlohmann::json to_json(const PowerResult& r) {
                       {"tukey", tk},
                       {"tukey_any", num(p.tukey_any)},
                       {"clmm", {{"power", num(p.clmm)}, {"mc_se", num(power_mc_se(p.clmm, r.options.simulations))},
-                                {"failed", p.clmm_failed}}}});
+                                {"failed", p.clmm_failed}}},
+                      {"lmm", {{"power", num(p.lmm)}, {"mc_se", num(power_mc_se(p.lmm, r.options.simulations))},
+                               {"failed", p.lmm_failed}}}});
   }
   json analyses = json::array();
   if (r.options.anova) analyses.push_back("anova");
   if (r.options.tukey) analyses.push_back("tukey");
   if (r.options.clmm) analyses.push_back("clmm");
+  if (r.options.lmm) analyses.push_back("lmm");
   return {{"format", power_format},
           {"version", power_version},
           {"natlab_version", build_info::version},
@@ -326,12 +354,13 @@ std::vector<std::string> write_power_report(const PowerResult& r, const std::str
   written.push_back(json_path);
   std::string csv = "participants,n_ratings,anova,anova_mc_se,anova_exact";
   for (std::size_t j = 0; j < r.pairs.size(); ++j) csv += ",tukey_" + r.design.levels[r.pairs[j].first] + "_" + r.design.levels[r.pairs[j].second];
-  csv += ",tukey_any,clmm,clmm_failed\n";
+  csv += ",tukey_any,clmm,clmm_failed,lmm,lmm_failed\n";
   for (const auto& p : r.points) {
     csv += std::to_string(p.participants) + "," + std::to_string(p.n_ratings) + "," + cell(p.anova) + "," +
            cell(power_mc_se(p.anova, r.options.simulations)) + "," + cell(p.anova_exact);
     for (double t : p.tukey) csv += "," + cell(t);
-    csv += "," + cell(p.tukey_any) + "," + cell(p.clmm) + "," + std::to_string(p.clmm_failed) + "\n";
+    csv += "," + cell(p.tukey_any) + "," + cell(p.clmm) + "," + std::to_string(p.clmm_failed) + "," + cell(p.lmm) + "," +
+           std::to_string(p.lmm_failed) + "\n";
   }
   const std::string csv_path = (fs::path(dir) / "power.csv").string();
   output::write_text_atomically(csv_path, csv);

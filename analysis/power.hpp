@@ -9,7 +9,8 @@
 // continuous). Each study is then analysed as `natlab analyze` does:
 //   anova  the one-way ANOVA on single ratings (the thesis's), significant at p < alpha;
 //   tukey  Tukey's HSD, per pair (p adj < alpha, i.e. q > qtukey(1 - alpha, k, df));
-//   clmm   the ordinal mixed model's likelihood-ratio test of the levels (ordinal_model.hpp).
+//   clmm   the ordinal mixed model's likelihood-ratio test of the levels (ordinal_model.hpp);
+//   lmm    the linear mixed model's F test of the levels, Satterthwaite df (mixed_model.hpp).
 // Every simulation draws from its own generator (splitmix64 of seed, participants, index), so
 // the result does not depend on the number of threads.
 #include <cstdint>
@@ -41,7 +42,7 @@ struct PowerOptions {
   long simulations = 1000;
   std::uint64_t seed = 1;
   double alpha = 0.05;
-  bool anova = true, tukey = true, clmm = false;
+  bool anova = true, tukey = true, clmm = false, lmm = false;
   int threads = 1;
   // Called after each simulated study (from any thread, one at a time) with done, total.
   std::function<void(long, long)> progress;
@@ -59,6 +60,8 @@ struct PowerPoint {
   double tukey_any = 0;       // share with at least one significant pair
   double clmm = 0;            // share with the likelihood-ratio test at p < alpha (NaN when not run)
   long clmm_failed = 0;       // studies in which the ordinal model could not be fitted (not significant)
+  double lmm = 0;             // share with the linear mixed model's F test at p < alpha (NaN when not run)
+  long lmm_failed = 0;
 };
 
 struct PowerResult {

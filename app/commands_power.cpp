@@ -190,12 +190,13 @@ void run_power(const PowerCommandOptions& o) {
   po.simulations = o.simulations;
   po.seed = o.seed;
   po.alpha = o.alpha;
-  po.anova = po.tukey = po.clmm = false;
+  po.anova = po.tukey = po.clmm = po.lmm = false;
   for (const auto& a : o.analyses) {
     if (a == "anova") po.anova = true;
     else if (a == "tukey") po.tukey = true;
     else if (a == "clmm") po.clmm = true;
-    else throw Error("--analyses: unknown analysis '" + a + "' (anova, tukey, clmm)");
+    else if (a == "lmm") po.lmm = true;
+    else throw Error("--analyses: unknown analysis '" + a + "' (anova, tukey, clmm, lmm)");
   }
   po.threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   design.validate();
@@ -232,6 +233,7 @@ void run_power(const PowerCommandOptions& o) {
     if (po.tukey) head << buf;
   }
   if (po.clmm) head << "    clmm";
+  if (po.lmm) head << "     LMM";
   std::cout << "power (share of simulated studies significant at alpha" << (po.tukey ? "; Tukey pairs by p adj" : "") << "):\n"
             << head.str() << "\n";
   for (const auto& p : r.points) {
@@ -247,6 +249,7 @@ void run_power(const PowerCommandOptions& o) {
         std::cout << buf;
       }
     if (po.clmm) std::cout << "   " << fixed(p.clmm, 3);
+    if (po.lmm) std::cout << "   " << fixed(p.lmm, 3);
     std::cout << "\n";
   }
   const double worst = an::power_mc_se(0.5, po.simulations);
@@ -275,7 +278,8 @@ void add_power_command(CLI::App& app) {
       "A simulated rating is mean[category] + a[participant] + b[stimulus] + noise (normal, SDs --sd-participant,\n"
       "--sd-stimulus, --sd-residual), rounded to the nearest whole number on the protocol's scale (unless --continuous).\n"
       "Analyses: anova (one-way ANOVA on single ratings, the thesis's), tukey (Tukey's HSD per pair), clmm (the ordinal\n"
-      "mixed model's likelihood-ratio test; slow: two fits per study). With --continuous and only residual noise the\n"
+      "mixed model's likelihood-ratio test; slow: two fits per study), lmm (the linear mixed model's F test, Satterthwaite\n"
+      "df). With --continuous and only residual noise the\n"
       "ANOVA's exact (noncentral F) power is printed beside the simulated one.\n"
       "Example: natlab power protocols/naturalness.toml --effect Gen=-1.0,Orig=0.2 --sd-participant 0.5 \\\n"
       "           --sd-stimulus 0.4 --participants 5,10,20,40 --out power/\n"
@@ -299,7 +303,7 @@ void add_power_command(CLI::App& app) {
   power->add_option("--simulations", o->simulations, "simulated studies per number of participants")->capture_default_str();
   add_seed_option(power, o->seed, "seed of the simulations (same seed, same result)")->capture_default_str();
   power->add_option("--alpha", o->alpha, "significance level")->capture_default_str();
-  power->add_option("--analyses", o->analyses, "analyses to run on each simulated study: anova, tukey, clmm")
+  power->add_option("--analyses", o->analyses, "analyses to run on each simulated study: anova, tukey, clmm, lmm")
       ->delimiter(',')
       ->capture_default_str();
   power->add_flag("--continuous", o->continuous, "keep the simulated ratings continuous (no rounding to the scale)");

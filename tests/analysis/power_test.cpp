@@ -113,6 +113,26 @@ TEST(Power, OrdinalModelPower) {
   EXPECT_THROW_MSG(simulate_power(small_design(false), e, o), "power: the ordinal model (clmm) needs whole-number ratings, not --continuous");
 }
 
+TEST(Power, LinearMixedModelKeepsAlphaWhereTheAnovaDoesNot) {
+  // No effect, but stimuli vary: the ANOVA on single ratings takes the stimulus variation for a
+  // category effect; the linear mixed model (stimulus as a random factor) does not.
+  PowerEffects e;
+  e.means = {3, 3, 3};
+  e.sd_participant = 0.3;
+  e.sd_stimulus = 0.6;
+  PowerOptions o;
+  o.participants = {4};
+  o.simulations = 300;
+  o.lmm = true;
+  o.threads = 2;
+  const PowerResult r = simulate_power(small_design(false), e, o);
+  const PowerPoint& p = r.points[0];
+  std::printf("no effect, stimulus SD 0.6: ANOVA rejects %.3f, LMM %.3f (alpha 0.05, %ld studies)\n", p.anova, p.lmm, o.simulations);
+  EXPECT_EQ(p.lmm_failed, 0);
+  EXPECT_LT(p.lmm, 0.05 + 4 * power_mc_se(0.05, o.simulations));
+  EXPECT_GT(p.anova, 0.2);
+}
+
 TEST(Power, BadInputIsAClearError) {
   PowerEffects e;
   e.means = {3, 3, 3};
