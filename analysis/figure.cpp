@@ -319,6 +319,59 @@ void draw_scatter(cairo_t* cr, const ScatterSpec& f) {
   }
 }
 
+// The item figure: per level a column of its stimuli's means, sorted from lowest to highest left
+// to right (so that equal means stay apart), markers as the cue figure's, and a black line at the
+// mean of the column.
+void draw_items(cairo_t* cr, const ItemFigureSpec& f) {
+  const double W = f.width_pt, H = f.height_pt;
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_paint(cr);
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  const double left = 52, right = 12, top = f.title.empty() ? 10 : 26, bottom = 46;
+  const double pw = W - left - right, ph = H - top - bottom;
+  const auto yt = nice_ticks(f.y_min, f.y_max);
+  const double y0 = yt.front(), y1 = yt.back();
+  auto Y = [&](double v) { return top + ph * (1.0 - (v - y0) / (y1 - y0)); };
+  const std::size_t n = f.levels.size();
+  const double slot = pw / static_cast<double>(std::max<std::size_t>(n, 1));
+  cairo_set_line_width(cr, 1.0);
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_SQUARE);
+  line(cr, left, top + ph, left + pw, top + ph);
+  line(cr, left, top, left, top + ph);
+  for (double v : yt) {
+    line(cr, left - 4, Y(v), left, Y(v));
+    text_at(cr, tick_text(v, yt.size() > 1 ? yt[1] - yt[0] : 1), left - 7, Y(v), 9.5, 1.0, 0.5);
+  }
+  text_at(cr, f.x_label, left + pw / 2, H - 8, 11, 0.5, 1.0);
+  cairo_save(cr);
+  cairo_translate(cr, 14, top + ph / 2);
+  cairo_rotate(cr, -M_PI / 2);
+  text_at(cr, f.y_label, 0, 0, 11, 0.5, 0.5);
+  cairo_restore(cr);
+  if (!f.title.empty()) text_at(cr, f.title, left + pw / 2, 6, 10.5, 0.5, 0.0);
+  for (std::size_t g = 0; g < n; ++g) {
+    const double cx = left + slot * (static_cast<double>(g) + 0.5);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    text_at(cr, f.levels[g], cx, top + ph + 7, 10, 0.5, 0.0);
+    cairo_new_path(cr);  // show_text leaves a current point that an arc would join
+    std::vector<double> m = f.means[g];
+    std::sort(m.begin(), m.end());
+    if (m.empty()) continue;
+    const double spread = slot * 0.62;
+    double sum = 0;
+    for (double v : m) sum += v;
+    for (std::size_t i = 0; i < m.size(); ++i) {
+      const double t = m.size() > 1 ? static_cast<double>(i) / static_cast<double>(m.size() - 1) - 0.5 : 0.0;
+      marker(cr, g, cx + t * spread, Y(m[i]), m.size() > 60 ? 2.2 : 3.0);
+    }
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_set_line_width(cr, 2.0);
+    const double mean = sum / static_cast<double>(m.size());
+    line(cr, cx - spread / 2 - 6, Y(mean), cx + spread / 2 + 6, Y(mean));
+    cairo_set_line_width(cr, 1.0);
+  }
+}
+
 }  // namespace
 
 void write_figure_svg(const FigureSpec& f, const std::string& path) {
@@ -437,6 +490,27 @@ void write_line_plot_svg(const LinePlotSpec& f, const std::string& path) {
 
 void write_line_plot_png(const LinePlotSpec& f, const std::string& path, double scale) {
   write_png(path, f.width_pt, f.height_pt, scale, [&](cairo_t* cr) { draw_lines(cr, f); });
+}
+
+std::optional<ItemFigureSpec> item_figure_spec(const StudyResults& r) {
+  if (r.stimulus_means.empty() || r.levels.size() > max_figure_levels) return std::nullopt;
+  ItemFigureSpec f;
+  f.levels = r.levels;
+  f.means.resize(r.levels.size());
+  for (const auto& s : r.stimulus_means) f.means[s.level].push_back(s.mean);
+  f.x_label = r.config.by == "category" ? "Category" : r.config.by;
+  f.y_min = r.config.scale_min;
+  f.y_max = r.config.scale_max;
+  for (const auto& s : r.stimulus_means) f.y_min = std::min(f.y_min, s.mean), f.y_max = std::max(f.y_max, s.mean);
+  f.title = std::to_string(r.stimulus_means.size()) + " stimuli; line: mean of the stimulus means";
+  f.width_pt = std::max(300.0, 90.0 * static_cast<double>(r.levels.size()) + 70);
+  return f;
+}
+void write_item_figure_svg(const ItemFigureSpec& f, const std::string& path) {
+  write_svg(path, f.width_pt, f.height_pt, [&](cairo_t* cr) { draw_items(cr, f); });
+}
+void write_item_figure_png(const ItemFigureSpec& f, const std::string& path, double scale) {
+  write_png(path, f.width_pt, f.height_pt, scale, [&](cairo_t* cr) { draw_items(cr, f); });
 }
 
 }  // namespace natlab::analysis

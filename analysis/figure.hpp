@@ -77,4 +77,22 @@ struct LinePlotSpec {
 void write_line_plot_svg(const LinePlotSpec& f, const std::string& path);
 void write_line_plot_png(const LinePlotSpec& f, const std::string& path, double scale = 3.0);
 
+// The item figure of the mixed-model section: each stimulus's mean rating as a point in its
+// level's column (sorted left to right, markers as the cue figure's), a black line at the mean of
+// the column, so that a reader sees how far the stimuli of a level spread (what the stimulus
+// variance of the mixed model measures). y from the scale's ends (wider if a mean lies outside).
+struct ItemFigureSpec {
+  std::vector<std::string> levels;
+  std::vector<std::vector<double>> means;  // per level: its stimuli's means
+  std::string x_label = "Category";
+  std::string y_label = "Mean rating per stimulus";
+  std::string title;
+  double y_min = 1, y_max = 5;
+  double width_pt = 340, height_pt = 300;
+};
+// nullopt without stimuli or with more than max_figure_levels levels.
+std::optional<ItemFigureSpec> item_figure_spec(const StudyResults& r);
+void write_item_figure_svg(const ItemFigureSpec& f, const std::string& path);
+void write_item_figure_png(const ItemFigureSpec& f, const std::string& path, double scale = 3.0);
+
 }  // namespace natlab::analysis

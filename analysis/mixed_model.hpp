@@ -84,6 +84,11 @@ struct LinearMixedModel {
   std::vector<std::string> warnings;   // the optimiser's or lmerTest's Hessian warnings
 };
 
+// natlab analyze fits the model for up to this many levels, with random slopes for up to
+// max_lmm_slope_levels (a K x K covariance matrix per participant: K (K + 1) / 2 parameters).
+inline constexpr std::size_t max_lmm_levels = 30;
+inline constexpr std::size_t max_lmm_slope_levels = 6;
+
 // `levels`: the levels of the grouping factor in order (the first is the reference); every row's
 // group must be one of them. Throws natlab::Error naming why the data cannot support the model:
 // fewer than 2 levels, ratings from 1 participant, 1 stimulus per level, all ratings equal, no

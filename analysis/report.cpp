@@ -153,6 +153,58 @@ std::string cue_value(double x) {
   return std::abs(x) >= 100 ? format_fixed(x, 0) : format_number(x, 3);
 }
 
+// The linear mixed model as results.json holds it; names as R prints them.
+json lmm_json(const StudyResults& r) {
+  const LinearMixedModel& m = *r.lmm;
+  json theta = json::array();
+  for (std::size_t i = 0; i < m.theta.size(); ++i)
+    theta.push_back({{"name", m.theta_names[i]}, {"value", m.theta[i]}, {"lower", std::isfinite(m.lower[i]) ? json(m.lower[i]) : json(nullptr)}});
+  json fixed = json::array();
+  for (const auto& f : m.fixed)
+    fixed.push_back({{"name", f.name}, {"estimate", f.estimate}, {"se", num(f.se)}, {"df", num(f.df)}, {"t", num(f.t)}, {"p", num(f.p)},
+                     {"p_text", format_p(f.p)}});
+  json vc = json::array();
+  for (const auto& v : m.variances) {
+    json e = {{"group", v.group}, {"var1", v.var1.empty() ? json(nullptr) : json(v.var1)}, {"var2", v.var2.empty() ? json(nullptr) : json(v.var2)}};
+    if (v.var2.empty()) {
+      e["variance"] = num(v.vcov);
+      e["sd"] = num(v.sdcor);
+    } else {
+      e["covariance"] = num(v.vcov);
+      e["correlation"] = num(v.sdcor);
+    }
+    vc.push_back(e);
+  }
+  json means = json::array();
+  for (const auto& e : m.means)
+    means.push_back({{"level", e.level}, {"emmean", e.emmean}, {"se", num(e.se)}, {"df", num(e.df)}, {"lower", num(e.lower)}, {"upper", num(e.upper)}});
+  json contrasts = json::array();
+  for (const auto& c : m.contrasts)
+    contrasts.push_back({{"a", m.levels[c.a]}, {"b", m.levels[c.b]}, {"estimate", c.estimate}, {"se", num(c.se)}, {"df", num(c.df)},
+                         {"t", num(c.t)}, {"p_tukey", num(c.p)}, {"p_text", format_p(c.p)}});
+  const auto& a = m.anova;
+  return {{"formula", m.formula},
+          {"method", "REML"},
+          {"n_ratings", m.n_obs},
+          {"n_participants", m.n_participants},
+          {"n_stimuli", m.n_stimuli},
+          {"reml_criterion", m.reml},
+          {"sigma", m.sigma},
+          {"singular", m.singular},
+          {"singular_terms", m.singular_terms},
+          {"theta", theta},
+          {"optimizer_evaluations", m.evaluations},
+          {"fixed_effects", fixed},
+          {"variance_components", vc},
+          {"anova", {{"term", r.config.by}, {"sum_sq", num(a.sum_sq)}, {"mean_sq", num(a.mean_sq)}, {"num_df", a.num_df}, {"den_df", num(a.den_df)},
+                     {"f", num(a.f)}, {"p", num(a.p)}, {"p_text", format_p(a.p)}, {"ddf", "Satterthwaite"}}},
+          {"emmeans", means},
+          {"contrasts", contrasts},
+          {"contrasts_adjust", "tukey"},
+          {"figure", item_figure_spec(r) ? json("items.svg") : json(nullptr)},
+          {"warnings", m.warnings}};
+}
+
 // The ordinal mixed model (clmm) as results.json holds it; parameter names as R prints them.
 json ordinal_json(const StudyResults& r) {
   const OrdinalAnalysis& o = *r.ordinal;
@@ -253,12 +305,103 @@ json to_json(const StudyResults& r) {
     j["friedman"] = nullptr;
   }
   j["motion_cues"] = r.cues ? cues_json(*r.cues) : json(nullptr);
+  j["linear_mixed_model"] = r.lmm ? lmm_json(r) : json(nullptr);
+  {
+    json sm = json::array();
+    for (const auto& x : r.stimulus_means) sm.push_back({{"stimulus", x.stimulus}, {r.config.by, r.levels[x.level]}, {"n", x.n}, {"mean", x.mean}});
+    j["stimulus_means"] = sm;
+  }
   j["ordinal_model"] = r.ordinal ? ordinal_json(r) : json(nullptr);
   j["notes"] = r.notes;
   return j;
 }
 
 namespace {
+
+// "Linear mixed model": lmerTest's F test in words, the variance components, the fixed effects,
+// emmeans' Tukey-adjusted pairs, and the item figure.
+template <class Heading, class Para, class Table, class Image>
+void linear_section(const StudyResults& r, Heading& heading, Para& para, Table& table, Image& image) {
+  const LinearMixedModel& m = *r.lmm;
+  const auto& a = m.anova;
+  const std::string by = r.config.by;
+  const bool slopes = m.variances.size() > 3;
+  heading("Linear mixed model");
+  std::string sds;
+  for (const auto& v : m.variances)
+    if (v.var2.empty())
+      sds += (sds.empty() ? "" : ", ") + std::string(v.group == "Residual" ? "residual" : v.group + (slopes && v.group == "participant" ? " " + v.var1 : "")) +
+             " " + format_fixed(v.sdcor, 2);
+  para("A linear mixed model of the " + std::to_string(m.n_obs) + " single ratings with random intercepts for participants" +
+       (slopes ? " (and by-participant random slopes for " + by + ")" : "") +
+       " and stimuli, fitted by REML as R's lme4 does (lmer(" + m.formula + ")), " +
+       (a.p < 0.05 ? "showed a significant" : "showed no significant") + " effect of " + by + ", *F*(" + format_number(a.num_df, 6) +
+       ", " + format_fixed(a.den_df, 2) + ") = " + format_fixed(a.f, 2) + ", *p*" + apa_p(a.p).substr(1) +
+       " (lmerTest's type III test with Satterthwaite's degrees of freedom). Standard deviations of the random effects: " + sds +
+       "; REML criterion " + format_fixed(m.reml, 2) + ".");
+  if (m.singular) {
+    std::string terms;
+    for (const auto& t : m.singular_terms) terms += (terms.empty() ? "" : ", ") + t;
+    para("The fit is singular (lme4's isSingular, tolerance 1e-4: " + terms +
+         "): a variance component is estimated at or near zero, or a correlation at \u00B11. The data do not support this "
+         "random-effects structure; the fixed effects stand, but read the variance components with care" +
+         std::string(slopes ? ", and consider the model without --random-slopes." : "."));
+  }
+  ReportTable vc{{"Group", "Term", "Variance", "*SD*"}, {}, "llrr"};
+  if (slopes) {
+    vc.header.push_back("Correlation");
+    vc.align += 'r';
+  }
+  for (const auto& v : m.variances)
+    if (v.var2.empty()) {
+      std::vector<std::string> row{v.group, v.group == "Residual" ? "" : v.var1, format_fixed(v.vcov, 4), format_fixed(v.sdcor, 3)};
+      if (slopes) {
+        std::string c;
+        for (const auto& w : m.variances)
+          if (!w.var2.empty() && w.group == v.group && w.var2 == v.var1) c += (c.empty() ? "" : " ") + format_fixed(w.sdcor, 2);
+        row.push_back(c);
+      }
+      vc.rows.push_back(row);
+    }
+  table(vc);
+  if (slopes)
+    para("Correlation: of the row's term with each term above it in the same group.");
+  ReportTable fe{{"Fixed effect", "Estimate", "*SE*", "*df*", "*t*", "*p*"}, {}, "lrrrrr"};
+  for (const auto& f : m.fixed)
+    fe.rows.push_back({f.name, format_fixed(f.estimate, 3), format_fixed(f.se, 3), format_fixed(f.df, 2), format_fixed(f.t, 2), format_p(f.p)});
+  table(fe);
+  para("Treatment contrasts: (Intercept) is the mean of " + m.levels.front() + ", each other row the difference of its level from " +
+       m.levels.front() + " (R's default coding, the first level as the reference).");
+  std::string sig;
+  std::size_t n_sig = 0;
+  for (const auto& c : m.contrasts)
+    if (c.p < 0.05 && ++n_sig <= max_listed_pairs)
+      sig += (sig.empty() ? "" : "; ") + m.levels[c.a] + " vs " + m.levels[c.b] + ", *p*" + apa_p(c.p).substr(1);
+  if (n_sig > max_listed_pairs) sig += "; and " + std::to_string(n_sig - max_listed_pairs) + " more (results.json)";
+  para("Pairwise comparisons of the estimated marginal means (as emmeans(m, pairwise ~ " + by +
+       ", lmer.df = \"satterthwaite\")), Tukey-adjusted over the " + std::to_string(m.contrasts.size()) + " pairs. " +
+       (sig.empty() ? "No pair differed significantly." : "Significant differences: " + sig + "."));
+  ReportTable means{{by, "Estimated mean", "*SE*", "*df*", "95 % CI"}, {}, "lrrrr"};
+  for (const auto& e : m.means)
+    means.rows.push_back({e.level, format_fixed(e.emmean, 3), format_fixed(e.se, 3), format_fixed(e.df, 2),
+                          "[" + format_fixed(e.lower, 3) + ", " + format_fixed(e.upper, 3) + "]"});
+  table(means);
+  ReportTable pairs{{"Comparison", "Estimate", "*SE*", "*df*", "*t*", "*p* (Tukey)", ""}, {}, "lrrrrrl"};
+  for (const auto& c : m.contrasts)
+    if (pairs.rows.size() < max_table_pairs)
+      pairs.rows.push_back({m.levels[c.a] + " \u2212 " + m.levels[c.b], format_fixed(c.estimate, 3), format_fixed(c.se, 3),
+                            format_fixed(c.df, 2), format_fixed(c.t, 2), format_p(c.p), stars(c.p)});
+  table(pairs);
+  if (m.contrasts.size() > max_table_pairs)
+    para("The table shows the first " + std::to_string(max_table_pairs) + " of the " + std::to_string(m.contrasts.size()) +
+         " pairs; results.json has all of them.");
+  if (item_figure_spec(r)) {
+    image("Mean rating per stimulus by " + by, "items.svg");
+    para("Each point is one stimulus's mean rating, in the column of its " + by + " (sorted from lowest to highest); the line is the "
+         "mean of the column. The spread within a column is what the stimulus variance of the mixed model measures, and why "
+         "ratings of the same stimulus are not independent.");
+  }
+}
 
 // "Ordinal mixed model": the clmm's likelihood-ratio test, each pair in words with its odds ratio
 // and Wald interval, and the tables of coefficients and contrasts.
@@ -440,6 +583,10 @@ std::vector<ReportBlock> report_document(const StudyResults& r) {
     para("Not drawn: " + std::to_string(r.levels.size()) + " levels are more than the " + std::to_string(max_figure_levels) +
          " a figure can show; the means are in descriptives.csv.");
   }
+  if (r.lmm) {
+    auto image = [&](std::string alt, std::string src) { doc.push_back({K::image, std::move(alt), std::move(src), {}}); };
+    linear_section(r, heading, para, table, image);
+  }
   if (r.ordinal) ordinal_section(r, heading, para, table);
   if (r.cues) {
     const CueAnalysis& c = *r.cues;
@@ -586,7 +733,7 @@ std::string render_html(const std::vector<ReportBlock>& doc) {
 
 std::vector<std::string> report_file_names() {
   return {"results.json", "descriptives.csv", "anova.csv", "tukey.csv", "repeated_measures.csv", "nonparametric.csv", "report.md",
-          "report.html", "figure.svg", "figure.png", "cues.csv", "cues.svg", "cues.png"};
+          "report.html", "figure.svg", "figure.png", "cues.csv", "cues.svg", "cues.png", "items.svg", "items.png"};
 }
 
 std::vector<std::string> write_report(const StudyResults& r, const fs::path& dir) {
@@ -643,6 +790,13 @@ std::vector<std::string> write_report(const StudyResults& r, const fs::path& dir
     output::write_atomically((dir / "figure.png").string(), [&](const std::string& temp) { write_figure_png(f, temp); }, true);
     written.push_back((dir / "figure.png").string());
   }
+  if (r.lmm)
+    if (auto items = item_figure_spec(r)) {
+      output::write_atomically((dir / "items.svg").string(), [&](const std::string& temp) { write_item_figure_svg(*items, temp); }, true);
+      written.push_back((dir / "items.svg").string());
+      output::write_atomically((dir / "items.png").string(), [&](const std::string& temp) { write_item_figure_png(*items, temp); }, true);
+      written.push_back((dir / "items.png").string());
+    }
   if (r.cues) {
     const CueAnalysis& c = *r.cues;
     std::vector<std::vector<std::string>> cc{{"cue", "n", "r", "p", "rho", "p_rho"}};

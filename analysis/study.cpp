@@ -72,6 +72,59 @@ void fit_ordinal_model(const RatingTable& table, const StudyConfig& config, Stud
   }
 }
 
+// The linear mixed model, or a note naming why the data cannot support it.
+void fit_linear_model(const RatingTable& table, const StudyConfig& config, StudyResults& res) {
+  const std::string what = config.random_slopes ? "The linear mixed model with random slopes" : "The linear mixed model";
+  if (res.levels.size() > max_lmm_levels) {
+    res.notes.push_back(what + " (lmer) was not fitted: " + std::to_string(res.levels.size()) + " levels are more than the " +
+                        std::to_string(max_lmm_levels) + " it is fitted for.");
+    return;
+  }
+  if (config.random_slopes && res.levels.size() > max_lmm_slope_levels) {
+    res.notes.push_back(what + " (lmer) was not fitted: " + std::to_string(res.levels.size()) + " levels are more than the " +
+                        std::to_string(max_lmm_slope_levels) + " that random slopes are fitted for (a " +
+                        std::to_string(res.levels.size()) + " x " + std::to_string(res.levels.size()) +
+                        " covariance matrix per participant); without --random-slopes it is.");
+    return;
+  }
+  try {
+    LmmOptions o;
+    o.random_slopes = config.random_slopes;
+    o.by = config.by;
+    res.lmm = fit_lmm(table, res.levels, o);
+    if (res.lmm->singular) {
+      std::string terms;
+      for (const auto& t : res.lmm->singular_terms) terms += (terms.empty() ? "" : ", ") + t;
+      res.notes.push_back("The linear mixed model's fit is singular (lme4's isSingular: theta " + terms +
+                          " below 1e-4): a variance is estimated at or near zero, or a correlation at \u00B11; the model is more "
+                          "complex than the data support.");
+    }
+    for (const auto& w : res.lmm->warnings) res.notes.push_back("Linear mixed model: " + w + ".");
+  } catch (const Error& e) {
+    res.notes.push_back(what + " (lmer) was not fitted: " + std::string(e.what()) + ".");
+  }
+}
+
+std::vector<StimulusMean> stimulus_means(const RatingTable& t, const std::map<std::string, std::size_t>& index) {
+  std::map<std::string, StimulusMean> by_name;
+  for (const auto& r : t.rows) {
+    auto [it, fresh] = by_name.try_emplace(r.stimulus);
+    if (fresh) {
+      it->second.stimulus = r.stimulus;
+      it->second.level = index.at(r.group);
+    }
+    it->second.mean += r.value;
+    ++it->second.n;
+  }
+  std::vector<StimulusMean> out;
+  for (auto& [name, m] : by_name) {
+    m.mean /= static_cast<double>(m.n);
+    out.push_back(m);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const StimulusMean& a, const StimulusMean& b) { return a.level < b.level; });
+  return out;
+}
+
 }  // namespace
 
 StudyResults analyze_study(const RatingTable& table, const StudyConfig& config, const CueManifest* cues) {
@@ -169,6 +222,8 @@ StudyResults analyze_study(const RatingTable& table, const StudyConfig& config, 
   } else {
     res.notes.push_back("no stimulus set given (--stimuli DIR) or found through the session files: the section on ratings and motion cues is omitted");
   }
+  res.stimulus_means = stimulus_means(table, index);
+  if (config.linear_model) fit_linear_model(table, config, res);
   if (config.ordinal_model) fit_ordinal_model(table, config, res);
   if (res.n_out_of_scale > 0)
     res.notes.push_back(std::to_string(res.n_out_of_scale) + " rating(s) off the scale were left out (--exclude-out-of-scale)");

@@ -9,6 +9,7 @@
 #include "analysis/anova.hpp"
 #include "analysis/cues.hpp"
 #include "analysis/descriptives.hpp"
+#include "analysis/mixed_model.hpp"
 #include "analysis/nonparametric.hpp"
 #include "analysis/ordinal_model.hpp"
 #include "analysis/ratings.hpp"
@@ -29,6 +30,18 @@ struct StudyConfig {
   // the scale names rating values nobody used.
   bool ordinal_model = true;
   int scale_min = 1, scale_max = 5;
+  // The linear mixed model (lmer) on single ratings (`--mixed`), with by-participant random
+  // slopes for the levels (`--random-slopes`).
+  bool linear_model = true;
+  bool random_slopes = false;
+};
+
+// A stimulus's mean over all its ratings (the item figure of the mixed-model section).
+struct StimulusMean {
+  std::string stimulus;
+  std::size_t level = 0;  // index into StudyResults::levels (the level of its first rating)
+  long n = 0;
+  double mean = 0;
 };
 
 struct LevelSummary {
@@ -59,6 +72,10 @@ struct StudyResults {
   // The ordinal mixed model; absent when not asked for or when the data cannot support it (a
   // note names the problem).
   std::optional<OrdinalAnalysis> ordinal;
+  // The linear mixed model; absent when not asked for or when the data cannot support it (a note
+  // names the problem). stimulus_means: every stimulus, in order of level, then name.
+  std::optional<LinearMixedModel> lmm;
+  std::vector<StimulusMean> stimulus_means;
   std::vector<std::string> notes;
 };
 

@@ -34,6 +34,7 @@ struct AnalyzeOptions {
   std::vector<int> scale{1, 5};
   bool exclude_out_of_scale = false;
   std::string mixed = "all";  // the mixed models after the thesis's analysis: all, lmm, clmm or none
+  bool random_slopes = false;  // lmm: (1 + by | participant)
 };
 
 double parse_number(const std::string& s, const std::string& what) {
@@ -77,6 +78,8 @@ void run_analyze(const AnalyzeOptions& o) {
   config.levels = o.levels;
   config.conf_level = o.conf_level;
   config.ordinal_model = o.mixed == "all" || o.mixed == "clmm";
+  config.linear_model = o.mixed == "all" || o.mixed == "lmm";
+  config.random_slopes = o.random_slopes;
   config.scale_min = o.scale[0];
   config.scale_max = o.scale[1];
   std::optional<an::CueManifest> manifest;
@@ -107,6 +110,21 @@ void run_analyze(const AnalyzeOptions& o) {
   }
   if (r.tukey.pairs.size() > shown_pairs)
     std::cout << "  ... and " << r.tukey.pairs.size() - shown_pairs << " more pairs in tukey.csv\n";
+  if (r.lmm) {
+    const auto& m = *r.lmm;
+    const auto& f = m.anova;
+    std::cout << "linear mixed model (lmer, REML): F(" << an::format_number(f.num_df, 6) << ", " << an::format_fixed(f.den_df, 2)
+              << ") = " << an::format_fixed(f.f, 3) << ", p = " << an::format_p(f.p) << " (Satterthwaite); SD";
+    for (const auto& v : m.variances)
+      if (v.var2.empty())
+        std::cout << " " << (v.group == "Residual" ? std::string("residual") : v.group + (v.var1 == "(Intercept)" ? "" : " " + v.var1))
+                  << " " << an::format_fixed(v.sdcor, 3);
+    std::cout << (m.singular ? "; singular fit" : "") << "\n";
+    for (const auto& c : m.contrasts)
+      std::cout << "  " << m.levels[c.a] << " - " << m.levels[c.b] << ": " << an::format_fixed(c.estimate, 3) << ", t("
+                << an::format_fixed(c.df, 1) << ") = " << an::format_fixed(c.t, 2) << ", p (Tukey) = " << an::format_p(c.p) << " "
+                << an::stars(c.p) << "\n";
+  }
   if (r.ordinal) {
     const auto& m = *r.ordinal;
     std::cout << "ordinal mixed model (clmm): LR chi2(" << an::format_number(m.lr_df, 6) << ") = " << an::format_fixed(m.lr, 3)
@@ -137,8 +155,9 @@ void add_analysis_commands(CLI::App& app) {
   CLI::App* analyze = app.add_subcommand(
       "analyze",
       "Analyse a naturalness study: descriptives, one-way ANOVA, Tukey's HSD, repeated-measures ANOVA "
-      "(Greenhouse-Geisser), Kruskal-Wallis and Friedman tests; writes results.json, CSV tables, "
-      "report.md, report.html and the figure (SVG, PNG).");
+      "(Greenhouse-Geisser), Kruskal-Wallis and Friedman tests, then the mixed models (lme4's lmer with "
+      "lmerTest and emmeans, ordinal's clmm); writes results.json, CSV tables, report.md, report.html and "
+      "the figures (SVG, PNG).");
   analyze->footer(
       "Input: the study app's DATADIR/sub-ID/beh/sub-ID_task-naturalness_beh.tsv files, folders of them, or any\n"
       "TSV/CSV (.csv is comma-separated) with the columns participant, stimulus, category (or the --by column)\n"
@@ -176,6 +195,9 @@ void add_analysis_commands(CLI::App& app) {
                       "mixed models after the thesis's analysis: all, lmm (linear mixed model), clmm (ordinal mixed model) or none")
       ->check(CLI::IsMember({"all", "lmm", "clmm", "none"}))
       ->capture_default_str();
+  analyze->add_flag("--random-slopes", opts->random_slopes,
+                    "linear mixed model with by-participant random slopes for the levels, (1 + category | participant), "
+                    "instead of random intercepts only");
   analyze->callback([opts] { run_analyze(*opts); });
 
   CLI::App* stats = app.add_subcommand("stats", "Distributions used by the analysis, for use outside a study");

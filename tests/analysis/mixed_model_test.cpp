@@ -17,6 +17,9 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <set>
 #include <string>
 #include <tuple>
@@ -24,6 +27,8 @@
 
 #include "analysis/mixed_model.hpp"
 #include "analysis/ratings.hpp"
+#include "analysis/report.hpp"
+#include "analysis/study.hpp"
 #include "core/error.hpp"
 #include "test_support.hpp"
 
@@ -462,6 +467,96 @@ TEST(MixedModelLarge, TwoHundredParticipants) {
   EXPECT_NEAR(m.fixed[1].estimate, -0.7, 0.2);
   EXPECT_GT(m.anova.den_df, 30);
   EXPECT_LT(m.anova.den_df, 50);
+}
+
+// natlab analyze's part: the section follows the thesis's analysis in report.md, results.json has
+// the model, the item figure is written; data that cannot support the model leave a note naming
+// the problem and the rest of the report.
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(MixedModelReport, SectionAfterTheThesisAnalysis) {
+  const RatingTable table = read_ratings({natlab::test::fixture("analysis/lmm-balanced.tsv")});
+  StudyConfig config;
+  config.ordinal_model = false;
+  const StudyResults r = analyze_study(table, config);
+  ASSERT_TRUE(r.lmm);
+  EXPECT_EQ(r.stimulus_means.size(), 45u);
+  const auto dir = std::filesystem::path(::testing::TempDir()) / "natlab-lmm-report";
+  std::filesystem::remove_all(dir);
+  write_report(r, dir);
+  const std::string md = slurp(dir / "report.md");
+  const auto anova = md.find("## One-way ANOVA"), lmm = md.find("## Linear mixed model");
+  ASSERT_NE(lmm, std::string::npos);
+  EXPECT_LT(anova, lmm);
+  EXPECT_NE(md.find("*F*(2, 42.00) = 66.03, *p* < .001"), std::string::npos);
+  EXPECT_NE(md.find("| Bln \u2212 Gen | 0.731 | 0.110 | 42.00 | 6.67 | 1.3e-07 |"), std::string::npos);
+  EXPECT_NE(md.find("![Mean rating per stimulus by category](items.svg)"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir / "items.svg"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "items.png"));
+  const auto j = nlohmann::json::parse(slurp(dir / "results.json"));
+  const auto& m = j.at("linear_mixed_model");
+  EXPECT_EQ(m.at("formula"), "rating ~ category + (1 | participant) + (1 | stimulus)");
+  EXPECT_NEAR(m.at("reml_criterion").get<double>(), 3621.4905629231707, 1e-6);
+  EXPECT_NEAR(m.at("anova").at("den_df").get<double>(), 41.999964899327090, 1e-4);
+  EXPECT_EQ(m.at("contrasts").size(), 3u);
+  EXPECT_EQ(m.at("singular"), false);
+  EXPECT_EQ(j.at("stimulus_means").size(), 45u);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(MixedModelReport, SingularFitIsSaid) {
+  const RatingTable table = read_ratings({natlab::test::fixture("analysis/lmm-singular.tsv")});
+  StudyConfig config;
+  config.ordinal_model = false;
+  const StudyResults r = analyze_study(table, config);
+  ASSERT_TRUE(r.lmm);
+  const std::string md = render_markdown(report_document(r));
+  EXPECT_NE(md.find("The fit is singular (lme4's isSingular, tolerance 1e-4: participant.(Intercept))"), std::string::npos);
+  bool noted = false;
+  for (const auto& n : r.notes) noted = noted || n.find("singular") != std::string::npos;
+  EXPECT_TRUE(noted);
+}
+
+TEST(MixedModelReport, UnsupportedDataLeaveANoteAndTheRest) {
+  // One stimulus per level: the thesis's analysis runs, the mixed model cannot.
+  RatingTable t;
+  const char* parts[] = {"p1", "p2", "p3"};
+  int v = 0;
+  for (const char* p : parts)
+    for (const char* g : {"A", "B"})
+      for (int rep = 0; rep < 3; ++rep) t.rows.push_back({p, std::string("s") + g, g, double(1 + (v++ * 7) % 5), "", "", ""});
+  StudyConfig config;
+  config.ordinal_model = false;
+  const StudyResults r = analyze_study(t, config);
+  EXPECT_FALSE(r.lmm);
+  bool noted = false;
+  for (const auto& n : r.notes)
+    noted = noted || n == "The linear mixed model (lmer) was not fitted: each level of 'category' has only one stimulus: the stimulus "
+                          "variance cannot be told apart from the category effect.";
+  EXPECT_TRUE(noted);
+  const std::string md = render_markdown(report_document(r));
+  EXPECT_NE(md.find("## One-way ANOVA"), std::string::npos);
+  EXPECT_EQ(md.find("## Linear mixed model"), std::string::npos);
+  config.linear_model = false;
+  EXPECT_FALSE(analyze_study(t, config).lmm);
+}
+
+TEST(MixedModelReport, RandomSlopes) {
+  const RatingTable table = read_ratings({natlab::test::fixture("analysis/lmm-slopes.tsv")});
+  StudyConfig config;
+  config.ordinal_model = false;
+  config.random_slopes = true;
+  const StudyResults r = analyze_study(table, config);
+  ASSERT_TRUE(r.lmm);
+  EXPECT_EQ(r.lmm->formula, "rating ~ category + (1 + category | participant) + (1 | stimulus)");
+  EXPECT_EQ(r.lmm->theta.size(), 7u);
+  const std::string md = render_markdown(report_document(r));
+  EXPECT_NE(md.find("| participant | categoryGen | "), std::string::npos);
 }
 
 }  // namespace
