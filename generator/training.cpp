@@ -145,228 +145,290 @@ void TrainConfig::validate() const {
   if (threads < 0 || threads > 4096) throw Error("train: threads must be 0 (all cores) to 4096, got " + std::to_string(threads));
 }
 
-TrainResult train(const Dataset& ds, const ModelConfig& model_config, const TrainConfig& config_in,
-                  const std::string& out, const std::string& resume, const TrainCallbacks& callbacks) {
-  using clock = std::chrono::steady_clock;
-  const auto t_start = clock::now();
-  if (out.empty()) throw Error("train: no output model path");
-  {  // check the output place before spending time on training
-    std::filesystem::path parent = std::filesystem::path(out).parent_path();
-    if (!parent.empty() && !std::filesystem::is_directory(parent))
-      throw Error("cannot write model '" + out + "': no directory " + parent.string());
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Figures summed over the batches of the epoch so far (saved with a mid-epoch checkpoint).
+struct EpochSums {
+  double loss = 0, recon = 0, kl = 0, count = 0, seconds = 0;
+  nlohmann::json to_json() const {
+    return {{"loss", loss}, {"recon", recon}, {"kl", kl}, {"count", count}, {"seconds", seconds}};
+  }
+};
+
+// One training run, in the steps train() takes: start (a new model, or the state of a stopped
+// run), load the data, then per epoch train_epoch → test → keep. As the libtorch C++ examples
+// split train() and test().
+class TrainingRun {
+ public:
+  TrainingRun(const Dataset& ds, const ModelConfig& model_config, const TrainConfig& config, const std::string& out,
+              const std::string& resume)
+      : config_(config), out_(out), resume_(resume), last_(last_path(out)), log_(log_path(out)),
+        model_(resume.empty() ? Model(model_config, config.seed) : Model::load(resume)), impl_(model_.impl()) {
+    if (resume.empty()) model_.set_normalisation(ds);
+    else restore(ds);
+    config_.validate();  // a resumed run's stored settings too
+    if (config_.threads > 0) torch::set_num_threads(config_.threads);
+    if (!impl_.optimizer) impl_.make_optimizer(config_.learning_rate);
+    impl_.info["learning_rate"] = config_.learning_rate;
+    impl_.info["train"] = train_json(config_);
+    impl_.info["parameters"] = model_.parameter_count();
+    load_data(ds);
+    log_rows_ = kept_log(resume.empty() ? std::string() : log_, start_epoch_);
+    if (resume.empty() || !std::filesystem::exists(log_)) log_rows_.resize(1);
   }
 
-  TrainConfig config = config_in;
-  config.validate();
-  Model model = resume.empty() ? Model(model_config, config.seed) : Model::load(resume);
-  auto& impl = model.impl();
-  int start_epoch = 0, start_batch = 0;
-  double best_mse = INFINITY, prior_seconds = 0;
-  int best_epoch = 0;
-  double part_loss = 0, part_recon = 0, part_kl = 0, part_count = 0, part_seconds = 0;
-  if (resume.empty()) {
-    model.set_normalisation(ds);
-  } else {
-    model.check_compatible(ds);
-    const auto& info = impl.info;
-    if (info.value("dataset_fingerprint", std::string()) != ds.fingerprint())
-      throw Error("cannot resume from '" + resume + "': it was trained on a different dataset (fingerprint " +
-                  info.value("dataset_fingerprint", std::string("?")) + ", this dataset " + ds.fingerprint() + ")");
-    if (!info.contains("train") || !impl.optimizer)
-      throw Error("cannot resume from '" + resume + "': it holds no training state");
-    try {
-      config = train_from_json(info.at("train"), config);
-      start_epoch = info.at("epoch").get<int>();
-      start_batch = info.value("batch", 0);
-      if (info.contains("best_test_recon_mse") && info["best_test_recon_mse"].is_number())
-        best_mse = info["best_test_recon_mse"].get<double>();
-      best_epoch = info.value("best_epoch", 0);
-      prior_seconds = info.value("wall_seconds", 0.0);
-      if (info.contains("partial")) {
-        const auto& p = info["partial"];
-        part_loss = p.at("loss").get<double>();
-        part_recon = p.at("recon").get<double>();
-        part_kl = p.at("kl").get<double>();
-        part_count = p.at("count").get<double>();
-        part_seconds = p.at("seconds").get<double>();
-      }
-    } catch (const nlohmann::json::exception& e) {
-      throw Error("cannot resume from '" + resume + "': bad training state: " + e.what());
-    }
-  }
-  config.validate();  // a resumed run's stored settings too
-  if (config.threads > 0) torch::set_num_threads(config.threads);
-  auto& net = impl.net;
-  if (!impl.optimizer) impl.make_optimizer(config.learning_rate);
-  impl.info["learning_rate"] = config.learning_rate;
-  impl.info["train"] = train_json(config);
-  impl.info["parameters"] = model.parameter_count();
+  int start_epoch() const { return start_epoch_; }
+  int epochs() const { return config_.epochs; }
 
-  // Data: normalised training clips (with time-reversed copies) and test clips.
-  auto train_idx = ds.indices(false), test_idx = ds.indices(true);
-  if (train_idx.size() < 2) throw Error("train: the dataset has fewer than 2 training clips");
-  const auto& mc = impl.config;
-  const int n_train = static_cast<int>(train_idx.size()) * (config.augment ? 2 : 1) * (config.mirror ? 2 : 1);
-  const int n_test = static_cast<int>(test_idx.size());
-  auto train_raw = gather(ds, train_idx, config.augment, config.mirror);
-  torch::Tensor train_x = to_tensor(model.normalise(train_raw.data(), n_train), {n_train, mc.window, mc.dims});
-  auto test_raw = gather(ds, test_idx, false);
-  torch::Tensor test_x = n_test ? to_tensor(model.normalise(test_raw.data(), n_test), {n_test, mc.window, mc.dims})
-                                : torch::Tensor();
-
-  int batches = (n_train + config.batch - 1) / config.batch;
-  if (n_train % config.batch == 1) --batches;  // batch norm needs 2 clips; drop a final single clip
-  if (start_epoch < 0 || start_batch < 0 || (start_batch > 0 && start_batch >= batches))
-    throw Error("cannot resume from '" + resume + "': it stopped at epoch " + std::to_string(start_epoch) + ", batch " +
-                std::to_string(start_batch) + ", which is not a point of this run (" + std::to_string(batches) +
-                " batches per epoch)");
-  const std::string last = last_path(out), log = log_path(out);
-  auto log_rows = kept_log(resume.empty() ? std::string() : log, start_epoch);
-  if (resume.empty() || !std::filesystem::exists(log)) log_rows.resize(1);
-
-  at::Generator gen = at::detail::getDefaultCPUGenerator();  // a handle sharing the default generator
-  TrainResult result;
-  result.best_epoch = best_epoch;
-  result.best_test_recon_mse = best_mse;
-
-  // MODEL.pt (the best snapshot, what sample/evaluate/stimuli use) without Adam's moments and
-  // the generator state, a third of the size; MODEL.last.pt with them, for --resume.
-  auto save_state = [&](const std::string& path, int epoch_done, int next_batch, bool with_partial, bool with_training_state = true) {
-    impl.info["epoch"] = epoch_done;
-    impl.info["batch"] = next_batch;
-    impl.info["best_test_recon_mse"] = std::isfinite(best_mse) ? nlohmann::json(best_mse) : nlohmann::json();
-    impl.info["best_epoch"] = best_epoch;
-    impl.info["wall_seconds"] =
-        prior_seconds + std::chrono::duration<double>(clock::now() - t_start).count();
-    if (with_partial)
-      impl.info["partial"] = {{"loss", part_loss}, {"recon", part_recon}, {"kl", part_kl}, {"count", part_count},
-                              {"seconds", part_seconds}};
-    else
-      impl.info.erase("partial");
-    impl.generator_state = gen.get_state();
-    save_model_file(impl, path, with_training_state);
-  };
-
-  for (int epoch = start_epoch; epoch < config.epochs; ++epoch) {
-    const auto t_epoch = clock::now();
-    std::vector<std::int64_t> perm(static_cast<std::size_t>(n_train));
-    std::iota(perm.begin(), perm.end(), 0);
-    std::mt19937_64 shuffle_rng(mix(config.seed, static_cast<std::uint64_t>(epoch)));
-    std::shuffle(perm.begin(), perm.end(), shuffle_rng);
-    auto perm_t = torch::from_blob(perm.data(), {n_train}, torch::kInt64).clone();
-
-    int first = 0;
-    if (epoch == start_epoch && start_batch > 0 && impl.generator_state.defined()) {
-      gen.set_state(impl.generator_state);
-      first = start_batch;
+  // Trains one epoch; false when `stop` was asked for before its last batch (the state is then
+  // in MODEL.last.pt, to resume from that batch).
+  bool train_epoch(int epoch, const TrainCallbacks& callbacks) {
+    t_epoch_ = Clock::now();
+    auto order = shuffled_order(epoch);
+    first_batch_ = 0;
+    if (epoch == start_epoch_ && start_batch_ > 0 && impl_.generator_state.defined()) {
+      generator_.set_state(impl_.generator_state);  // resume inside the epoch, exactly
+      first_batch_ = start_batch_;
     } else {
-      gen.set_current_seed(mix(config.seed ^ 0x5EEDULL, static_cast<std::uint64_t>(epoch)));
-      part_loss = part_recon = part_kl = part_count = part_seconds = 0;
+      generator_.set_current_seed(mix(config_.seed ^ 0x5EEDULL, static_cast<std::uint64_t>(epoch)));
+      sums_ = {};
     }
-    net->train();
-    double alpha = 0;
-    for (int b = first; b < batches; ++b) {
-      const auto t_batch = clock::now();
-      int lo = b * config.batch, hi = std::min(n_train, lo + config.batch);
-      auto x = train_x.index_select(0, perm_t.slice(0, lo, hi));
-      alpha = config.alpha.at(epoch + static_cast<double>(b) / batches);
-      if (config.lr_schedule == "cosine") {
-        const double progress = (epoch + static_cast<double>(b) / batches) / std::max(1, config.epochs);
-        const double lr = config.learning_rate * 0.5 * (1 + std::cos(M_PI * std::min(1.0, progress)));
-        for (auto& group : impl.optimizer->param_groups())
-          static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
-      }
-      auto o = net->forward(x, mc.input_noise, true);
-      auto terms = detail::loss_terms(x, o.recon, o.mu, o.logvar, alpha, mc.velocity_weight);
-      auto penalty = torch::zeros({}, torch::kFloat32);
-      for (const auto& w : net->penalised_weights()) penalty = penalty + w.pow(2).sum();
-      auto loss = terms.total + config.weight_decay * penalty;
-      // A non-finite loss would make every weight NaN: stop before the step, with the files as
-      // they were after the last finished epoch.
-      if (const double value = loss.item<double>(); !std::isfinite(value))
-        throw Error("train: the loss became " + number_text(value) + " in epoch " + std::to_string(epoch + 1) + ", batch " +
-                    std::to_string(b + 1) + " of " + std::to_string(batches) + " (reconstruction " +
-                    number_text(terms.recon.item<double>()) + ", KL " + number_text(terms.kl.item<double>()) +
-                    "); training stopped, " + (epoch > 0 ? "the files hold epoch " + std::to_string(epoch)
-                                                                          : std::string("nothing was written")) +
-                    ". Check the dataset for outliers, or try a lower --lr or --clip-grad");
-      impl.optimizer->zero_grad();
-      loss.backward();
-      if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(net->parameters(), config.clip_grad);
-      impl.optimizer->step();
-      const double m = hi - lo;
-      part_loss += loss.item<double>() * m;
-      part_recon += terms.recon.item<double>() * m;
-      part_kl += terms.kl.item<double>() * m;
-      part_count += m;
-      part_seconds += std::chrono::duration<double>(clock::now() - t_batch).count();
-      if (callbacks.on_batch) callbacks.on_batch(epoch, b + 1, batches, loss.item<double>(), alpha);
-      if (callbacks.stop && callbacks.stop->load() && b + 1 < batches) {
-        save_state(last, epoch, b + 1, true);
-        result.interrupted = true;
-        result.epochs_done = epoch;
-        result.best_epoch = best_epoch;
-        result.best_test_recon_mse = best_mse;
-        result.seconds = std::chrono::duration<double>(clock::now() - t_start).count();
-        return result;
+    impl_.net->train();
+    for (int b = first_batch_; b < batches_; ++b) {
+      train_batch(epoch, b, order);
+      if (callbacks.on_batch) callbacks.on_batch(epoch, b + 1, batches_, last_loss_, alpha_);
+      if (callbacks.stop && callbacks.stop->load() && b + 1 < batches_) {
+        save_state(last_, epoch, b + 1, true);
+        return false;
       }
     }
+    return true;
+  }
 
-    // Test-set figures with the means (no noise, no sampling).
+  // The epoch's figures: training sums, and the test set encoded to its means (no noise, no ε).
+  EpochStats test(int epoch) {
     EpochStats s;
     s.epoch = epoch + 1;
-    s.alpha = alpha;
-    s.train_loss = part_loss / part_count;
-    s.train_recon = part_recon / part_count;
-    s.train_kl = part_kl / part_count;
-    if (n_test) {
-      torch::NoGradGuard no_grad;
-      net->eval();
-      auto [mu, logvar] = net->encode(test_x);
-      auto recon = net->decode(mu);
-      s.test_recon_mse = (recon - test_x).pow(2).mean().item<double>();
-      if (!std::isfinite(s.test_recon_mse))
-        throw Error("train: the test reconstruction error became " + number_text(s.test_recon_mse) + " after epoch " +
-                    std::to_string(s.epoch) + "; training stopped, the files hold epoch " + std::to_string(epoch) +
-                    ". Check the dataset for outliers, or try a lower --lr or --clip-grad");
-      s.test_kl = (-0.5 * (1 + logvar - mu.pow(2) - logvar.exp())).sum(1).mean().item<double>();
-      s.test_recon_mm = joint_error_mm(test_raw, model.unnormalise(to_vector(recon)), n_test, mc.window, mc.dims);
-      net->train();
-    }
-    s.seconds = std::chrono::duration<double>(clock::now() - t_epoch).count() + (first > 0 ? part_seconds : 0);
-    // The model file: every epoch until α has finished annealing, then only on a new lowest
-    // test reconstruction error.
-    const bool annealed = config.alpha.annealed(epoch);
-    if (!annealed || (n_test && s.test_recon_mse < best_mse) || (!n_test)) {
-      if (annealed && n_test) {
-        best_mse = s.test_recon_mse;
-        best_epoch = s.epoch;
+    s.alpha = alpha_;
+    s.train_loss = sums_.loss / sums_.count;
+    s.train_recon = sums_.recon / sums_.count;
+    s.train_kl = sums_.kl / sums_.count;
+    // Wall time of the epoch, test included; a resumed epoch adds its batches before the stop.
+    s.seconds = std::chrono::duration<double>(Clock::now() - t_epoch_).count() + (first_batch_ > 0 ? sums_.seconds : 0);
+    if (!n_test_) return s;
+    torch::NoGradGuard no_grad;
+    auto& net = impl_.net;
+    net->eval();
+    auto [mu, logvar] = net->encode(test_x_);
+    auto recon = net->decode(mu);
+    s.test_recon_mse = (recon - test_x_).pow(2).mean().item<double>();
+    if (!std::isfinite(s.test_recon_mse))
+      throw Error("train: the test reconstruction error became " + number_text(s.test_recon_mse) + " after epoch " +
+                  std::to_string(s.epoch) + "; training stopped, the files hold epoch " + std::to_string(epoch) +
+                  ". Check the dataset for outliers, or try a lower --lr or --clip-grad");
+    s.test_kl = (-0.5 * (1 + logvar - mu.pow(2) - logvar.exp())).sum(1).mean().item<double>();
+    const auto& mc = impl_.config;
+    s.test_recon_mm = joint_error_mm(test_raw_, model_.unnormalise(to_vector(recon)), n_test_, mc.window, mc.dims);
+    net->train();
+    return s;
+  }
+
+  // The log row, the model file (every epoch until α has finished annealing, then only on a new
+  // lowest test error) and MODEL.last.pt. Marks `s.best` when the model file was rewritten.
+  void keep(EpochStats& s, int epoch) {
+    const bool annealed = config_.alpha.annealed(epoch);
+    if (!annealed || !n_test_ || s.test_recon_mse < best_mse_) {
+      if (annealed && n_test_) {
+        best_mse_ = s.test_recon_mse;
+        best_epoch_ = s.epoch;
       }
       s.best = true;
     }
-    part_loss = part_recon = part_kl = part_count = part_seconds = 0;
-    log_rows.push_back(log_row(s));
-    write_log(log, log_rows);
+    sums_ = {};
+    log_rows_.push_back(log_row(s));
+    write_log(log_, log_rows_);
     if (s.best) {
-      impl.info["test_recon_mse"] = s.test_recon_mse;
-      impl.info["test_recon_mm"] = s.test_recon_mm;
-      impl.info["test_kl"] = s.test_kl;
-      impl.info["alpha"] = s.alpha;
-      save_state(out, s.epoch, 0, false, /*with_training_state=*/false);
+      impl_.info["test_recon_mse"] = s.test_recon_mse;
+      impl_.info["test_recon_mm"] = s.test_recon_mm;
+      impl_.info["test_kl"] = s.test_kl;
+      impl_.info["alpha"] = s.alpha;
+      save_state(out_, s.epoch, 0, false, /*with_training_state=*/false);
     }
-    save_state(last, s.epoch, 0, false);
-    result.epochs_done = s.epoch;
-    if (callbacks.on_epoch) callbacks.on_epoch(s);
-    if (callbacks.stop && callbacks.stop->load()) {
-      result.interrupted = epoch + 1 < config.epochs;
-      break;
+    save_state(last_, s.epoch, 0, false);
+  }
+
+  // A run resumed after its last epoch still leaves a model file.
+  void finish(int epochs_done) {
+    if (start_epoch_ >= config_.epochs && !std::filesystem::exists(out_)) save_state(out_, epochs_done, 0, false, false);
+  }
+
+  TrainResult result(int epochs_done, bool interrupted) const {
+    TrainResult r;
+    r.epochs_done = epochs_done;
+    r.interrupted = interrupted;
+    r.best_epoch = best_epoch_;
+    r.best_test_recon_mse = best_mse_;
+    r.seconds = std::chrono::duration<double>(Clock::now() - t_start_).count();
+    return r;
+  }
+
+ private:
+  // The training state of a stopped run: epoch and batch, best snapshot, partial sums.
+  void restore(const Dataset& ds) {
+    model_.check_compatible(ds);
+    const auto& info = impl_.info;
+    if (info.value("dataset_fingerprint", std::string()) != ds.fingerprint())
+      throw Error("cannot resume from '" + resume_ + "': it was trained on a different dataset (fingerprint " +
+                  info.value("dataset_fingerprint", std::string("?")) + ", this dataset " + ds.fingerprint() + ")");
+    if (!info.contains("train") || !impl_.optimizer)
+      throw Error("cannot resume from '" + resume_ + "': it holds no training state");
+    try {
+      config_ = train_from_json(info.at("train"), config_);
+      start_epoch_ = info.at("epoch").get<int>();
+      start_batch_ = info.value("batch", 0);
+      if (info.contains("best_test_recon_mse") && info["best_test_recon_mse"].is_number())
+        best_mse_ = info["best_test_recon_mse"].get<double>();
+      best_epoch_ = info.value("best_epoch", 0);
+      prior_seconds_ = info.value("wall_seconds", 0.0);
+      if (info.contains("partial")) {
+        const auto& p = info["partial"];
+        sums_ = {p.at("loss").get<double>(), p.at("recon").get<double>(), p.at("kl").get<double>(),
+                 p.at("count").get<double>(), p.at("seconds").get<double>()};
+      }
+    } catch (const nlohmann::json::exception& e) {
+      throw Error("cannot resume from '" + resume_ + "': bad training state: " + e.what());
     }
   }
-  if (start_epoch >= config.epochs && !std::filesystem::exists(out)) save_state(out, start_epoch, 0, false, false);
-  result.best_epoch = best_epoch;
-  result.best_test_recon_mse = best_mse;
-  result.seconds = std::chrono::duration<double>(clock::now() - t_start).count();
-  return result;
+
+  // Normalised training clips (with time-reversed and mirrored copies) and test clips.
+  void load_data(const Dataset& ds) {
+    auto train_idx = ds.indices(false), test_idx = ds.indices(true);
+    if (train_idx.size() < 2) throw Error("train: the dataset has fewer than 2 training clips");
+    const auto& mc = impl_.config;
+    n_train_ = static_cast<int>(train_idx.size()) * (config_.augment ? 2 : 1) * (config_.mirror ? 2 : 1);
+    n_test_ = static_cast<int>(test_idx.size());
+    auto train_raw = gather(ds, train_idx, config_.augment, config_.mirror);
+    train_x_ = to_tensor(model_.normalise(train_raw.data(), n_train_), {n_train_, mc.window, mc.dims});
+    test_raw_ = gather(ds, test_idx, false);
+    if (n_test_) test_x_ = to_tensor(model_.normalise(test_raw_.data(), n_test_), {n_test_, mc.window, mc.dims});
+    batches_ = (n_train_ + config_.batch - 1) / config_.batch;
+    if (n_train_ % config_.batch == 1) --batches_;  // batch norm needs 2 clips; drop a final single clip
+    if (start_epoch_ < 0 || start_batch_ < 0 || (start_batch_ > 0 && start_batch_ >= batches_))
+      throw Error("cannot resume from '" + resume_ + "': it stopped at epoch " + std::to_string(start_epoch_) +
+                  ", batch " + std::to_string(start_batch_) + ", which is not a point of this run (" +
+                  std::to_string(batches_) + " batches per epoch)");
+  }
+
+  torch::Tensor shuffled_order(int epoch) const {
+    std::vector<std::int64_t> perm(static_cast<std::size_t>(n_train_));
+    std::iota(perm.begin(), perm.end(), 0);
+    std::mt19937_64 shuffle_rng(mix(config_.seed, static_cast<std::uint64_t>(epoch)));
+    std::shuffle(perm.begin(), perm.end(), shuffle_rng);
+    return torch::from_blob(perm.data(), {n_train_}, torch::kInt64).clone();
+  }
+
+  void train_batch(int epoch, int b, const torch::Tensor& order) {
+    const auto t_batch = Clock::now();
+    const int lo = b * config_.batch, hi = std::min(n_train_, lo + config_.batch);
+    auto x = train_x_.index_select(0, order.slice(0, lo, hi));
+    const double progress = epoch + static_cast<double>(b) / batches_;  // in epochs
+    alpha_ = config_.alpha.at(progress);
+    if (config_.lr_schedule == "cosine") {
+      const double fraction = std::min(1.0, progress / std::max(1, config_.epochs));
+      const double lr = config_.learning_rate * 0.5 * (1 + std::cos(M_PI * fraction));
+      for (auto& group : impl_.optimizer->param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+    }
+    auto& net = impl_.net;
+    const auto& mc = impl_.config;
+    auto o = net->forward(x, mc.input_noise, true);
+    auto terms = detail::loss_terms(x, o.recon, o.mu, o.logvar, alpha_, mc.velocity_weight);
+    auto penalty = torch::zeros({}, torch::kFloat32);
+    for (const auto& w : net->penalised_weights()) penalty = penalty + w.pow(2).sum();
+    auto loss = terms.total + config_.weight_decay * penalty;
+    // A non-finite loss would make every weight NaN: stop before the step, with the files as
+    // they were after the last finished epoch.
+    if (const double value = loss.item<double>(); !std::isfinite(value))
+      throw Error("train: the loss became " + number_text(value) + " in epoch " + std::to_string(epoch + 1) + ", batch " +
+                  std::to_string(b + 1) + " of " + std::to_string(batches_) + " (reconstruction " +
+                  number_text(terms.recon.item<double>()) + ", KL " + number_text(terms.kl.item<double>()) +
+                  "); training stopped, " +
+                  (epoch > 0 ? "the files hold epoch " + std::to_string(epoch) : std::string("nothing was written")) +
+                  ". Check the dataset for outliers, or try a lower --lr or --clip-grad");
+    impl_.optimizer->zero_grad();
+    loss.backward();
+    if (config_.clip_grad > 0) torch::nn::utils::clip_grad_norm_(net->parameters(), config_.clip_grad);
+    impl_.optimizer->step();
+    const double m = hi - lo;
+    last_loss_ = loss.item<double>();
+    sums_.loss += last_loss_ * m;
+    sums_.recon += terms.recon.item<double>() * m;
+    sums_.kl += terms.kl.item<double>() * m;
+    sums_.count += m;
+    sums_.seconds += std::chrono::duration<double>(Clock::now() - t_batch).count();
+  }
+
+  // MODEL.pt (the best snapshot, what sample/evaluate/stimuli use) without Adam's moments and
+  // the generator state, a third of the size; MODEL.last.pt with them, for --resume.
+  void save_state(const std::string& path, int epoch_done, int next_batch, bool with_partial,
+                  bool with_training_state = true) {
+    auto& info = impl_.info;
+    info["epoch"] = epoch_done;
+    info["batch"] = next_batch;
+    info["best_test_recon_mse"] = std::isfinite(best_mse_) ? nlohmann::json(best_mse_) : nlohmann::json();
+    info["best_epoch"] = best_epoch_;
+    info["wall_seconds"] = prior_seconds_ + std::chrono::duration<double>(Clock::now() - t_start_).count();
+    if (with_partial) info["partial"] = sums_.to_json();
+    else info.erase("partial");
+    impl_.generator_state = generator_.get_state();
+    save_model_file(impl_, path, with_training_state);
+  }
+
+  const Clock::time_point t_start_ = Clock::now();
+  TrainConfig config_;
+  const std::string out_, resume_, last_, log_;
+  Model model_;
+  Model::Impl& impl_;
+  at::Generator generator_ = at::detail::getDefaultCPUGenerator();  // shares torch's default generator
+  int start_epoch_ = 0, start_batch_ = 0, first_batch_ = 0;
+  double best_mse_ = INFINITY, prior_seconds_ = 0;
+  int best_epoch_ = 0;
+  EpochSums sums_;
+  Clock::time_point t_epoch_;
+  double alpha_ = 0, last_loss_ = 0;
+  int n_train_ = 0, n_test_ = 0, batches_ = 0;
+  torch::Tensor train_x_, test_x_;
+  std::vector<float> test_raw_;
+  std::vector<std::string> log_rows_;
+};
+
+// Fails before any time is spent on training when the model could not be written.
+void check_output_place(const std::string& out) {
+  if (out.empty()) throw Error("train: no output model path");
+  const std::filesystem::path parent = std::filesystem::path(out).parent_path();
+  if (!parent.empty() && !std::filesystem::is_directory(parent))
+    throw Error("cannot write model '" + out + "': no directory " + parent.string());
+}
+
+}  // namespace
+
+TrainResult train(const Dataset& ds, const ModelConfig& model_config, const TrainConfig& config,
+                  const std::string& out, const std::string& resume, const TrainCallbacks& callbacks) {
+  check_output_place(out);
+  config.validate();
+  TrainingRun run(ds, model_config, config, out, resume);
+  int epochs_done = run.start_epoch();
+  for (int epoch = run.start_epoch(); epoch < run.epochs(); ++epoch) {
+    if (!run.train_epoch(epoch, callbacks)) return run.result(epoch, /*interrupted=*/true);
+    EpochStats stats = run.test(epoch);
+    run.keep(stats, epoch);
+    epochs_done = stats.epoch;
+    if (callbacks.on_epoch) callbacks.on_epoch(stats);
+    if (callbacks.stop && callbacks.stop->load()) return run.result(epochs_done, epoch + 1 < run.epochs());
+  }
+  run.finish(epochs_done);
+  return run.result(epochs_done, false);
 }
 
 }  // namespace natlab
