@@ -84,19 +84,18 @@ void read_results(const std::string& path, const an::PowerDesign& design, an::Po
   e.sd_residual = ms.is_number() ? std::sqrt(ms.get<double>()) : 1.0;
   e.sd_participant = e.sd_stimulus = 0;
   have_sds = false;
-  // The linear mixed model's variance components (R's VarCorr order: group, var1, var2, vcov, sdcor).
+  // The linear mixed model's variance components (as R's VarCorr: group, var1, var2, variance, sd).
   const nlohmann::json* vc = nullptr;
-  for (const char* outer : {"mixed_models", "mixed_model"})
-    if (j.contains(outer) && j[outer].is_object())
-      for (const char* inner : {"lmm", "linear"})
-        if (j[outer].contains(inner) && j[outer][inner].is_object() && j[outer][inner].contains("variances"))
-          vc = &j[outer][inner]["variances"];
+  if (j.contains("linear_mixed_model") && j["linear_mixed_model"].is_object() && j["linear_mixed_model"].contains("variance_components"))
+    vc = &j["linear_mixed_model"]["variance_components"];
   if (vc && vc->is_array()) {
+    auto text = [](const nlohmann::json& v, const char* key) {
+      return v.contains(key) && v[key].is_string() ? v[key].get<std::string>() : std::string();
+    };
     for (const auto& v : *vc) {
-      if (!v.is_object() || !v.contains("sdcor") || !v["sdcor"].is_number()) continue;
-      if (!v.value("var2", std::string()).empty()) continue;
-      const std::string group = v.value("group", ""), var1 = v.value("var1", "");
-      const double sd = v["sdcor"].get<double>();
+      if (!v.is_object() || !v.contains("sd") || !v["sd"].is_number() || !text(v, "var2").empty()) continue;
+      const std::string group = text(v, "group"), var1 = text(v, "var1");
+      const double sd = v["sd"].get<double>();
       if (group == "participant" && var1 == "(Intercept)") e.sd_participant = sd;
       if (group == "stimulus" && var1 == "(Intercept)") e.sd_stimulus = sd;
       if (group == "Residual") e.sd_residual = sd;

@@ -3,6 +3,7 @@
 // report still written), power's table, files and its errors.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -94,6 +95,17 @@ TEST(PowerCli, FromResultsJson) {
   auto r = run_natlab("power " + protocol + " --from " + (out / "results.json") + " --participants 4 --simulations 50");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("assumed: mean rating Bln 2.80, Gen 2.37, Orig 3.18"), std::string::npos) << r.output;
+  // The SDs: the linear mixed model's variance components where results.json has them.
+  const auto j = nlohmann::json::parse(read(out / "results.json"));
+  if (j.contains("linear_mixed_model") && j["linear_mixed_model"].is_object()) {
+    EXPECT_NE(r.output.find("SDs of participants, stimuli and residual from the linear mixed model"), std::string::npos) << r.output;
+    double sd_p = 0;
+    for (const auto& v : j["linear_mixed_model"]["variance_components"])
+      if (v["group"] == "participant") sd_p = v["sd"].get<double>();
+    char expect[64];
+    std::snprintf(expect, sizeof expect, "SD participant %.2f", sd_p);
+    EXPECT_NE(r.output.find(expect), std::string::npos) << expect << "\n" << r.output;
+  }
 }
 
 TEST(PowerCli, BadInputIsAClearError) {
