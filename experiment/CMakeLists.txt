@@ -20,6 +20,7 @@ add_library(natlab_experiment
   data_log.cpp
   session_plan.cpp
   overlay.cpp
+  session_guards.cpp
   study_app.cpp
   stimulus_list.cpp
 )

@@ -24,6 +24,10 @@
 #include "core/build_info.hpp"
 #include "core/error.hpp"
 #include "experiment/overlay.hpp"
+#include "experiment/rating_scale.hpp"
+#include "experiment/sdl_window.hpp"
+#include "experiment/session_guards.hpp"
+#include "experiment/simulated_participant.hpp"
 #include "experiment/stimulus_list.hpp"
 #include "stimuli/gl_context.hpp"
 #include "stimuli/video.hpp"
@@ -32,133 +36,6 @@ namespace natlab::experiment {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// ---- signals ------------------------------------------------------------------------------
-// SIGTERM, SIGINT, SIGHUP, SIGQUIT and SIGPIPE end the session as "aborted" at the next frame,
-// with the session JSON and event log written (SDL's own handlers are turned off: they would
-// turn SIGTERM into a window-close request that waits for a confirmation on screen).
-volatile std::sig_atomic_t stop_signal = 0;
-extern "C" void on_stop_signal(int sig) { stop_signal = sig; }
-
-class StopSignals {
- public:
-  StopSignals() {
-    stop_signal = 0;
-    struct sigaction sa {};
-    sa.sa_handler = on_stop_signal;
-    sigemptyset(&sa.sa_mask);
-    for (std::size_t i = 0; i < std::size(signals_); ++i) sigaction(signals_[i], &sa, &previous_[i]);
-  }
-  ~StopSignals() {
-    for (std::size_t i = 0; i < std::size(signals_); ++i) sigaction(signals_[i], &previous_[i], nullptr);
-  }
-  StopSignals(const StopSignals&) = delete;
-  StopSignals& operator=(const StopSignals&) = delete;
-
- private:
-  static constexpr int signals_[] = {SIGTERM, SIGINT, SIGHUP, SIGQUIT, SIGPIPE};
-  struct sigaction previous_[std::size(signals_)] {};
-};
-
-const char* signal_name(int sig) {
-  switch (sig) {
-    case SIGTERM: return "SIGTERM";
-    case SIGINT: return "SIGINT";
-    case SIGHUP: return "SIGHUP";
-    case SIGQUIT: return "SIGQUIT";
-    case SIGPIPE: return "SIGPIPE";
-  }
-  return "a signal";
-}
-
-// Space kept free on the data's disk for the session's last words: a full disk stops the
-// session at a rating, and the session JSON must still say so ("write-error", not "running").
-class DiskReserve {
- public:
-  explicit DiskReserve(const std::string& dir) : path_(dir + "/.natlab-reserve") {
-    int fd = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) throw Error("cannot write into " + dir + ": " + std::strerror(errno));
-    int rc = ::posix_fallocate(fd, 0, size);
-    ::close(fd);
-    if (rc != 0) {
-      ::unlink(path_.c_str());
-      throw Error("cannot start a session: no room for " + std::to_string(size / 1024) + " KB in " + dir + " (" +
-                  std::strerror(rc) + ")");
-    }
-  }
-  ~DiskReserve() { release(); }
-  void release() {
-    if (!path_.empty()) ::unlink(path_.c_str());
-    path_.clear();
-  }
-  DiskReserve(const DiskReserve&) = delete;
-  DiskReserve& operator=(const DiskReserve&) = delete;
-
- private:
-  static constexpr off_t size = 256 * 1024;
-  std::string path_;
-};
-
-// ---- SDL window and GL context (RAII) -------------------------------------------------
-
-struct SdlVideo {
-  SdlVideo() {
-    if (SDL_InitSubSystem(SDL_INIT_VIDEO) != 0) throw Error(std::string("cannot start SDL video: ") + SDL_GetError());
-  }
-  ~SdlVideo() { SDL_QuitSubSystem(SDL_INIT_VIDEO); }
-};
-
-struct Window {
-  SDL_Window* window = nullptr;
-  SDL_GLContext context = nullptr;
-  int width = 0, height = 0;
-  bool vsync = false;
-  double refresh_hz = 0;
-
-  Window(const DisplayOptions& d, int samples) {
-    for (int attempt = 0; attempt < 2 && !window; ++attempt) {
-      SDL_GL_SetAttribute(SDL_GL_CONTEXT_PROFILE_MASK, SDL_GL_CONTEXT_PROFILE_CORE);
-      SDL_GL_SetAttribute(SDL_GL_CONTEXT_MAJOR_VERSION, 3);
-      SDL_GL_SetAttribute(SDL_GL_CONTEXT_MINOR_VERSION, 3);
-      SDL_GL_SetAttribute(SDL_GL_DOUBLEBUFFER, 1);
-      // Multisampling for the same anti-aliasing as the videos; retried without if refused.
-      SDL_GL_SetAttribute(SDL_GL_MULTISAMPLEBUFFERS, attempt == 0 && samples > 0 ? 1 : 0);
-      SDL_GL_SetAttribute(SDL_GL_MULTISAMPLESAMPLES, attempt == 0 ? samples : 0);
-      int displays = SDL_GetNumVideoDisplays();
-      if (d.display < 0 || (displays > 0 && d.display >= displays))
-        throw Error("--display " + std::to_string(d.display) + ": there " + (displays == 1 ? "is 1 display" : "are " + std::to_string(displays) + " displays") +
-                    " (0 = primary)");
-      int index = std::clamp(d.display, 0, std::max(0, displays - 1));
-      Uint32 flags = SDL_WINDOW_OPENGL | SDL_WINDOW_SHOWN;
-      if (!d.windowed) flags |= SDL_WINDOW_FULLSCREEN_DESKTOP;
-      window = SDL_CreateWindow("natlab", SDL_WINDOWPOS_CENTERED_DISPLAY(index), SDL_WINDOWPOS_CENTERED_DISPLAY(index), d.width,
-                                d.height, flags);
-      if (window) {
-        context = SDL_GL_CreateContext(window);
-        if (!context) {
-          SDL_DestroyWindow(window);
-          window = nullptr;
-        }
-      }
-    }
-    if (!window) throw Error(std::string("cannot open an OpenGL 3.3 window: ") + SDL_GetError());
-    SDL_GL_GetDrawableSize(window, &width, &height);
-    vsync = SDL_GL_SetSwapInterval(1) == 0;
-    SDL_DisplayMode mode;
-    if (SDL_GetWindowDisplayMode(window, &mode) == 0) refresh_hz = mode.refresh_rate;
-    // Without a known refresh rate a swap interval means nothing: pace by the clock.
-    if (refresh_hz <= 0) vsync = false;
-    if (!d.windowed) SDL_ShowCursor(SDL_ENABLE);
-  }
-  ~Window() {
-    if (context) SDL_GL_DeleteContext(context);
-    if (window) SDL_DestroyWindow(window);
-  }
-  Window(const Window&) = delete;
-  Window& operator=(const Window&) = delete;
-};
-
-void* gl_loader(const char* name) { return SDL_GL_GetProcAddress(name); }
 
 std::string wall_time_now() {
   std::time_t t = std::time(nullptr);
@@ -199,91 +76,6 @@ std::string key_name(SDL_Keycode k) {
   std::string n = SDL_GetKeyName(k);
   return n.empty() ? "key" + std::to_string(k) : n;
 }
-
-// ---- the rating scale's geometry, shared by drawing, clicking and the simulated responder --
-
-struct ScaleLayout {
-  float box = 0, gap = 0, left = 0, top = 0;
-  int points = 5;
-  float box_x(int k) const { return left + static_cast<float>(k - 1) * (box + gap); }  // k = 1..points
-  int hit(int x, int y) const {
-    for (int k = 1; k <= points; ++k)
-      if (x >= box_x(k) && x < box_x(k) + box && y >= top && y < top + box) return k;
-    return 0;
-  }
-};
-
-ScaleLayout scale_layout(int width, int height, int points) {
-  ScaleLayout l;
-  l.points = points;
-  l.box = std::floor(std::min(static_cast<float>(width) / (points * 1.8f), static_cast<float>(height) / 7.0f));
-  l.gap = std::floor(l.box * 0.6f);
-  float total = points * l.box + (points - 1) * l.gap;
-  l.left = std::floor((static_cast<float>(width) - total) / 2);
-  l.top = std::floor(static_cast<float>(height) * 0.42f);
-  return l;
-}
-
-// ---- the scripted participant -------------------------------------------------------------
-
-// Answers like a participant would, through the same SDL event queue as a real one: number
-// keys or clicks on the drawn scale, SPACE on text pages, the odd early key press. Ratings
-// follow the thesis's pattern (Orig and Bln around 3.5, Gen lower) so demo reports show an
-// effect; they are for exercising the software, not data.
-class SimulatedParticipant {
- public:
-  SimulatedParticipant(const SimulationOptions& o) : options_(o), rng_(o.seed) {}
-
-  void on_text_page(double now) { schedule(now + delay(0.3, 0.8), key_event(SDLK_SPACE)); }
-  void on_confirm_escape(double now) { schedule(now + delay(0.2, 0.5), key_event(SDLK_y)); }
-  void on_stimulus(double now, double duration) {
-    if (uniform() < 0.1) schedule(now + duration * uniform(), key_event(SDLK_3));  // too early: ignored
-  }
-  void on_scale(double now, const std::string& category, const ScaleLayout& layout, bool confirm) {
-    double mean = category == "Gen" ? 2.4 : category == "Bln" ? 3.3 : category == "Orig" ? 3.7 : 3.0;
-    std::normal_distribution<double> noise(0.0, 0.9);
-    int rating = std::clamp(static_cast<int>(std::lround(mean + noise(rng_))), 1, layout.points);
-    double t = now + delay(0.4, 1.6);
-    if (uniform() < 0.3) {
-      SDL_Event e{};
-      e.type = SDL_MOUSEBUTTONDOWN;
-      e.button.button = SDL_BUTTON_LEFT;
-      e.button.x = static_cast<int>(layout.box_x(rating) + layout.box / 2);
-      e.button.y = static_cast<int>(layout.top + layout.box / 2);
-      schedule(t, e);
-    } else {
-      schedule(t, key_event(uniform() < 0.5 ? static_cast<SDL_Keycode>(SDLK_0 + rating) : static_cast<SDL_Keycode>(SDLK_KP_1 + rating - 1)));
-    }
-    if (confirm) schedule(t + delay(0.2, 0.4), key_event(SDLK_RETURN));
-  }
-  // Pushes the events that are due.
-  void pump(double now) {
-    while (!queue_.empty() && queue_.begin()->first <= now) {
-      SDL_Event e = queue_.begin()->second;
-      queue_.erase(queue_.begin());
-      SDL_PushEvent(&e);
-    }
-  }
-
- private:
-  double uniform() { return std::uniform_real_distribution<double>(0, 1)(rng_); }
-  double delay(double lo, double hi) {
-    double d = lo + (hi - lo) * uniform();
-    return options_.fast ? 0.02 : d;
-  }
-  static SDL_Event key_event(SDL_Keycode k) {
-    SDL_Event e{};
-    e.type = SDL_KEYDOWN;
-    e.key.keysym.sym = k;
-    e.key.repeat = 0;
-    return e;
-  }
-  void schedule(double t, const SDL_Event& e) { queue_.emplace(t + 1e-9 * static_cast<double>(queue_.size()), e); }
-
-  SimulationOptions options_;
-  std::mt19937_64 rng_;
-  std::multimap<double, SDL_Event> queue_;
-};
 
 // ---- the session ------------------------------------------------------------------------
 
