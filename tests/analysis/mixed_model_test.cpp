@@ -559,4 +559,30 @@ TEST(MixedModelReport, RandomSlopes) {
   EXPECT_NE(md.find("| participant | categoryGen | "), std::string::npos);
 }
 
+// The command line: --mixed lmm fits only the linear model, --random-slopes adds the slopes (a
+// singular fit on the balanced data, said on the terminal), --mixed clmm leaves it out.
+TEST(MixedModelCli, MixedAndRandomSlopes) {
+  natlab::test::TempDir out;
+  const std::string data = natlab::test::fixture("analysis/lmm-balanced.tsv");
+  auto r = natlab::test::run_natlab("analyze " + data + " --out " + out.path.string() + " --mixed lmm");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("linear mixed model (lmer, REML): F(2, 42.00) = 66.035, p = 1.1e-13 (Satterthwaite); SD stimulus 0.252 "
+                          "participant 0.430 residual 0.894\n"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("  Gen - Orig: -1.253, t(42.0) = -11.44, p (Tukey) = 5.2e-14 ***"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("ordinal mixed model"), std::string::npos);
+  EXPECT_NE(r.output.find("items.svg, items.png"), std::string::npos);
+  r = natlab::test::run_natlab("analyze " + data + " --out " + out.path.string() + " --mixed lmm --random-slopes");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("SD stimulus 0.252 participant 0.453 participant categoryGen 0.07"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("; singular fit\n"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("note: The linear mixed model's fit is singular"), std::string::npos) << r.output;
+  r = natlab::test::run_natlab("analyze " + data + " --out " + out.path.string() + " --mixed clmm");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find("linear mixed model"), std::string::npos) << r.output;
+  const auto j = nlohmann::json::parse(slurp(out.path / "results.json"));
+  EXPECT_TRUE(j.at("linear_mixed_model").is_null());
+}
+
 }  // namespace
