@@ -207,10 +207,11 @@
         el.querySelector(".natlab-page").appendChild(document.createElement("br"));
         el.querySelector(".natlab-page").appendChild(b);
       }
-      if (simulate) return;  // a simulated participant goes nowhere
       if (config.target === "jatos") {
-        setTimeout(() => (redirect ? jatos.endStudyAndRedirect(redirect, saved) : jatos.endStudy(saved)), 3000);
-      } else if (redirect && (saved || !config.save_url)) {
+        // A simulated participant ends its JATOS study run but is not sent to the completion URL.
+        if (simulate) setTimeout(() => jatos.endStudy(saved), 500);
+        else setTimeout(() => (redirect ? jatos.endStudyAndRedirect(redirect, saved) : jatos.endStudy(saved)), 3000);
+      } else if (redirect && (saved || !config.save_url) && !simulate) {
         setTimeout(() => window.location.assign(redirect), 3000);
       }
     }

@@ -114,7 +114,7 @@ class DevTools:
         return r.get("result", {}).get("value")
 
 
-def serve(site, data_dir):
+def serve(site, data_dir, jatos_stub=None):
     received = []
 
     class Handler(http.server.SimpleHTTPRequestHandler):
@@ -123,6 +123,17 @@ def serve(site, data_dir):
 
         def log_message(self, *a):
             pass
+
+        def do_GET(self):
+            if jatos_stub and urllib.parse.urlparse(self.path).path == "/jatos.js":
+                body = open(jatos_stub, "rb").read()
+                self.send_response(200)
+                self.send_header("Content-Type", "text/javascript")
+                self.send_header("Content-Length", str(len(body)))
+                self.end_headers()
+                self.wfile.write(body)
+                return
+            super().do_GET()
 
         def do_POST(self):
             if urllib.parse.urlparse(self.path).path != "/save":
@@ -152,11 +163,12 @@ def main():
     ap.add_argument("--screenshot", default="", help="PNG of the first participant's first rating screen")
     ap.add_argument("--size", default="480x270")
     ap.add_argument("--timeout", type=float, default=120)
+    ap.add_argument("--jatos-stub", default="", help="serve this file as /jatos.js (a JATOS site without JATOS)")
     ap.add_argument("--chromium", default=shutil.which("chromium") or shutil.which("chromium-browser") or "chromium")
     a = ap.parse_args()
     width, height = (int(v) for v in a.size.split("x"))
     os.makedirs(a.data, exist_ok=True)
-    server, received = serve(a.site, a.data)
+    server, received = serve(a.site, a.data, a.jatos_stub or None)
     port = server.server_address[1]
     profile = tempfile.mkdtemp(prefix="natlab-chromium-")
     log = open(os.path.join(profile, "chromium.log"), "w")
@@ -213,6 +225,15 @@ def main():
                     summary["participants"][p]["finished"] = state
                     summary["participants"][p]["seconds"] = round(time.time() - start, 1)
             time.sleep(0.1)
+        if a.jatos_stub:  # the study run's end, half a second after the end screen
+            for p in done:
+                ended = None
+                for _ in range(50):
+                    ended = dt.evaluate(sessions[p], "document.documentElement.getAttribute('data-jatos-ended')")
+                    if ended:
+                        break
+                    time.sleep(0.1)
+                summary["participants"][p]["jatos_ended"] = ended
         for p in ids:
             if p not in done:
                 text = dt.evaluate(sessions[p], "document.body ? document.body.innerText.slice(0, 500) : ''")

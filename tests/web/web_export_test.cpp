@@ -451,7 +451,7 @@ TEST_F(WebExport, TheShippedDesignInChromium) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("45 stimuli, 135 rated trials and 3 practice per participant"), std::string::npos) << r.output;
   auto run = run_shell("python3 " + repo() + "/tests/web/run_browser.py --chromium " + browser + " --site " + site.string() + " --data " +
-                       data.string() + " --participants 01 --mode data-only --query data_format=csv --timeout 60");
+                       data.string() + " --participants 01,02 --mode data-only --query data_format=csv --timeout 60");
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const std::string csv = (data / "natlab-naturalness-01-session1.csv").string();
   ASSERT_TRUE(fs::exists(csv)) << run.output;
@@ -465,21 +465,43 @@ TEST_F(WebExport, TheShippedDesignInChromium) {
                        "and x['phase']=='main']; print(len(r)); print(','.join(x['stimulus'] for x in r) + ',')\" " + csv);
   ASSERT_EQ(got.exit_code, 0) << got.output;
   EXPECT_EQ(got.output, "135\n" + order + "\n");
-  // Lab and online data together: a lab participant's TSV beside the online CSV.
-  std::ofstream lab(out_ / "data/sub-L1_task-naturalness_beh.tsv");
-  lab << "participant\tsession\ttrial\tstimulus\tcategory\trepetition\trating\n";
-  int trial = 0;
-  for (const auto& st : m["stimuli"]) {
-    ++trial;
-    lab << "L1\t1\t" << trial << "\t" << st["id"].get<std::string>() << "\t" << st["category"].get<std::string>() << "\t1\t"
-        << (trial % 5 + 1) << "\n";
+  // Lab and online data together: two lab participants' TSVs beside the two online CSVs.
+  for (const char* p : {"L1", "L2"}) {
+    std::ofstream lab(out_ / ("data/sub-" + std::string(p) + "_task-naturalness_beh.tsv"));
+    lab << "participant\tsession\ttrial\tstimulus\tcategory\trepetition\trating\n";
+    int trial = 0;
+    for (const auto& st : m["stimuli"]) {
+      ++trial;
+      lab << p << "\t1\t" << trial << "\t" << st["id"].get<std::string>() << "\t" << st["category"].get<std::string>() << "\t1\t"
+          << ((trial * 7 + p[1]) % 5 + 1) << "\n";
+    }
   }
-  lab.close();
   auto a = run_natlab("analyze " + data.string() + " --out " + (out_ / "report"));
   ASSERT_EQ(a.exit_code, 0) << a.output;
-  EXPECT_NE(a.output.find("180 ratings, 2 participants, 3 levels of category"), std::string::npos) << a.output;
+  EXPECT_NE(a.output.find("360 ratings, 4 participants, 3 levels of category"), std::string::npos) << a.output;
   auto by_source = run_natlab("analyze " + data.string() + " --by source --out " + (out_ / "report-source"));
   ASSERT_EQ(by_source.exit_code, 0) << by_source.output;
-  EXPECT_NE(by_source.output.find("lab: n = 45"), std::string::npos) << by_source.output;
-  EXPECT_NE(by_source.output.find("online: n = 135"), std::string::npos) << by_source.output;
+  EXPECT_NE(by_source.output.find("lab: n = 90"), std::string::npos) << by_source.output;
+  EXPECT_NE(by_source.output.find("online: n = 270"), std::string::npos) << by_source.output;
+}
+
+// The JATOS version in chromium, with a stand-in for JATOS's jatos.js (tests/web/jatos_stub.js):
+// the data goes through jatos.submitResultData and the study run ends with jatos.endStudy.
+TEST_F(WebExport, JatosVersionSavesThroughJatosJs) {
+  const std::string browser = chromium();
+  if (browser.empty()) GTEST_SKIP() << "chromium is absent: the exported study is not run in a browser (apt-get install chromium)";
+  if (!have("python3")) GTEST_SKIP() << "python3 is absent: no server for the browser test";
+  const fs::path site = out_.path / "study", data = out_.path / "data";
+  auto r = run_natlab("export web " + small_protocol() + " --stimuli " + six() + " --out " + site.string() + " --target jatos");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  auto run = run_shell("python3 " + repo() + "/tests/web/run_browser.py --chromium " + browser + " --site " + site.string() + " --data " +
+                       data.string() + " --participants j01 --mode data-only --jatos-stub " + repo() + "/tests/web/jatos_stub.js --timeout 60");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("\"jatos_ended\": \"endStudy true\""), std::string::npos) << run.output;
+  const std::string file = (data / "jatos-j01.json").string();
+  ASSERT_TRUE(fs::exists(file)) << run.output;
+  const auto rows = rating_rows(file, "main");
+  ASSERT_EQ(rows.size(), 12u);
+  EXPECT_EQ(rows[0]["target"], "jatos");
+  EXPECT_EQ(rows[0]["participant"], "j01");
 }
