@@ -60,10 +60,14 @@
       { stimuli: config.stimuli.length, repetitions: S.repetitions, practice_trials: S.practice_trials, break_every: S.break_every },
       scheduleSeed);
 
-    let saved = false;
+    let saved = false, completed = false;
     const jsPsych = initJsPsych({
-      display_element: undefined,
-      on_finish: () => endScreen(),
+      // A study stopped before its trials (a browser that cannot play the videos) keeps its
+      // message on the page: no end screen, no saving, no redirect to the completion URL.
+      on_finish: () => {
+        if (completed) endScreen();
+        else document.documentElement.setAttribute("data-natlab-finished", "stopped");
+      },
     });
     jsPsych.data.addProperties({
       participant, session, source: "online", protocol: config.protocol, schedule_seed: scheduleSeed.toString(),
@@ -165,6 +169,7 @@
       type: jsPsychCallFunction,
       async: true,
       func: (done) => {
+        completed = true;
         jsPsych.getDisplayElement().innerHTML = page("Saving your answers…");
         const text = dataText();
         if (config.target === "jatos") {

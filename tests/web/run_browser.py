@@ -235,9 +235,8 @@ def main():
                     time.sleep(0.1)
                 summary["participants"][p]["jatos_ended"] = ended
         for p in ids:
-            if p not in done:
-                text = dt.evaluate(sessions[p], "document.body ? document.body.innerText.slice(0, 500) : ''")
-                summary["participants"][p]["page"] = text
+            text = dt.evaluate(sessions[p], "document.body ? document.body.innerText.slice(0, 500) : ''")
+            summary["participants"][p]["page"] = text
         summary["received"] = sorted(received)
         summary["seconds"] = round(time.time() - start, 1)
         ok = len(done) == len(ids) and all(summary["participants"][p].get("finished") == "saved" for p in ids)

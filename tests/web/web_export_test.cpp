@@ -505,3 +505,22 @@ TEST_F(WebExport, JatosVersionSavesThroughJatosJs) {
   EXPECT_EQ(rows[0]["target"], "jatos");
   EXPECT_EQ(rows[0]["participant"], "j01");
 }
+
+// A browser that cannot decode the videos stops with a clear message before any trial, saves
+// nothing and goes nowhere (here: one MP4 of the site replaced by bytes that are not a video).
+TEST_F(WebExport, AVideoTheBrowserCannotPlayStopsTheStudyBeforeAnyTrial) {
+  const std::string browser = chromium();
+  if (browser.empty()) GTEST_SKIP() << "chromium is absent: the exported study is not run in a browser (apt-get install chromium)";
+  if (!have("python3")) GTEST_SKIP() << "python3 is absent: no server for the browser test";
+  const fs::path site = out_.path / "site", data = out_.path / "data";
+  auto r = run_natlab("export web " + small_protocol() + " --stimuli " + six() + " --out " + site.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const fs::path video = *fs::directory_iterator(site / "stimuli");
+  std::ofstream(video, std::ios::trunc) << std::string(4096, 'x');
+  auto run = run_shell("python3 " + repo() + "/tests/web/run_browser.py --chromium " + browser + " --site " + site.string() + " --data " +
+                       data.string() + " --participants b01 --timeout 30");
+  EXPECT_EQ(run.exit_code, 1) << run.output;
+  EXPECT_NE(run.output.find("\"finished\": \"stopped\""), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("This browser cannot play the study's videos"), std::string::npos) << run.output;
+  EXPECT_FALSE(fs::exists(data) && !fs::is_empty(data)) << "nothing is saved";
+}
