@@ -129,6 +129,31 @@ class Session {
   void draw_scale(const std::optional<int>& selected, bool confirm);
   void show_error(const std::string& message);
 
+  // The steps of run(), in order.
+  struct Choice {  // whether this run resumes, decided once: by the flags, else on screen
+    enum Kind { fresh, resume, ask_resume, ask_another } kind = fresh;
+    std::string situation;  // what the question on screen says about the participant
+    std::optional<UnfinishedSession> unfinished;
+  };
+  void write_sidecar(const ParticipantPaths& paths) const;
+  Choice decide_session(const ParticipantPaths& paths, const RatingsFile& ratings) const;
+  void open_window();
+  // The plan of the session to run; nullopt when the participant declined on screen.
+  std::optional<SessionPlan> plan_session(Choice choice, const ParticipantPaths& paths, const RatingsFile& ratings,
+                                          std::string& answer);
+  nlohmann::json start_record(const ParticipantPaths& paths, const SessionPlan& plan, const RatingsFile& ratings,
+                              const std::string& answer);
+  void run_practice(const SessionPlan& plan);
+  // One trial: fixation, stimulus, rating, the row on disk. False when the row could not be saved.
+  bool run_trial(const PlannedTrial& pt, const SessionPlan& plan, RatingsFile& ratings, StudyResult& result);
+  void mark_complete(nlohmann::json& record, const ParticipantPaths& paths, const SessionPlan& plan, const StudyResult& result);
+  void finish_record(nlohmann::json& record, const ParticipantPaths& paths, const SessionPlan& plan,
+                     const RatingsFile& ratings, DiskReserve& reserve, StudyResult& result);
+  // The stimuli in the order they will be shown; each one's video is decoded while the one
+  // before is rated (the first during the instructions).
+  void prefetch_in_order(const SessionPlan& plan);
+  void prefetch_next();
+
   const StudySetup& setup_;
   std::unique_ptr<Window> window_;
   void (*finish_)() = nullptr;  // glFinish
@@ -156,6 +181,10 @@ class Session {
   std::string prefetch_id_;  // whose video prefetch_ decodes
   std::future<DecodedVideo> prefetch_;
   DecodedVideo spare_;       // the last video shown, its memory reused by the next decode
+  std::map<std::string, const StudyStimulus*> by_id_;
+  std::vector<StimulusEntry> entries_;
+  std::vector<const StudyStimulus*> order_;  // what prefetch_next decodes, in turn
+  std::size_t shown_ = 0;
 };
 
 double Session::now() const {
@@ -496,75 +525,56 @@ void Session::show_error(const std::string& message) {
             "error", 0);
 }
 
-StudyResult Session::run() {
-  StudyResult result;
-  ParticipantPaths paths = participant_paths(setup_.datadir, setup_.participant);
-  result.ratings_path = paths.ratings;
-  // Check the output before anything is shown: a study that cannot save must not start.
-  RatingsFile ratings(paths.ratings);
-  if (!std::filesystem::exists(paths.sidecar)) {
-    nlohmann::json sidecar;
-    for (const auto& [name, desc] : rating_columns()) sidecar[name] = {{"Description", desc}};
-    sidecar["rating"]["Levels"] = nlohmann::json::object();
-    for (int k = 1; k <= setup_.protocol.scale.points; ++k)
-      sidecar["rating"]["Levels"][std::to_string(k)] =
-          k == 1 ? setup_.protocol.scale.low_label : k == setup_.protocol.scale.points ? setup_.protocol.scale.high_label : std::to_string(k);
-    sidecar["response_time_ms"]["Units"] = "ms";
-    write_json_atomically(paths.sidecar, sidecar);
-  }
+void Session::write_sidecar(const ParticipantPaths& paths) const {
+  if (std::filesystem::exists(paths.sidecar)) return;
+  nlohmann::json sidecar;
+  for (const auto& [name, desc] : rating_columns()) sidecar[name] = {{"Description", desc}};
+  sidecar["rating"]["Levels"] = nlohmann::json::object();
+  const RatingScale& scale = setup_.protocol.scale;
+  for (int k = 1; k <= scale.points; ++k)
+    sidecar["rating"]["Levels"][std::to_string(k)] =
+        k == 1 ? scale.low_label : k == scale.points ? scale.high_label : std::to_string(k);
+  sidecar["response_time_ms"]["Units"] = "ms";
+  write_json_atomically(paths.sidecar, sidecar);
+}
 
-  std::vector<StimulusEntry> entries;
-  for (const auto& s : setup_.stimuli) entries.push_back({s.id, s.category});
-  result.warnings = ratings.bad_rows();
-
-  // Whether to resume is decided here, once: by the flags, else by a question on screen; a
-  // simulated run cannot answer, so it is refused instead.
-  const std::optional<UnfinishedSession> unfinished = find_unfinished_session(paths, ratings);
+Session::Choice Session::decide_session(const ParticipantPaths& paths, const RatingsFile& ratings) const {
+  Choice c;
+  c.unfinished = find_unfinished_session(paths, ratings);
   const std::vector<int> completed = completed_sessions(paths, ratings);
-  const bool interactive = !setup_.simulate.enabled;
-  enum class Choice { fresh, resume, ask_resume, ask_another } choice = Choice::fresh;
+  const bool interactive = !setup_.simulate.enabled;  // a simulated run cannot answer: refused instead
   const std::string who = "participant " + setup_.participant;
-  std::string situation;
   if (setup_.resume) {
-    if (!unfinished) throw Error(who + " has no unfinished session to resume");
-    choice = Choice::resume;
-  } else if (unfinished && !setup_.new_session) {
-    situation = who + " has an unfinished session " + std::to_string(unfinished->session) + " (" + std::to_string(unfinished->rated) +
-                " of " + std::to_string(unfinished->total) + " trials rated)";
-    if (!interactive) throw Error(situation + ": run again with --resume to continue it, or --new-session to start another");
-    choice = Choice::ask_resume;
-  } else if (!unfinished && !completed.empty() && !setup_.new_session) {
-    situation = who + " has already completed session " + std::to_string(completed.back());
+    if (!c.unfinished) throw Error(who + " has no unfinished session to resume");
+    c.kind = Choice::resume;
+  } else if (c.unfinished && !setup_.new_session) {
+    c.situation = who + " has an unfinished session " + std::to_string(c.unfinished->session) + " (" +
+                  std::to_string(c.unfinished->rated) + " of " + std::to_string(c.unfinished->total) + " trials rated)";
+    if (!interactive) throw Error(c.situation + ": run again with --resume to continue it, or --new-session to start another");
+    c.kind = Choice::ask_resume;
+  } else if (!c.unfinished && !completed.empty() && !setup_.new_session) {
+    c.situation = who + " has already completed session " + std::to_string(completed.back());
     if (!interactive)
-      throw Error(situation + ": run with --new-session to start session " + std::to_string(next_session_number(paths, ratings)) +
+      throw Error(c.situation + ": run with --new-session to start session " + std::to_string(next_session_number(paths, ratings)) +
                   ", or use another participant label");
-    choice = Choice::ask_another;
+    c.kind = Choice::ask_another;
   }
-  if (choice == Choice::resume || choice == Choice::ask_resume) {
+  if (c.kind == Choice::resume || c.kind == Choice::ask_resume) {
     // A resumed session runs as it started: with another protocol it would change mid-session
     // while its JSON kept the old text.
-    const std::string file = paths.session_json(unfinished->session);
+    const std::string file = paths.session_json(c.unfinished->session);
     const nlohmann::json old = read_json(file);
     const std::string stored = old.is_object() && old.contains("protocol") && old["protocol"].is_string() ? old["protocol"].get<std::string>() : "";
     const std::string diff = protocol_difference(stored, setup_.protocol_text);
     if (!diff.empty())
-      throw Error("cannot resume session " + std::to_string(unfinished->session) + " of " + who + ": " + setup_.protocol_path +
+      throw Error("cannot resume session " + std::to_string(c.unfinished->session) + " of " + who + ": " + setup_.protocol_path +
                   " differs from the protocol it started with:" + diff +
                   "\nresume with the protocol it started with (its text is in " + file + "), or start another session with --new-session");
   }
-  SessionPlan plan;
-  if (choice == Choice::resume) plan = plan_resumed_session(paths, ratings, unfinished->session, entries);
+  return c;
+}
 
-  std::map<std::string, const StudyStimulus*> by_id;
-  for (const auto& s : setup_.stimuli) by_id[s.id] = &s;
-  // Every video opens, has its motion's frames and rate, and decodes (a corrupt file is found
-  // now, not when its trial comes).
-  if (setup_.protocol.present == "video") check_stimulus_videos(setup_.stimuli);
-
-  DiskReserve reserve(paths.dir);
-  StopSignals signals;
-  SDL_SetHint(SDL_HINT_NO_SIGNAL_HANDLERS, "1");
-  SdlVideo video;
+void Session::open_window() {
   // A driver that shows no window (SDL's offscreen or dummy driver): nobody could see the
   // session or answer it, and it would wait for keys forever.
   const char* driver = SDL_GetCurrentVideoDriver();
@@ -611,32 +621,32 @@ StudyResult Session::run() {
   period_ = timing_.vsync ? 1.0 / window_->refresh_hz : 1.0 / 60.0;
   timing_.frame_period_ms = period_ * 1000;
   if (setup_.simulate.enabled) participant_ = std::make_unique<SimulatedParticipant>(setup_.simulate);
+}
 
-  std::string answer;
+std::optional<SessionPlan> Session::plan_session(Choice choice, const ParticipantPaths& paths, const RatingsFile& ratings,
+                                                 std::string& answer) {
   try {
     restart_clock();
-    if (choice == Choice::ask_resume) {
-      choice = ask(situation + ".\n\nResume it?\n(N starts a new session; the unfinished one stays as it is.)") ? Choice::resume : Choice::fresh;
-      answer = choice == Choice::resume ? "resume" : "new session";
-      if (choice == Choice::resume) plan = plan_resumed_session(paths, ratings, unfinished->session, entries);
-    } else if (choice == Choice::ask_another) {
-      if (!ask(situation + ".\n\nStart session " + std::to_string(next_session_number(paths, ratings)) + "?")) {
-        result.status = "not-started";
-        return result;
-      }
+    if (choice.kind == Choice::ask_resume) {
+      const bool resume = ask(choice.situation + ".\n\nResume it?\n(N starts a new session; the unfinished one stays as it is.)");
+      choice.kind = resume ? Choice::resume : Choice::fresh;
+      answer = resume ? "resume" : "new session";
+    } else if (choice.kind == Choice::ask_another) {
+      if (!ask(choice.situation + ".\n\nStart session " + std::to_string(next_session_number(paths, ratings)) + "?"))
+        return std::nullopt;
       answer = "another session";
     }
   } catch (const SessionEnded&) {
-    result.status = "not-started";
-    return result;
+    return std::nullopt;
   }
-  if (choice != Choice::resume) plan = plan_new_session(setup_.protocol, entries, setup_.participant, next_session_number(paths, ratings));
-  result.session = plan.session;
-  result.resumed = plan.resumed;
-  result.trials = static_cast<int>(plan.trials.size());
+  if (choice.kind == Choice::resume) return plan_resumed_session(paths, ratings, choice.unfinished->session, entries_);
+  return plan_new_session(setup_.protocol, entries_, setup_.participant, next_session_number(paths, ratings));
+}
 
+nlohmann::json Session::start_record(const ParticipantPaths& paths, const SessionPlan& plan, const RatingsFile& ratings,
+                                     const std::string& answer) {
   events_ = std::make_unique<EventLog>(paths.events(plan.session));
-  nlohmann::json session_json = {
+  nlohmann::json record = {
       {"format", "natlab-session"},
       {"version", 1},
       {"participant", setup_.participant},
@@ -655,134 +665,122 @@ StudyResult Session::run() {
         {"video_driver", SDL_GetCurrentVideoDriver() ? SDL_GetCurrentVideoDriver() : ""}}},
       {"simulated", setup_.simulate.enabled},
       {"resumes", nlohmann::json::array()}};
-  for (const auto& s : setup_.stimuli) session_json["stimuli"].push_back({{"id", s.id}, {"category", s.category}});
+  for (const auto& s : setup_.stimuli) record["stimuli"].push_back({{"id", s.id}, {"category", s.category}});
   if (plan.resumed) {
     nlohmann::json old = read_json(paths.session_json(plan.session));
-    session_json["started"] = old.value("started", "");
-    session_json["resumes"] = old.value("resumes", nlohmann::json::array());
-    session_json["resumes"].push_back({{"at", wall_time_now()}, {"completed", plan.completed}});
-    session_json["protocol"] = old.value("protocol", setup_.protocol_text);
+    record["started"] = old.value("started", "");
+    record["resumes"] = old.value("resumes", nlohmann::json::array());
+    record["resumes"].push_back({{"at", wall_time_now()}, {"completed", plan.completed}});
+    record["protocol"] = old.value("protocol", setup_.protocol_text);
   }
-  write_json_atomically(paths.session_json(plan.session), session_json);
+  write_json_atomically(paths.session_json(plan.session), record);
   events_->write(0, "session", 0, plan.resumed ? "resumed with " + std::to_string(plan.completed) + " trials rated" : "started");
   if (!answer.empty()) events_->write(0, "question", 0, "answered: " + answer);
   if (ratings.repaired_torn_line()) events_->write(0, "repair", 0, "cut an unfinished last row off the ratings table");
   if (events_->repaired_torn_line()) events_->write(0, "repair", 0, "cut an unfinished last line off this event log");
   for (const auto& bad : ratings.bad_rows()) events_->write(0, "repair", 0, bad);
+  return record;
+}
 
-  // The stimuli in the order they will be shown; each one's video is decoded while the one
-  // before is rated (the first during the instructions).
-  std::vector<const StudyStimulus*> order;
+void Session::prefetch_in_order(const SessionPlan& plan) {
   if (!plan.resumed)
-    for (const auto& p : plan.practice) order.push_back(by_id.at(p.stimulus_id));
+    for (const auto& p : plan.practice) order_.push_back(by_id_.at(p.stimulus_id));
   for (const PlannedTrial& pt : plan.trials)
-    if (!plan.rated.count(pt.trial.number)) order.push_back(by_id.at(pt.stimulus_id));
-  std::size_t shown = 0;
-  auto prefetch_next = [&] {
-    ++shown;
-    prefetch_video(shown < order.size() ? order[shown] : nullptr);
-  };
-  if (!order.empty()) prefetch_video(order.front());
+    if (!plan.rated.count(pt.trial.number)) order_.push_back(by_id_.at(pt.stimulus_id));
+  shown_ = 0;
+  if (!order_.empty()) prefetch_video(order_.front());
+}
 
-  restart_clock();
-  result.status = "complete";
-  try {
-    if (plan.resumed) {
-      text_page("Welcome back.\n\nThe session continues where it stopped (" + std::to_string(plan.completed) + " of " +
-                    std::to_string(plan.trials.size()) + " done).\n\nPress SPACE to continue.",
-                "instructions", 0);
-    } else {
-      for (const auto& page : setup_.protocol.instructions) text_page(page, "instructions", 0);
-      for (const auto& p : plan.practice) {
-        current_trial_ = 0;
-        early_keys_ = 0;
-        blank(setup_.protocol.inter_trial_interval_ms / 1000.0, false, 0);
-        blank(setup_.protocol.fixation_ms / 1000.0, true, 0);
-        const StudyStimulus& s = *by_id.at(p.stimulus_id);
-        auto video = load_video(s, 0);
-        play(s, 0, video ? &*video : nullptr);
-        if (video) spare_ = std::move(*video);
-        video.reset();
-        prefetch_next();  // during the rating
-        Response r = rate(s, 0);
-        events_->write(now(), "practice-rating", 0, s.id + " " + std::to_string(r.rating));
-      }
-      if (!plan.practice.empty()) text_page("The practice is over; the study begins now.\n\nPress SPACE to start.", "instructions", 0);
-      events_->flush();
-    }
-    for (std::size_t i = 0; i < plan.trials.size(); ++i) {
-      const PlannedTrial& pt = plan.trials[i];
-      int number = pt.trial.number;
-      if (plan.rated.count(number)) continue;  // on disk already (a resumed session)
-      const StudyStimulus& s = *by_id.at(pt.stimulus_id);
-      current_trial_ = number;
-      early_keys_ = 0;
-      blank(setup_.protocol.inter_trial_interval_ms / 1000.0, false, number);
-      blank(setup_.protocol.fixation_ms / 1000.0, true, number);
-      auto video = load_video(s, number);  // decoded during the last rating: no wait
-      Playback pb = play(s, number, video ? &*video : nullptr);
-      if (video) spare_ = std::move(*video);
-      video.reset();
-      prefetch_next();  // the next trial's video, during this rating
-      Response r = rate(s, number);
-      RatingRow row;
-      row.participant = setup_.participant;
-      row.session = plan.session;
-      row.trial = number;
-      row.block = pt.trial.block;
-      row.stimulus = s.id;
-      row.category = s.category;
-      row.repetition = pt.trial.repetition;
-      row.rating = r.rating;
-      row.response_time_ms = (r.time - r.scale_onset) * 1000.0;
-      row.response_device = r.device;
-      row.response_key = r.key;
-      row.early_keys = pb.early_keys;
-      row.stimulus_onset_s = pb.onset;
-      row.scale_onset_s = r.scale_onset;
-      row.response_s = r.time;
-      row.wall_time = wall_time_now();
-      row.frames_shown = pb.frames_shown;
-      row.frames_dropped = pb.dropped;
-      row.max_frame_interval_ms = pb.max_interval_ms;
-      row.vsync = timing_.vsync;
-      try {
-        ratings.append(row);  // on disk (fsync) before the next trial starts
-        ++result.rated_now;
-        events_->write(now(), "rating", number, s.id + " " + std::to_string(r.rating));
-        events_->flush();
-      } catch (const Error& e) {
-        result.status = "write-error";
-        result.message = e.what();
-        show_error(e.what());
-        break;
-      }
-      if (plan.completed + result.rated_now == static_cast<int>(plan.trials.size())) {
-        // Every trial is rated: the session is complete now, whatever happens on the end screen.
-        session_json["status"] = "complete";
-        session_json["rated"] = plan.completed + result.rated_now;
-        session_json["ended"] = wall_time_now();
-        try {
-          write_json_atomically(paths.session_json(plan.session), session_json);
-        } catch (const Error&) {
-          // The ratings table says the same: a session with every trial rated counts as complete.
-        }
-      }
-      timing_.dropped += pb.dropped;
-      timing_.max_interval_ms = std::max(timing_.max_interval_ms, pb.max_interval_ms);
-      if (setup_.simulate.stop_after >= 0 && result.rated_now >= setup_.simulate.stop_after) throw SessionEnded{"aborted"};
-      if (break_after(number, static_cast<int>(plan.trials.size()), plan.break_every))
-        text_page("Time for a short break.\n\n" + std::to_string(number) + " of " + std::to_string(plan.trials.size()) +
-                      " done.\n\nPress SPACE when you are ready to go on.",
-                  "break", number);
-    }
-    if (result.status == "complete")
-      text_page("Thank you!\n\nThe session is complete.\n\nPress SPACE to close.", "end", 0);
-  } catch (const SessionEnded& e) {
-    result.status = e.status;
-    if (stop_signal) result.message = std::string("ended by ") + signal_name(stop_signal);
+void Session::prefetch_next() {
+  ++shown_;
+  prefetch_video(shown_ < order_.size() ? order_[shown_] : nullptr);
+}
+
+void Session::run_practice(const SessionPlan& plan) {
+  for (const auto& page : setup_.protocol.instructions) text_page(page, "instructions", 0);
+  for (const auto& p : plan.practice) {
+    current_trial_ = 0;
+    early_keys_ = 0;
+    blank(setup_.protocol.inter_trial_interval_ms / 1000.0, false, 0);
+    blank(setup_.protocol.fixation_ms / 1000.0, true, 0);
+    const StudyStimulus& s = *by_id_.at(p.stimulus_id);
+    auto video = load_video(s, 0);
+    play(s, 0, video ? &*video : nullptr);
+    if (video) spare_ = std::move(*video);
+    video.reset();
+    prefetch_next();  // during the rating
+    Response r = rate(s, 0);
+    events_->write(now(), "practice-rating", 0, s.id + " " + std::to_string(r.rating));
   }
+  if (!plan.practice.empty()) text_page("The practice is over; the study begins now.\n\nPress SPACE to start.", "instructions", 0);
+  events_->flush();
+}
 
+bool Session::run_trial(const PlannedTrial& pt, const SessionPlan& plan, RatingsFile& ratings, StudyResult& result) {
+  const int number = pt.trial.number;
+  const StudyStimulus& s = *by_id_.at(pt.stimulus_id);
+  current_trial_ = number;
+  early_keys_ = 0;
+  blank(setup_.protocol.inter_trial_interval_ms / 1000.0, false, number);
+  blank(setup_.protocol.fixation_ms / 1000.0, true, number);
+  auto video = load_video(s, number);  // decoded during the last rating: no wait
+  Playback pb = play(s, number, video ? &*video : nullptr);
+  if (video) spare_ = std::move(*video);
+  video.reset();
+  prefetch_next();  // the next trial's video, during this rating
+  Response r = rate(s, number);
+  RatingRow row;
+  row.participant = setup_.participant;
+  row.session = plan.session;
+  row.trial = number;
+  row.block = pt.trial.block;
+  row.stimulus = s.id;
+  row.category = s.category;
+  row.repetition = pt.trial.repetition;
+  row.rating = r.rating;
+  row.response_time_ms = (r.time - r.scale_onset) * 1000.0;
+  row.response_device = r.device;
+  row.response_key = r.key;
+  row.early_keys = pb.early_keys;
+  row.stimulus_onset_s = pb.onset;
+  row.scale_onset_s = r.scale_onset;
+  row.response_s = r.time;
+  row.wall_time = wall_time_now();
+  row.frames_shown = pb.frames_shown;
+  row.frames_dropped = pb.dropped;
+  row.max_frame_interval_ms = pb.max_interval_ms;
+  row.vsync = timing_.vsync;
+  try {
+    ratings.append(row);  // on disk (fsync) before the next trial starts
+    ++result.rated_now;
+    events_->write(now(), "rating", number, s.id + " " + std::to_string(r.rating));
+    events_->flush();
+  } catch (const Error& e) {
+    result.status = "write-error";
+    result.message = e.what();
+    show_error(e.what());
+    return false;
+  }
+  timing_.dropped += pb.dropped;
+  timing_.max_interval_ms = std::max(timing_.max_interval_ms, pb.max_interval_ms);
+  return true;
+}
+
+// Every trial is rated: the session is complete now, whatever happens on the end screen.
+void Session::mark_complete(nlohmann::json& record, const ParticipantPaths& paths, const SessionPlan& plan,
+                            const StudyResult& result) {
+  record["status"] = "complete";
+  record["rated"] = plan.completed + result.rated_now;
+  record["ended"] = wall_time_now();
+  try {
+    write_json_atomically(paths.session_json(plan.session), record);
+  } catch (const Error&) {
+    // The ratings table says the same: a session with every trial rated counts as complete.
+  }
+}
+
+void Session::finish_record(nlohmann::json& record, const ParticipantPaths& paths, const SessionPlan& plan,
+                            const RatingsFile& ratings, DiskReserve& reserve, StudyResult& result) {
   timing_.stimulus_flips = static_cast<long>(render_ms_.size());
   timing_.median_render_ms = percentile(render_ms_, 0.5);
   timing_.p99_render_ms = percentile(render_ms_, 0.99);
@@ -791,16 +789,16 @@ StudyResult Session::run() {
   if (result.rated_total >= result.trials) result.status = "complete";  // every trial rated, whatever came after
   else if (result.status == "complete") result.status = "aborted";
 
-  session_json["status"] = result.status;
-  session_json["ended"] = wall_time_now();
-  session_json["timing"] = {{"vsync", timing_.vsync},
-                            {"frame_period_ms", timing_.frame_period_ms},
-                            {"stimulus_flips", timing_.stimulus_flips},
-                            {"dropped", timing_.dropped},
-                            {"max_interval_ms", timing_.max_interval_ms},
-                            {"median_render_ms", timing_.median_render_ms},
-                            {"p99_render_ms", timing_.p99_render_ms}};
-  session_json["rated"] = result.rated_total;
+  record["status"] = result.status;
+  record["ended"] = wall_time_now();
+  record["timing"] = {{"vsync", timing_.vsync},
+                      {"frame_period_ms", timing_.frame_period_ms},
+                      {"stimulus_flips", timing_.stimulus_flips},
+                      {"dropped", timing_.dropped},
+                      {"max_interval_ms", timing_.max_interval_ms},
+                      {"median_render_ms", timing_.median_render_ms},
+                      {"p99_render_ms", timing_.p99_render_ms}};
+  record["rated"] = result.rated_total;
   // The event log first: if it cannot be written the JSON, written last, says so.
   try {
     events_->write(now(), "session", 0, result.status);
@@ -811,17 +809,87 @@ StudyResult Session::run() {
       result.message = e.what();
     }
   }
-  session_json["status"] = result.status;
-  if (!result.message.empty()) session_json["message"] = result.message;
+  record["status"] = result.status;
+  if (!result.message.empty()) record["message"] = result.message;
   if (result.status == "write-error") reserve.release();  // room for the JSON that says so
   try {
-    write_json_atomically(paths.session_json(plan.session), session_json);
+    write_json_atomically(paths.session_json(plan.session), record);
   } catch (const Error& e) {
     if (result.status != "write-error") {
       result.status = "write-error";
       result.message = e.what();
     }
   }
+}
+
+// The session, as PsychoPy's ExperimentHandler runs its TrialHandler: check and decide, open
+// the window, plan, then instructions and practice, the trials (each row on disk before the
+// next trial), and the record of how it ended.
+StudyResult Session::run() {
+  StudyResult result;
+  const ParticipantPaths paths = participant_paths(setup_.datadir, setup_.participant);
+  result.ratings_path = paths.ratings;
+  RatingsFile ratings(paths.ratings);  // opened once; a study that cannot save must not start
+  write_sidecar(paths);
+  for (const auto& s : setup_.stimuli) {
+    entries_.push_back({s.id, s.category});
+    by_id_[s.id] = &s;
+  }
+  result.warnings = ratings.bad_rows();
+  const Choice choice = decide_session(paths, ratings);
+  // A resume the flags asked for is planned now, so a table it cannot continue stops it before
+  // the window opens.
+  std::optional<SessionPlan> planned;
+  if (choice.kind == Choice::resume) planned = plan_resumed_session(paths, ratings, choice.unfinished->session, entries_);
+  // Every video opens, has its motion's frames and rate, and decodes (a corrupt file is found
+  // now, not when its trial comes).
+  if (setup_.protocol.present == "video") check_stimulus_videos(setup_.stimuli);
+
+  DiskReserve reserve(paths.dir);
+  StopSignals signals;
+  SDL_SetHint(SDL_HINT_NO_SIGNAL_HANDLERS, "1");
+  SdlVideo video;
+  open_window();
+  std::string answer;
+  if (!planned) planned = plan_session(choice, paths, ratings, answer);
+  if (!planned) {
+    result.status = "not-started";
+    return result;
+  }
+  const SessionPlan& plan = *planned;
+  result.session = plan.session;
+  result.resumed = plan.resumed;
+  result.trials = static_cast<int>(plan.trials.size());
+  nlohmann::json record = start_record(paths, plan, ratings, answer);
+  prefetch_in_order(plan);
+
+  restart_clock();
+  result.status = "complete";
+  try {
+    if (plan.resumed)
+      text_page("Welcome back.\n\nThe session continues where it stopped (" + std::to_string(plan.completed) + " of " +
+                    std::to_string(plan.trials.size()) + " done).\n\nPress SPACE to continue.",
+                "instructions", 0);
+    else
+      run_practice(plan);
+    const int total = static_cast<int>(plan.trials.size());
+    for (const PlannedTrial& pt : plan.trials) {
+      const int number = pt.trial.number;
+      if (plan.rated.count(number)) continue;  // on disk already (a resumed session)
+      if (!run_trial(pt, plan, ratings, result)) break;
+      if (plan.completed + result.rated_now == total) mark_complete(record, paths, plan, result);
+      if (setup_.simulate.stop_after >= 0 && result.rated_now >= setup_.simulate.stop_after) throw SessionEnded{"aborted"};
+      if (break_after(number, total, plan.break_every))
+        text_page("Time for a short break.\n\n" + std::to_string(number) + " of " + std::to_string(total) +
+                      " done.\n\nPress SPACE when you are ready to go on.",
+                  "break", number);
+    }
+    if (result.status == "complete") text_page("Thank you!\n\nThe session is complete.\n\nPress SPACE to close.", "end", 0);
+  } catch (const SessionEnded& e) {
+    result.status = e.status;
+    if (stop_signal) result.message = std::string("ended by ") + signal_name(stop_signal);
+  }
+  finish_record(record, paths, plan, ratings, reserve, result);
   return result;
 }
 
