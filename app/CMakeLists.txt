@@ -2,12 +2,12 @@
 # loads only the libraries it uses:
 #   natlab        dataset, analyze, stats, demo, and the help of every command
 #   natlab-model  the commands of commands_model.cpp and commands_stimuli.cpp (generator/: libtorch)
-#   natlab-study  run (experiment/: SDL2, OpenGL, video)
+#   natlab-study  run (experiment/: SDL2, OpenGL, video), render and figure (stimuli/: OpenGL, video)
 # natlab runs a helper's command from its own folder with execv, argv passed through.
 # Each area adds its subcommands from its own commands_*.cpp; a new file goes into natlab unless
 # a helper lists it here.
 set(NATLAB_MODEL_COMMANDS commands_model.cpp commands_stimuli.cpp)
-set(NATLAB_STUDY_COMMANDS commands_run.cpp)
+set(NATLAB_STUDY_COMMANDS commands_run.cpp commands_render.cpp)
 file(GLOB COMMAND_SOURCES CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} commands_*.cpp)
 list(REMOVE_ITEM COMMAND_SOURCES ${NATLAB_MODEL_COMMANDS} ${NATLAB_STUDY_COMMANDS})
 

@@ -11,7 +11,8 @@ void add_run_command(CLI::App& app);        // run (the study app)
 void add_demo_command(CLI::App& app);       // demo
 void add_analysis_commands(CLI::App& app);  // analyze, stats
 void add_power_command(CLI::App& app);      // power (planning a study by simulation)
-void add_stimuli_commands(CLI::App& app);   // stimuli build, render, figure
+void add_stimuli_commands(CLI::App& app);   // stimuli build
+void add_render_commands(CLI::App& app);    // render, figure
 void add_export_commands(CLI::App& app);    // export web (the online study)
 
 }  // namespace natlab::cli

@@ -18,7 +18,8 @@ int main(int argc, char** argv) {
   add_export_commands(app);                // export web
   add_analysis_commands(app);
   add_power_command(app);
-  add_helper_commands(app, "stimuli", argv);  // stimuli build, render, figure
+  add_helper_commands(app, "stimuli", argv);  // stimuli build
+  add_helper_commands(app, "render", argv);   // render, figure
   add_demo_command(app);
   return run_app(app, argc, argv);
 }

@@ -1,5 +1,5 @@
-// natlab-model: the natlab commands that load a model, and so libtorch, with those of
-// commands_stimuli.cpp. natlab runs it with the user's argv (app/dispatch.hpp).
+// natlab-model: the natlab commands that load a model, and so libtorch, with `stimuli build`
+// (commands_stimuli.cpp). natlab runs it with the user's argv (app/dispatch.hpp).
 #include "app/commands.hpp"
 #include "app/dispatch.hpp"
 

@@ -18,12 +18,14 @@ bool loads(const test::CommandResult& r, const std::string& library) {
 }
 
 TEST(Dispatch, CommandsWithoutAModelDoNotLoadLibtorch) {
-  for (const char* args : {"stats ptukey 3 4 10", "--help", "analyze --help", "power --help", "dataset --help", "run --help"}) {
+  for (const char* args : {"stats ptukey 3 4 10", "--help", "analyze --help", "power --help", "dataset --help", "run --help",
+                           "render --help", "figure --help"}) {
     auto r = run_natlab_listing_libraries(args);
     EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.output;
     EXPECT_TRUE(loads(r, "libstdc++")) << "LD_DEBUG had no effect:\n" << r.output;
     EXPECT_FALSE(loads(r, "libtorch")) << args << " loads libtorch";
-    if (std::string(args) != "run --help") {  // natlab's own commands: not even the study app's libraries
+    const std::string a = args;
+    if (a != "run --help" && a != "render --help" && a != "figure --help") {  // natlab-study's commands  // natlab's own commands: not even the study app's libraries
       EXPECT_FALSE(loads(r, "libavcodec")) << args << " loads FFmpeg";
       EXPECT_FALSE(loads(r, "libSDL2")) << args << " loads SDL2";
     }
