@@ -300,6 +300,18 @@ MatrixXd doolittle_L(const MatrixXd& x, double eps = 1e-6) {
   return L;
 }
 
+// The 97.5 % t quantile for a CI; NaN when Satterthwaite's df is 0 or so small that the
+// quantile overflows (one participant per level: the mean has no error df), so the report
+// shows no interval instead of stopping.
+double t_quantile_975(double df) {
+  if (!(df > 0) || !std::isfinite(df)) return std::nan("");
+  try {
+    return boost::math::quantile(boost::math::students_t(df), 0.975);
+  } catch (const std::exception&) {
+    return std::nan("");
+  }
+}
+
 double t_p_two_sided(double t, double df) {
   if (!std::isfinite(t) || !(df > 0)) return std::nan("");
   return 2 * boost::math::cdf(boost::math::complement(boost::math::students_t(df), std::abs(t)));
@@ -723,7 +735,7 @@ LinearMixedModel fit_lmm(const RatingTable& table, const std::vector<std::string
     double var = 0;
     m.df = sat.df(L, &var);
     m.se = std::sqrt(var);
-    const double tq = m.df > 0 ? boost::math::quantile(boost::math::students_t(m.df), 0.975) : std::nan("");
+    const double tq = t_quantile_975(m.df);
     m.lower = m.emmean - tq * m.se;
     m.upper = m.emmean + tq * m.se;
     out.means.push_back(m);

@@ -546,6 +546,19 @@ TEST(MixedModelReport, UnsupportedDataLeaveANoteAndTheRest) {
   EXPECT_FALSE(analyze_study(t, config).lmm);
 }
 
+// One participant per source (lab against online, each with stimuli of its own;
+// tests/data/analysis/lmm-no-error-df.tsv, Python's random.seed(3) ratings): the fit puts the
+// level means' Satterthwaite df at 0. The report says NA for their CIs instead of stopping with
+// boost's overflow error, as `natlab analyze --by source` did.
+TEST(MixedModelCli, NoErrorDfGivesNoIntervalNotAnError) {
+  natlab::test::TempDir out;
+  const std::string data = natlab::test::fixture("analysis/lmm-no-error-df.tsv");
+  auto r = natlab::test::run_natlab("analyze " + data + " --by source --mixed lmm --out " + out.path.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string md = slurp(out.path / "report.md");
+  EXPECT_NE(md.find("| lab | 3.383 | 0.370 | 0.00 | [NA, NA] |"), std::string::npos) << md;
+}
+
 TEST(MixedModelReport, RandomSlopes) {
   const RatingTable table = read_ratings({natlab::test::fixture("analysis/lmm-slopes.tsv")});
   StudyConfig config;
