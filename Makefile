@@ -4,7 +4,7 @@ BUILD ?= build
 JOBS  ?= $(shell nproc)
 MAKEFLAGS += --no-print-directory
 
-.PHONY: all setup configure build demo test bench fuzz sanitize clean
+.PHONY: all setup configure build demo test bench fuzz sanitize format check-format clean
 
 all: build
 
@@ -36,6 +36,13 @@ fuzz: setup
 # The test suite under ASan + UBSan (build-asan/) and the threaded tests under TSan (build-tsan/).
 sanitize: setup
 	@scripts/sanitize.sh all
+
+# .clang-format over the C++ tree; check-format (in .ci/run) fails on a file that differs.
+format:
+	@scripts/format.sh
+
+check-format: setup
+	@scripts/format.sh --check
 
 clean:
 	rm -rf $(BUILD)

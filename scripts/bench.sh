@@ -4,10 +4,10 @@ set -euo pipefail
 build=${1:-build}
 
 # Start-up (app/dispatch.hpp): natlab's own commands and every --help start without libtorch,
-# SDL or FFmpeg (goals of issue 10: stats ≤ 50 ms, --help ≤ 30 ms); `run` starts natlab-study
+# SDL or FFmpeg (goals of issue 10: stats ≤ 50 ms, --help ≤ 30 ms); `run` and `render` start natlab-study
 # and the model commands natlab-model (libtorch).
 echo "== start-up"
-startup=("$build/natlab stats ptukey 3 4 10" "$build/natlab --help" "$build/natlab run --help"
+startup=("$build/natlab stats ptukey 3 4 10" "$build/natlab --help" "$build/natlab run --help" "$build/natlab render --help"
          "$build/natlab train --help")
 if command -v hyperfine >/dev/null; then
   hyperfine -N --style basic --warmup 3 --runs 20 "${startup[@]}" 2>&1 | grep -E '^Benchmark|Time|Range'

@@ -16,6 +16,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   r-base-core                                   # reference values for the statistics tests
   xvfb                                          # optional X server for app tests
+  clang-format                                  # make check-format (CI): the .clang-format style
   chromium nodejs python3                       # the online study's tests: headless browser, its schedule in JS
 )
 
