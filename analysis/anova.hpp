@@ -11,7 +11,7 @@ struct OneWayAnova {
   double ss_between = 0, ss_within = 0, ss_total = 0;
   double df_between = 0, df_within = 0, df_total = 0;
   double ms_between = 0, ms_within = 0;
-  double f = 0, p = 0;  // p = P(F > f), from Boost.Math's F distribution via complement
+  double f = 0, p = 0;       // p = P(F > f), from Boost.Math's F distribution via complement
   double eta_squared = 0;    // SS_between / SS_total
   double omega_squared = 0;  // (SS_between - df_between MS_within) / (SS_total + MS_within)
 };
@@ -30,7 +30,7 @@ struct TukeyPair {
 
 struct TukeyHsd {
   double conf_level = 0.95;
-  double q_crit = 0;  // qtukey(conf_level, k, df_within)
+  double q_crit = 0;             // qtukey(conf_level, k, df_within)
   std::vector<TukeyPair> pairs;  // R's order: (1,0), (2,0), ..., (k-1,0), (2,1), ...
 };
 

@@ -13,7 +13,8 @@ namespace natlab::analysis {
 
 Correlation pearson(const std::vector<double>& x, const std::vector<double>& y) {
   if (x.size() != y.size())
-    throw Error("correlation of samples of different sizes (" + std::to_string(x.size()) + " and " + std::to_string(y.size()) + ")");
+    throw Error("correlation of samples of different sizes (" + std::to_string(x.size()) + " and " +
+                std::to_string(y.size()) + ")");
   const double nan = std::numeric_limits<double>::quiet_NaN();
   Correlation c;
   c.n = x.size();
@@ -42,13 +43,15 @@ Correlation pearson(const std::vector<double>& x, const std::vector<double>& y) 
     return c;
   }
   c.t = c.r * std::sqrt(c.df / (1 - c.r * c.r));
-  c.p = 2 * boost::math::cdf(boost::math::complement(boost::math::students_t_distribution<double>(c.df), std::abs(c.t)));
+  c.p = 2 * boost::math::cdf(boost::math::complement(
+                boost::math::students_t_distribution<double>(c.df), std::abs(c.t)));
   return c;
 }
 
 Correlation spearman(const std::vector<double>& x, const std::vector<double>& y) {
   if (x.size() != y.size())
-    throw Error("correlation of samples of different sizes (" + std::to_string(x.size()) + " and " + std::to_string(y.size()) + ")");
+    throw Error("correlation of samples of different sizes (" + std::to_string(x.size()) + " and " +
+                std::to_string(y.size()) + ")");
   return pearson(mid_ranks(x), mid_ranks(y));
 }
 

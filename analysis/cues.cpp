@@ -95,7 +95,8 @@ CueManifest read_cue_manifest(const std::string& dir) {
   return m;
 }
 
-std::optional<std::string> recorded_stimuli_dir(const std::vector<std::string>& inputs, std::vector<std::string>* notes) {
+std::optional<std::string> recorded_stimuli_dir(const std::vector<std::string>& inputs,
+                                                std::vector<std::string>* notes) {
   std::vector<std::string> found, missing;
   auto consider = [&](const fs::path& session, const fs::path& base) {
     nlohmann::json j;
@@ -125,26 +126,33 @@ std::optional<std::string> recorded_stimuli_dir(const std::vector<std::string>& 
     std::vector<fs::path> sessions;
     fs::path base = in;
     if (fs::is_directory(in, ec)) {
-      for (const auto& e : fs::recursive_directory_iterator(in, fs::directory_options::follow_directory_symlink, ec))
-        if (e.is_regular_file() && ends_with(e.path().filename().string(), "_session.json")) sessions.push_back(e.path());
+      for (const auto& e : fs::recursive_directory_iterator(
+               in, fs::directory_options::follow_directory_symlink, ec))
+        if (e.is_regular_file() && ends_with(e.path().filename().string(), "_session.json"))
+          sessions.push_back(e.path());
     } else if (fs::is_regular_file(in, ec)) {
       base = in.parent_path().empty() ? fs::path(".") : in.parent_path();
       for (const auto& e : fs::directory_iterator(base, ec))
-        if (e.is_regular_file() && ends_with(e.path().filename().string(), "_session.json")) sessions.push_back(e.path());
+        if (e.is_regular_file() && ends_with(e.path().filename().string(), "_session.json"))
+          sessions.push_back(e.path());
     }
     std::sort(sessions.begin(), sessions.end());
     for (const auto& s : sessions) consider(s, base);
   }
   if (notes) {
     if (found.empty() && !missing.empty())
-      notes->push_back("the session files name the stimulus set '" + missing.front() + "', which is not here (give --stimuli DIR)");
-    if (found.size() > 1) notes->push_back("the session files name " + std::to_string(found.size()) + " stimulus sets; the cues are those of '" + found.front() + "'");
+      notes->push_back("the session files name the stimulus set '" + missing.front() +
+                       "', which is not here (give --stimuli DIR)");
+    if (found.size() > 1)
+      notes->push_back("the session files name " + std::to_string(found.size()) +
+                       " stimulus sets; the cues are those of '" + found.front() + "'");
   }
   if (found.empty()) return std::nullopt;
   return found.front();
 }
 
-CueAnalysis relate_cues(const RatingTable& table, const CueManifest& manifest, const std::vector<std::string>& level_order) {
+CueAnalysis relate_cues(const RatingTable& table, const CueManifest& manifest,
+                        const std::vector<std::string>& level_order) {
   CueAnalysis a;
   a.stimuli_dir = manifest.dir;
   a.manifest_path = manifest.path;
@@ -162,23 +170,28 @@ CueAnalysis relate_cues(const RatingTable& table, const CueManifest& manifest, c
       a.unmatched.push_back(id);
       continue;
     }
-    a.stimuli.push_back({id, it->second->category, sc.second, sc.first / static_cast<double>(sc.second), it->second->cues});
+    a.stimuli.push_back({id, it->second->category, sc.second,
+                         sc.first / static_cast<double>(sc.second), it->second->cues});
   }
   if (a.stimuli.empty())
-    throw Error("none of the " + std::to_string(sums.size()) + " rated stimuli is listed in " + manifest.path);
+    throw Error("none of the " + std::to_string(sums.size()) + " rated stimuli is listed in " +
+                manifest.path);
 
   std::set<std::string> present;
   for (const auto& s : a.stimuli) present.insert(s.category);
   for (const auto& l : level_order)
     if (present.count(l)) a.categories.push_back(l);
   for (const auto& c : present)
-    if (std::find(a.categories.begin(), a.categories.end(), c) == a.categories.end()) a.categories.push_back(c);
+    if (std::find(a.categories.begin(), a.categories.end(), c) == a.categories.end())
+      a.categories.push_back(c);
 
   std::set<std::string> keys;
   for (const auto& s : a.stimuli)
     for (const auto& [k, v] : s.cues) keys.insert(k);
   std::vector<std::string> names(keys.begin(), keys.end());
-  std::stable_sort(names.begin(), names.end(), [](const std::string& x, const std::string& y) { return known_rank(x) < known_rank(y); });
+  std::stable_sort(names.begin(), names.end(), [](const std::string& x, const std::string& y) {
+    return known_rank(x) < known_rank(y);
+  });
   for (const auto& name : names) {
     CueRelation c;
     c.name = name;

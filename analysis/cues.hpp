@@ -36,7 +36,8 @@ CueManifest read_cue_manifest(const std::string& dir);
 // path is tried as given and then relative to the input folder. Inputs that are files are
 // looked up in their own folder. `notes` gets a line when sessions name a set that is absent
 // here or name several sets.
-std::optional<std::string> recorded_stimuli_dir(const std::vector<std::string>& inputs, std::vector<std::string>* notes = nullptr);
+std::optional<std::string> recorded_stimuli_dir(const std::vector<std::string>& inputs,
+                                                std::vector<std::string>* notes = nullptr);
 
 // A human-readable name for a manifest cue key ("planted_foot_speed_m_per_s" -> "Planted-foot
 // speed (m/s)"); unknown keys come back unchanged.
@@ -44,7 +45,7 @@ std::string cue_label(const std::string& key);
 
 struct CueRelation {
   std::string name, label;
-  Correlation pearson, spearman;                       // cue vs mean rating across stimuli
+  Correlation pearson, spearman;                        // cue vs mean rating across stimuli
   std::vector<std::pair<std::string, double>> medians;  // per category (CueAnalysis::categories)
 };
 
@@ -57,15 +58,17 @@ struct RatedStimulus {
 
 struct CueAnalysis {
   std::string stimuli_dir, manifest_path;
-  std::vector<std::string> categories;  // the study's level order where it names them, then the rest sorted
-  std::vector<RatedStimulus> stimuli;   // rated stimuli found in the manifest, sorted by id
-  std::vector<CueRelation> cues;        // known cues first (see cue_label), then the rest by name
+  std::vector<std::string>
+      categories;  // the study's level order where it names them, then the rest sorted
+  std::vector<RatedStimulus> stimuli;  // rated stimuli found in the manifest, sorted by id
+  std::vector<CueRelation> cues;       // known cues first (see cue_label), then the rest by name
   std::vector<std::pair<std::string, double>> spread_mm;  // per category, where the manifest has it
-  std::vector<std::string> unmatched;   // rated stimulus ids the manifest does not list
+  std::vector<std::string> unmatched;    // rated stimulus ids the manifest does not list
   std::optional<std::size_t> strongest;  // index into cues of the largest |r| (finite r only)
 };
 
 // Throws natlab::Error when no rated stimulus is in the manifest.
-CueAnalysis relate_cues(const RatingTable& table, const CueManifest& manifest, const std::vector<std::string>& level_order = {});
+CueAnalysis relate_cues(const RatingTable& table, const CueManifest& manifest,
+                        const std::vector<std::string>& level_order = {});
 
 }  // namespace natlab::analysis

@@ -34,9 +34,10 @@ Context make_context(cairo_surface_t* s, const std::string& path) {
   return cr;
 }
 
-void text_at(cairo_t* cr, const std::string& s, double x, double y, double size, double align_x, double align_y,
-             bool bold = false) {
-  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, bold ? CAIRO_FONT_WEIGHT_BOLD : CAIRO_FONT_WEIGHT_NORMAL);
+void text_at(cairo_t* cr, const std::string& s, double x, double y, double size, double align_x,
+             double align_y, bool bold = false) {
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL,
+                         bold ? CAIRO_FONT_WEIGHT_BOLD : CAIRO_FONT_WEIGHT_NORMAL);
   cairo_set_font_size(cr, size);
   cairo_text_extents_t e;
   cairo_text_extents(cr, s.c_str(), &e);
@@ -69,7 +70,8 @@ void draw(cairo_t* cr, const FigureSpec& f) {
     return std::max(x.a, x.b) - std::min(x.a, x.b) < std::max(y.a, y.b) - std::min(y.a, y.b);
   });
   std::vector<double> level(n, 0.0);
-  for (std::size_t i = 0; i < n; ++i) level[i] = f.bars[i].mean + (std::isnan(f.bars[i].se) ? 0 : f.bars[i].se);
+  for (std::size_t i = 0; i < n; ++i)
+    level[i] = f.bars[i].mean + (std::isnan(f.bars[i].se) ? 0 : f.bars[i].se);
   std::vector<double> heights;
   double data_top = f.y_max;
   for (const auto& b : br) {
@@ -126,7 +128,7 @@ void draw(cairo_t* cr, const FigureSpec& f) {
   cairo_set_line_width(cr, 0.9);
   cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
   for (std::size_t j = 0; j < br.size(); ++j) {
-    const double x0 = X(std::min(br[j].a, br[j].b)) , x1 = X(std::max(br[j].a, br[j].b));
+    const double x0 = X(std::min(br[j].a, br[j].b)), x1 = X(std::max(br[j].a, br[j].b));
     const double y = Y(heights[j]), tick = ph * 0.025;
     cairo_move_to(cr, x0, y + tick);
     cairo_line_to(cr, x0, y);
@@ -143,7 +145,8 @@ bool figure_fits(const StudyResults& r) { return r.levels.size() <= max_figure_l
 
 FigureSpec figure_spec(const StudyResults& r) {
   if (!figure_fits(r))
-    throw Error("a figure shows at most " + std::to_string(max_figure_levels) + " levels, not " + std::to_string(r.levels.size()));
+    throw Error("a figure shows at most " + std::to_string(max_figure_levels) + " levels, not " +
+                std::to_string(r.levels.size()));
   FigureSpec f;
   double top = 1;
   for (const auto& d : r.descriptives) {
@@ -181,8 +184,10 @@ void write_svg(const std::string& path, double width_pt, double height_pt, Draw&
 }
 
 template <class Draw>
-void write_png(const std::string& path, double width_pt, double height_pt, double scale, Draw&& draw_on) {
-  Surface s(cairo_image_surface_create(CAIRO_FORMAT_RGB24, static_cast<int>(std::lround(width_pt * scale)),
+void write_png(const std::string& path, double width_pt, double height_pt, double scale,
+               Draw&& draw_on) {
+  Surface s(cairo_image_surface_create(CAIRO_FORMAT_RGB24,
+                                       static_cast<int>(std::lround(width_pt * scale)),
                                        static_cast<int>(std::lround(height_pt * scale))));
   {
     Context cr = make_context(s.get(), path);
@@ -207,7 +212,8 @@ std::vector<double> nice_ticks(double lo, double hi, int target = 5) {
       break;
     }
   std::vector<double> t;
-  for (double v = std::floor(lo / step) * step; v <= hi + step * 1e-9; v += step) t.push_back(std::abs(v) < step * 1e-9 ? 0.0 : v);
+  for (double v = std::floor(lo / step) * step; v <= hi + step * 1e-9; v += step)
+    t.push_back(std::abs(v) < step * 1e-9 ? 0.0 : v);
   if (t.empty() || t.front() > lo) t.insert(t.begin(), t.front() - step);
   if (t.back() < hi) t.push_back(t.back() + step);
   return t;
@@ -219,8 +225,9 @@ std::string tick_text(double v, double step) {
 }
 
 // Okabe-Ito colours.
-constexpr double palette[][3] = {{0.0, 0.447, 0.698}, {0.902, 0.624, 0.0},   {0.835, 0.369, 0.0}, {0.0, 0.620, 0.451},
-                                 {0.800, 0.475, 0.655}, {0.337, 0.706, 0.914}, {0.941, 0.894, 0.259}, {0.0, 0.0, 0.0}};
+constexpr double palette[][3] = {
+    {0.0, 0.447, 0.698},   {0.902, 0.624, 0.0},   {0.835, 0.369, 0.0},   {0.0, 0.620, 0.451},
+    {0.800, 0.475, 0.655}, {0.337, 0.706, 0.914}, {0.941, 0.894, 0.259}, {0.0, 0.0, 0.0}};
 
 void marker(cairo_t* cr, std::size_t group, double x, double y, double size) {
   const auto& c = palette[group % std::size(palette)];
@@ -259,7 +266,9 @@ void draw_scatter(cairo_t* cr, const ScatterSpec& f) {
   if (!f.points.empty()) {
     xlo = xhi = f.points.front().x;
     ylo = yhi = f.points.front().y;
-    for (const auto& p : f.points) xlo = std::min(xlo, p.x), xhi = std::max(xhi, p.x), ylo = std::min(ylo, p.y), yhi = std::max(yhi, p.y);
+    for (const auto& p : f.points)
+      xlo = std::min(xlo, p.x), xhi = std::max(xhi, p.x), ylo = std::min(ylo, p.y),
+      yhi = std::max(yhi, p.y);
   }
   const auto xt = nice_ticks(xlo, xhi), yt = nice_ticks(ylo, yhi);
   const double x0 = xt.front(), x1 = xt.back(), y0 = yt.front(), y1 = yt.back();
@@ -361,7 +370,8 @@ void draw_items(cairo_t* cr, const ItemFigureSpec& f) {
     double sum = 0;
     for (double v : m) sum += v;
     for (std::size_t i = 0; i < m.size(); ++i) {
-      const double t = m.size() > 1 ? static_cast<double>(i) / static_cast<double>(m.size() - 1) - 0.5 : 0.0;
+      const double t =
+          m.size() > 1 ? static_cast<double>(i) / static_cast<double>(m.size() - 1) - 0.5 : 0.0;
       marker(cr, g, cx + t * spread, Y(m[i]), m.size() > 60 ? 2.2 : 3.0);
     }
     cairo_set_source_rgb(cr, 0, 0, 0);
@@ -396,7 +406,8 @@ std::optional<ScatterSpec> cue_figure_spec(const StudyResults& r) {
     const auto g = std::find(f.groups.begin(), f.groups.end(), s.category);
     f.points.push_back({it->second, s.mean_rating, static_cast<std::size_t>(g - f.groups.begin())});
   }
-  f.title = "r = " + format_fixed(c.pearson.r, 2) + ", \u03C1 = " + format_fixed(c.spearman.r, 2) + ", n = " + std::to_string(c.pearson.n);
+  f.title = "r = " + format_fixed(c.pearson.r, 2) + ", \u03C1 = " + format_fixed(c.spearman.r, 2) +
+            ", n = " + std::to_string(c.pearson.n);
   return f;
 }
 
@@ -416,7 +427,8 @@ void draw_lines(cairo_t* cr, const LinePlotSpec& f) {
   cairo_paint(cr);
   cairo_set_source_rgb(cr, 0, 0, 0);
   double legend_w = 0;
-  for (const auto& s : f.series) legend_w = std::max(legend_w, 22 + 5.6 * static_cast<double>(s.label.size()));
+  for (const auto& s : f.series)
+    legend_w = std::max(legend_w, 22 + 5.6 * static_cast<double>(s.label.size()));
   const double left = 52, right = 12 + legend_w, top = f.title.empty() ? 10 : 26, bottom = 46;
   const double pw = W - left - right, ph = H - top - bottom;
   std::vector<double> xs;
@@ -424,9 +436,12 @@ void draw_lines(cairo_t* cr, const LinePlotSpec& f) {
     for (double x : s.x)
       if (x > 0 && std::find(xs.begin(), xs.end(), x) == xs.end()) xs.push_back(x);
   std::sort(xs.begin(), xs.end());
-  const double lx0 = xs.empty() ? 0 : std::log(xs.front()), lx1 = xs.empty() ? 1 : std::log(xs.back());
+  const double lx0 = xs.empty() ? 0 : std::log(xs.front()),
+               lx1 = xs.empty() ? 1 : std::log(xs.back());
   const double span = lx1 > lx0 ? lx1 - lx0 : 1, inset = 12;
-  auto X = [&](double v) { return left + inset + (pw - 2 * inset) * (xs.size() > 1 ? (std::log(v) - lx0) / span : 0.5); };
+  auto X = [&](double v) {
+    return left + inset + (pw - 2 * inset) * (xs.size() > 1 ? (std::log(v) - lx0) / span : 0.5);
+  };
   auto Y = [&](double v) { return top + ph * (1.0 - (v - f.y_min) / (f.y_max - f.y_min)); };
   cairo_set_line_width(cr, 1.0);
   cairo_set_line_cap(cr, CAIRO_LINE_CAP_SQUARE);
@@ -468,8 +483,10 @@ void draw_lines(cairo_t* cr, const LinePlotSpec& f) {
         pen = false;
         continue;
       }
-      if (pen) cairo_line_to(cr, X(s.x[i]), Y(s.y[i]));
-      else cairo_move_to(cr, X(s.x[i]), Y(s.y[i]));
+      if (pen)
+        cairo_line_to(cr, X(s.x[i]), Y(s.y[i]));
+      else
+        cairo_move_to(cr, X(s.x[i]), Y(s.y[i]));
       pen = true;
     }
     cairo_stroke(cr);
@@ -501,7 +518,8 @@ std::optional<ItemFigureSpec> item_figure_spec(const StudyResults& r) {
   f.x_label = r.config.by == "category" ? "Category" : r.config.by;
   f.y_min = r.config.scale_min;
   f.y_max = r.config.scale_max;
-  for (const auto& s : r.stimulus_means) f.y_min = std::min(f.y_min, s.mean), f.y_max = std::max(f.y_max, s.mean);
+  for (const auto& s : r.stimulus_means)
+    f.y_min = std::min(f.y_min, s.mean), f.y_max = std::max(f.y_max, s.mean);
   f.title = std::to_string(r.stimulus_means.size()) + " stimuli; line: mean of the stimulus means";
   f.width_pt = std::max(300.0, 90.0 * static_cast<double>(r.levels.size()) + 70);
   return f;

@@ -37,7 +37,8 @@ constexpr std::size_t max_figure_brackets = 10;
 bool figure_fits(const StudyResults& r);
 FigureSpec figure_spec(const StudyResults& r);  // y_max: the largest rating seen, rounded up
 void write_figure_svg(const FigureSpec& f, const std::string& path);
-void write_figure_png(const FigureSpec& f, const std::string& path, double scale = 3.0);  // 3x: ~216 dpi
+void write_figure_png(const FigureSpec& f, const std::string& path,
+                      double scale = 3.0);  // 3x: ~216 dpi
 
 // The cue figure: one point per stimulus, mean rating against a motion cue, coloured (and shaped,
 // so that it prints in grey) by category, with the least-squares line and a legend. Colours are

@@ -18,7 +18,8 @@ std::string format_fixed(double x, int decimals) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", decimals, x);
   std::string s = buf;
-  if (s.size() > 1 && s[0] == '-' && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);  // "-0.00"
+  if (s.size() > 1 && s[0] == '-' && s.find_first_not_of("-0.") == std::string::npos)
+    s.erase(0, 1);  // "-0.00"
   return s;
 }
 
@@ -36,8 +37,10 @@ std::string format_p(double p) {
 
 std::string apa_unit(double x, int decimals) {
   std::string s = format_fixed(x, decimals);
-  if (s.rfind("0.", 0) == 0) s.erase(0, 1);
-  else if (s.rfind("-0.", 0) == 0) s.erase(1, 1);
+  if (s.rfind("0.", 0) == 0)
+    s.erase(0, 1);
+  else if (s.rfind("-0.", 0) == 0)
+    s.erase(1, 1);
   return s;
 }
 

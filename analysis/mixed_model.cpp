@@ -72,7 +72,8 @@ struct Problem {
   struct SolutionT {
     S ldL2 = 0, ldRX2 = 0, pwrss = 0;
     Eigen::Matrix<S, Eigen::Dynamic, 1> beta;
-    Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> RXinv;  // R_X^{-1}: cov(beta) = sigma^2 RXinv RXinv'
+    Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>
+        RXinv;  // R_X^{-1}: cov(beta) = sigma^2 RXinv RXinv'
   };
   using Solution = SolutionT<double>;
 
@@ -100,15 +101,18 @@ struct Problem {
       for (int c = 0; c < kB; ++c) s.ldL2 += 2 * log(LB[j](c, c));
       const auto L = LB[j].template triangularView<Eigen::Lower>();
       cuB.segment(j * kB, kB) = L.solve(TB.transpose() * B.Zty.segment(j * kB, kB).cast<S>());
-      RZXB.middleRows(j * kB, kB) = L.solve(TB.transpose() * B.ZtX.middleRows(j * kB, kB).cast<S>());
+      RZXB.middleRows(j * kB, kB) =
+          L.solve(TB.transpose() * B.ZtX.middleRows(j * kB, kB).cast<S>());
     }
     // W = Lambda_D' Z_D'Z_B Lambda_B L_B^{-T}
     Mat W = C.cast<S>();
     for (int j = 0; j < B.nl; ++j) {
       Mat blk = W.middleCols(j * kB, kB) * TB;
-      W.middleCols(j * kB, kB) = LB[j].template triangularView<Eigen::Lower>().solve(blk.transpose()).transpose();
+      W.middleCols(j * kB, kB) =
+          LB[j].template triangularView<Eigen::Lower>().solve(blk.transpose()).transpose();
     }
-    for (int i = 0; i < D.nl; ++i) W.middleRows(i * kD, kD) = TD.transpose() * W.middleRows(i * kD, kD);
+    for (int i = 0; i < D.nl; ++i)
+      W.middleRows(i * kD, kD) = TD.transpose() * W.middleRows(i * kD, kD);
     Mat Sm = Mat::Zero(qD, qD);
     Vec rD(qD);
     Mat RZXD(qD, p);
@@ -120,7 +124,8 @@ struct Problem {
     Sm.diagonal().array() += S(1);
     Sm.noalias() -= W * W.transpose();
     Eigen::LLT<Mat> lltS(Sm);
-    if (lltS.info() != Eigen::Success) throw Error("linear mixed model: the Cholesky factorisation failed (not positive definite)");
+    if (lltS.info() != Eigen::Success)
+      throw Error("linear mixed model: the Cholesky factorisation failed (not positive definite)");
     const Mat LS = lltS.matrixL();
     for (int i = 0; i < qD; ++i) s.ldL2 += 2 * log(LS(i, i));
     const auto LSv = LS.template triangularView<Eigen::Lower>();
@@ -131,7 +136,8 @@ struct Problem {
     XtXr.noalias() -= RZXB.transpose() * RZXB;
     XtXr.noalias() -= RZXD.transpose() * RZXD;
     Eigen::LLT<Mat> lltX(XtXr);
-    if (lltX.info() != Eigen::Success) throw Error("linear mixed model: the fixed-effects model matrix is rank deficient");
+    if (lltX.info() != Eigen::Success)
+      throw Error("linear mixed model: the fixed-effects model matrix is rank deficient");
     const Mat LX = lltX.matrixL();
     for (int i = 0; i < p; ++i) s.ldRX2 += 2 * log(LX(i, i));
     const auto LXv = LX.template triangularView<Eigen::Lower>();
@@ -144,7 +150,8 @@ struct Problem {
     const Vec rhsB = cuB - RZXB * s.beta - W.transpose() * uD;
     Vec uB(qB);
     for (int j = 0; j < B.nl; ++j)
-      uB.segment(j * kB, kB) = LB[j].template triangularView<Eigen::Lower>().transpose().solve(rhsB.segment(j * kB, kB));
+      uB.segment(j * kB, kB) =
+          LB[j].template triangularView<Eigen::Lower>().transpose().solve(rhsB.segment(j * kB, kB));
     Vec bB(qB), bD(qD);
     for (int j = 0; j < B.nl; ++j) bB.segment(j * kB, kB) = TB * uB.segment(j * kB, kB);
     for (int i = 0; i < D.nl; ++i) bD.segment(i * kD, kD) = TD * uD.segment(i * kD, kD);
@@ -185,7 +192,8 @@ struct Problem {
     using S = long double;
     const S sigma = varpar.back();
     const SolutionT<S> s = solve_as<S>(varpar.data());
-    const Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> V = sigma * sigma * s.RXinv * s.RXinv.transpose();
+    const Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> V =
+        sigma * sigma * s.RXinv * s.RXinv.transpose();
     return std::vector<long double>(V.data(), V.data() + V.size());
   }
 };
@@ -197,7 +205,8 @@ const double nd_zero_tol = std::sqrt(DBL_EPSILON / 7e-7);
 
 std::vector<double> nd_h0(const std::vector<double>& x) {
   std::vector<double> h(x.size());
-  for (std::size_t i = 0; i < x.size(); ++i) h[i] = std::abs(nd_d * x[i]) + nd_eps * (std::abs(x[i]) < nd_zero_tol ? 1.0 : 0.0);
+  for (std::size_t i = 0; i < x.size(); ++i)
+    h[i] = std::abs(nd_d * x[i]) + nd_eps * (std::abs(x[i]) < nd_zero_tol ? 1.0 : 0.0);
   return h;
 }
 
@@ -212,7 +221,8 @@ void richardson(std::vector<long double>& a) {
 // steps are numDeriv's (in double), the differences are taken in long double: with the default
 // d = 1e-4 the last step is ~1e-6, and the rounding of a deviance of ~3000 to double alone would
 // put ~0.5 % of noise into the second differences.
-MatrixXd nd_hessian(const std::function<long double(const std::vector<double>&)>& f, const std::vector<double>& x) {
+MatrixXd nd_hessian(const std::function<long double(const std::vector<double>&)>& f,
+                    const std::vector<double>& x) {
   const std::size_t n = x.size();
   const long double f0 = f(x);
   const std::vector<double> h0 = nd_h0(x);
@@ -255,18 +265,21 @@ MatrixXd nd_hessian(const std::function<long double(const std::vector<double>&)>
 }
 
 // numDeriv::jacobian(func, x) (method "Richardson"): column i is d func / d x_i.
-MatrixXd nd_jacobian(const std::function<std::vector<long double>(const std::vector<double>&)>& f, const std::vector<double>& x) {
+MatrixXd nd_jacobian(const std::function<std::vector<long double>(const std::vector<double>&)>& f,
+                     const std::vector<double>& x) {
   const std::size_t n = x.size();
   const std::size_t m = f(x).size();
   std::vector<double> h = nd_h0(x);
-  std::vector<std::vector<std::vector<long double>>> a(m, std::vector<std::vector<long double>>(n, std::vector<long double>(nd_r)));
+  std::vector<std::vector<std::vector<long double>>> a(
+      m, std::vector<std::vector<long double>>(n, std::vector<long double>(nd_r)));
   for (int k = 0; k < nd_r; ++k) {
     for (std::size_t i = 0; i < n; ++i) {
       std::vector<double> xp = x, xm = x;
       xp[i] = x[i] + h[i];
       xm[i] = x[i] - h[i];
       const std::vector<long double> f1 = f(xp), f2 = f(xm);
-      for (std::size_t o = 0; o < m; ++o) a[o][i][k] = (f1[o] - f2[o]) / (2 * static_cast<long double>(h[i]));
+      for (std::size_t o = 0; o < m; ++o)
+        a[o][i][k] = (f1[o] - f2[o]) / (2 * static_cast<long double>(h[i]));
     }
     for (auto& v : h) v /= 2;
   }
@@ -327,34 +340,44 @@ std::string num_text(double x) {
 struct Satterthwaite {
   VectorXd beta;
   MatrixXd vcov_beta;
-  MatrixXd vcov_varpar;           // 2 H^+ of the deviance in (theta, sigma)
-  std::vector<MatrixXd> jac;      // d cov(beta) / d varpar_i
+  MatrixXd vcov_varpar;       // 2 H^+ of the deviance in (theta, sigma)
+  std::vector<MatrixXd> jac;  // d cov(beta) / d varpar_i
   std::vector<std::string> warnings;
 
-  Satterthwaite(const Problem& pr, const std::vector<double>& theta, double sigma, const Problem::Solution& s) {
+  Satterthwaite(const Problem& pr, const std::vector<double>& theta, double sigma,
+                const Problem::Solution& s) {
     const int p = pr.p;
     beta = s.beta;
     vcov_beta = sigma * sigma * s.RXinv * s.RXinv.transpose();
     std::vector<double> varpar = theta;
     varpar.push_back(sigma);
-    const MatrixXd h = nd_hessian([&](const std::vector<double>& v) { return pr.deviance_vp(v); }, varpar);
+    const MatrixXd h =
+        nd_hessian([&](const std::vector<double>& v) { return pr.deviance_vp(v); }, varpar);
     Eigen::SelfAdjointEigenSolver<MatrixXd> eig(h);
     const VectorXd& ev = eig.eigenvalues();
     const double tol = 1e-8;
     std::string neg, zero;
     int n_neg = 0, n_zero = 0;
-    for (int i = static_cast<int>(ev.size()) - 1; i >= 0; --i) {  // R lists them in decreasing order
+    for (int i = static_cast<int>(ev.size()) - 1; i >= 0;
+         --i) {  // R lists them in decreasing order
       if (ev(i) < -tol) neg += (n_neg++ ? " " : "") + num_text(ev(i));
       if (ev(i) > -tol && ev(i) < tol) zero += (n_zero++ ? " " : "") + num_text(ev(i));
     }
-    if (n_neg) warnings.push_back("Model failed to converge with " + std::to_string(n_neg) + " negative eigenvalue(s): " + neg);
-    if (n_zero) warnings.push_back("Model may not have converged with " + std::to_string(n_zero) + " eigenvalue(s) close to zero: " + zero);
+    if (n_neg)
+      warnings.push_back("Model failed to converge with " + std::to_string(n_neg) +
+                         " negative eigenvalue(s): " + neg);
+    if (n_zero)
+      warnings.push_back("Model may not have converged with " + std::to_string(n_zero) +
+                         " eigenvalue(s) close to zero: " + zero);
     MatrixXd hinv = MatrixXd::Zero(h.rows(), h.cols());
     for (int i = 0; i < ev.size(); ++i)
-      if (ev(i) > tol) hinv += eig.eigenvectors().col(i) * eig.eigenvectors().col(i).transpose() / ev(i);
+      if (ev(i) > tol)
+        hinv += eig.eigenvectors().col(i) * eig.eigenvectors().col(i).transpose() / ev(i);
     vcov_varpar = 2 * hinv;
-    const MatrixXd J = nd_jacobian([&](const std::vector<double>& v) { return pr.covbeta(v); }, varpar);
-    for (int i = 0; i < J.cols(); ++i) jac.push_back(Eigen::Map<const MatrixXd>(J.col(i).data(), p, p));
+    const MatrixXd J =
+        nd_jacobian([&](const std::vector<double>& v) { return pr.covbeta(v); }, varpar);
+    for (int i = 0; i < J.cols(); ++i)
+      jac.push_back(Eigen::Map<const MatrixXd>(J.col(i).data(), p, p));
   }
 
   double df(const VectorXd& L, double* var_out = nullptr) const {
@@ -421,7 +444,8 @@ struct Satterthwaite {
     out.mean_sq = out.f * sigma * sigma;
     out.sum_sq = out.mean_sq * q;
     out.p = std::isfinite(out.f) && out.den_df > 0
-                ? boost::math::cdf(boost::math::complement(boost::math::fisher_f(out.num_df, out.den_df), out.f))
+                ? boost::math::cdf(
+                      boost::math::complement(boost::math::fisher_f(out.num_df, out.den_df), out.f))
                 : std::nan("");
     return out;
   }
@@ -458,8 +482,8 @@ double nlopt_objective(unsigned, const double* x, double*, void* data) {
 
 // lme4's nloptwrap: BOBYQA, xtol_abs 1e-8, ftol_abs 1e-8, maxeval 1e5, with nloptr's defaults
 // for the rest (xtol_rel 1e-4, ftol_rel 0, stopval -Inf).
-std::vector<double> bobyqa(Objective& obj, std::vector<double> x, const std::vector<double>& lower, const LmmOptions& o,
-                           double& fval, std::vector<std::string>& warnings) {
+std::vector<double> bobyqa(Objective& obj, std::vector<double> x, const std::vector<double>& lower,
+                           const LmmOptions& o, double& fval, std::vector<std::string>& warnings) {
   const unsigned n = static_cast<unsigned>(x.size());
   std::unique_ptr<nlopt_opt_s, NloptDeleter> opt(nlopt_create(NLOPT_LN_BOBYQA, n));
   if (!opt) throw Error("linear mixed model: cannot create NLopt's BOBYQA optimiser");
@@ -477,7 +501,8 @@ std::vector<double> bobyqa(Objective& obj, std::vector<double> x, const std::vec
   double f = 0;
   const nlopt_result res = nlopt_optimize(opt.get(), x.data(), &f);
   if (res < 0 || res == NLOPT_MAXEVAL_REACHED)
-    warnings.push_back("convergence code " + std::to_string(static_cast<int>(res)) + " from nloptwrap (NLopt BOBYQA)");
+    warnings.push_back("convergence code " + std::to_string(static_cast<int>(res)) +
+                       " from nloptwrap (NLopt BOBYQA)");
   fval = f;
   return x;
 }
@@ -485,19 +510,24 @@ std::vector<double> bobyqa(Objective& obj, std::vector<double> x, const std::vec
 }  // namespace
 
 std::string lmm_formula(const std::string& by, bool random_slopes) {
-  return "rating ~ " + by + " + (1" + (random_slopes ? " + " + by : std::string()) + " | participant) + (1 | stimulus)";
+  return "rating ~ " + by + " + (1" + (random_slopes ? " + " + by : std::string()) +
+         " | participant) + (1 | stimulus)";
 }
 
-LinearMixedModel fit_lmm(const RatingTable& table, const std::vector<std::string>& levels, const LmmOptions& options) {
+LinearMixedModel fit_lmm(const RatingTable& table, const std::vector<std::string>& levels,
+                         const LmmOptions& options) {
   LinearMixedModel out;
   out.formula = lmm_formula(options.by, options.random_slopes);
   out.levels = levels;
   const int K = static_cast<int>(levels.size());
-  if (K < 2) throw Error("only " + std::to_string(K) + " level of '" + options.by + "': the mixed model needs at least 2 to compare");
+  if (K < 2)
+    throw Error("only " + std::to_string(K) + " level of '" + options.by +
+                "': the mixed model needs at least 2 to compare");
   std::map<std::string, int> level_index, part_index, stim_index;
   for (int i = 0; i < K; ++i) level_index[levels[i]] = i;
   for (const auto& r : table.rows) {
-    if (!level_index.count(r.group)) throw Error("level '" + r.group + "' of '" + options.by + "' is not in the level list");
+    if (!level_index.count(r.group))
+      throw Error("level '" + r.group + "' of '" + options.by + "' is not in the level list");
     part_index.emplace(r.participant, 0);
     stim_index.emplace(r.stimulus, 0);
   }
@@ -513,27 +543,30 @@ LinearMixedModel fit_lmm(const RatingTable& table, const std::vector<std::string
   out.n_stimuli = stim_index.size();
   if (part_index.size() < 2)
     throw Error("ratings from only " + std::to_string(part_index.size()) +
-                " participant: the participant variance cannot be estimated (the mixed model needs at least 2)");
+                " participant: the participant variance cannot be estimated (the mixed model needs "
+                "at least 2)");
   {
     std::vector<std::set<std::string>> stimuli_of(K);
     for (const auto& r : table.rows) stimuli_of[level_index[r.group]].insert(r.stimulus);
     bool more = false;
     for (int i = 0; i < K; ++i) {
-      if (stimuli_of[i].empty()) throw Error("level '" + levels[i] + "' of '" + options.by + "' has no ratings");
+      if (stimuli_of[i].empty())
+        throw Error("level '" + levels[i] + "' of '" + options.by + "' has no ratings");
       more = more || stimuli_of[i].size() > 1;
     }
     if (!more)
-      throw Error("each level of '" + options.by + "' has only one stimulus: the stimulus variance cannot be told apart from the " +
+      throw Error("each level of '" + options.by +
+                  "' has only one stimulus: the stimulus variance cannot be told apart from the " +
                   options.by + " effect");
   }
   {
     bool varies = false;
     for (const auto& r : table.rows) varies = varies || r.value != table.rows.front().value;
-    if (!varies)
-    {
+    if (!varies) {
       char value[32] = "";
       if (n) std::snprintf(value, sizeof value, " (%g)", table.rows.front().value);
-      throw Error("all " + std::to_string(n) + " ratings are equal" + value + ": there is no variance to model");
+      throw Error("all " + std::to_string(n) + " ratings are equal" + value +
+                  ": there is no variance to model");
     }
   }
 
@@ -581,10 +614,13 @@ LinearMixedModel fit_lmm(const RatingTable& table, const std::vector<std::string
         out.theta_names.push_back(t.group + "." + t.cnames[r] + (r == c ? "" : "." + t.cnames[c]));
       }
     if (n <= t.nl)
-      throw Error("every rating has its own " + t.group + ": the " + t.group + " variance cannot be told apart from the residual");
+      throw Error("every rating has its own " + t.group + ": the " + t.group +
+                  " variance cannot be told apart from the residual");
     if (n <= t.q())
-      throw Error(std::to_string(n) + " ratings for " + std::to_string(t.q()) + " random effects of the " + t.group +
-                  " term: its variances and the residual variance cannot be told apart (lme4 needs more ratings than random effects)");
+      throw Error(std::to_string(n) + " ratings for " + std::to_string(t.q()) +
+                  " random effects of the " + t.group +
+                  " term: its variances and the residual variance cannot be told apart (lme4 needs "
+                  "more ratings than random effects)");
   }
   out.lower = pr.lower;
   pr.big = pr.terms[0].q() >= pr.terms[1].q() ? 0 : 1;
@@ -616,7 +652,8 @@ LinearMixedModel fit_lmm(const RatingTable& table, const std::vector<std::string
   }
 
   // lme4's mkLmerDevfun starts a model of intercepts only at theta = sqrt(v / v_e): v the variance
-  // of the group means (R's var(ave(y, f))) of each grouping factor, v_e = var(y) - sum(v) when > 0.
+  // of the group means (R's var(ave(y, f))) of each grouping factor, v_e = var(y) - sum(v) when >
+  // 0.
   if (!options.random_slopes) {
     std::vector<double> v;
     for (const auto& t : pr.terms) {
@@ -630,7 +667,8 @@ LinearMixedModel fit_lmm(const RatingTable& table, const std::vector<std::string
       std::vector<double> mean(t.nl);
       for (int j = 0; j < t.nl; ++j) mean[j] = static_cast<double>(sum[j] / count[j]);
       for (int r = 0; r < n; ++r) corr[t.g[r]] += pr.y(r) - static_cast<long double>(mean[t.g[r]]);
-      for (int j = 0; j < t.nl; ++j) mean[j] = static_cast<double>(static_cast<long double>(mean[j]) + corr[j] / count[j]);
+      for (int j = 0; j < t.nl; ++j)
+        mean[j] = static_cast<double>(static_cast<long double>(mean[j]) + corr[j] / count[j]);
       std::vector<double> ave(static_cast<std::size_t>(n));
       for (int r = 0; r < n; ++r) ave[static_cast<std::size_t>(r)] = mean[t.g[r]];
       v.push_back(r_var(ave));
@@ -692,17 +730,20 @@ LinearMixedModel fit_lmm(const RatingTable& table, const std::vector<std::string
   out.sigma = std::sqrt(s.pwrss / nmp);
   const double sigma = out.sigma;
   for (std::size_t i = 0; i < theta.size(); ++i)
-    if (pr.lower[i] == 0 && theta[i] < options.singular_tol) out.singular_terms.push_back(out.theta_names[i]);
+    if (pr.lower[i] == 0 && theta[i] < options.singular_tol)
+      out.singular_terms.push_back(out.theta_names[i]);
   out.singular = !out.singular_terms.empty();
 
   // Variance components, as as.data.frame(VarCorr(m)).
   for (const auto& t : pr.terms) {
     const MatrixXd T = factor_of(t, theta.data());
     const MatrixXd S = sigma * sigma * T * T.transpose();
-    for (int a = 0; a < t.k; ++a) out.variances.push_back({t.group, t.cnames[a], "", S(a, a), std::sqrt(S(a, a))});
+    for (int a = 0; a < t.k; ++a)
+      out.variances.push_back({t.group, t.cnames[a], "", S(a, a), std::sqrt(S(a, a))});
     for (int a = 0; a < t.k; ++a)
       for (int b = a + 1; b < t.k; ++b)
-        out.variances.push_back({t.group, t.cnames[a], t.cnames[b], S(a, b), S(a, b) / std::sqrt(S(a, a) * S(b, b))});
+        out.variances.push_back(
+            {t.group, t.cnames[a], t.cnames[b], S(a, b), S(a, b) / std::sqrt(S(a, a) * S(b, b))});
   }
   out.variances.push_back({"Residual", "", "", sigma * sigma, sigma});
 
@@ -751,7 +792,8 @@ LinearMixedModel fit_lmm(const RatingTable& table, const std::vector<std::string
       c.df = sat.df(L, &var);
       c.se = std::sqrt(var);
       c.t = c.estimate / c.se;
-      c.p = std::isfinite(c.t) && c.df >= 1 ? ptukey(std::sqrt(2.0) * std::abs(c.t), K, c.df, false) : std::nan("");
+      c.p = std::isfinite(c.t) && c.df >= 1 ? ptukey(std::sqrt(2.0) * std::abs(c.t), K, c.df, false)
+                                            : std::nan("");
       out.contrasts.push_back(c);
     }
   return out;

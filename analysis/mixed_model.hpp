@@ -37,7 +37,7 @@ struct LmmOptions {
 };
 
 struct LmmFixedEffect {
-  std::string name;  // R's: "(Intercept)", "categoryGen", ...
+  std::string name;                                   // R's: "(Intercept)", "categoryGen", ...
   double estimate = 0, se = 0, df = 0, t = 0, p = 0;  // df: Satterthwaite (lmerTest's summary)
 };
 
@@ -49,7 +49,8 @@ struct LmmVarianceComponent {
   double sdcor = 0;        // standard deviation or correlation
 };
 
-struct LmmFTest {  // lmerTest::anova(m): type III (for one factor the same as type I), Satterthwaite
+struct LmmFTest {  // lmerTest::anova(m): type III (for one factor the same as type I),
+                   // Satterthwaite
   double sum_sq = 0, mean_sq = 0, num_df = 0, den_df = 0, f = 0, p = 0;
 };
 
@@ -70,7 +71,8 @@ struct LinearMixedModel {
   // lme4's order: the terms by decreasing number of levels (when the later one has more), each
   // term's lower-triangular factor column by column.
   std::vector<double> theta, lower;
-  std::vector<std::string> theta_names;  // "stimulus.(Intercept)", "participant.categoryGen.(Intercept)", ...
+  std::vector<std::string>
+      theta_names;   // "stimulus.(Intercept)", "participant.categoryGen.(Intercept)", ...
   double reml = 0;   // REML criterion at the optimum (R's REMLcrit)
   double sigma = 0;  // residual standard deviation
   bool singular = false;
@@ -93,7 +95,8 @@ inline constexpr std::size_t max_lmm_slope_levels = 6;
 // group must be one of them. Throws natlab::Error naming why the data cannot support the model:
 // fewer than 2 levels, ratings from 1 participant, 1 stimulus per level, all ratings equal, no
 // more ratings than random effects.
-LinearMixedModel fit_lmm(const RatingTable& table, const std::vector<std::string>& levels, const LmmOptions& options = {});
+LinearMixedModel fit_lmm(const RatingTable& table, const std::vector<std::string>& levels,
+                         const LmmOptions& options = {});
 
 std::string lmm_formula(const std::string& by, bool random_slopes);
 

@@ -61,11 +61,11 @@ Logistic logistic(double x) {
 
 // One observation's -log P(y) and its derivatives in s and in the two thresholds.
 struct ObsTerms {
-  double l = 0;                 // -log P
+  double l = 0;                  // -log P
   double d1 = 0, w = 0, w3 = 0;  // dl/ds, d2l/ds2, d3l/ds3
-  double dl_u = 0, dl_l = 0;    // dl/dtheta_upper, dl/dtheta_lower
-  double dd1_u = 0, dd1_l = 0;  // d(d1)/dtheta
-  double dw_u = 0, dw_l = 0;    // d(w)/dtheta
+  double dl_u = 0, dl_l = 0;     // dl/dtheta_upper, dl/dtheta_lower
+  double dd1_u = 0, dd1_l = 0;   // d(d1)/dtheta
+  double dw_u = 0, dw_l = 0;     // d(w)/dtheta
 };
 
 // eta_u = theta_y - s (inf for the top category), eta_l = theta_{y-1} - s (-inf for the bottom).
@@ -179,7 +179,9 @@ class LaplaceObjective {
     const int l = fixed_ ? d_.level[i] : 0;
     return (l > 0 ? par_[n_theta_ + l - 1] : 0.0) + tK_ * uK[k_[i]] + tG_ * uG[g_[i]];
   }
-  double eta_u(std::size_t i, double s) const { return d_.y[i] < n_theta_ ? par_[d_.y[i]] - s : inf; }
+  double eta_u(std::size_t i, double s) const {
+    return d_.y[i] < n_theta_ ? par_[d_.y[i]] - s : inf;
+  }
   double eta_l(std::size_t i, double s) const { return d_.y[i] > 0 ? par_[d_.y[i] - 1] - s : -inf; }
 
   // f(u) with the terms of every observation; false where some P(y) is 0.
@@ -223,7 +225,8 @@ class LaplaceObjective {
       if (max_grad < 1e-10) break;
       if (!H_.factor()) return false;
       H_.solve(gK, gG, sK, sG);
-      if (max_grad < 1e-5) {  // f is convex in u: from here Newton converges quadratically, f changes by rounding
+      if (max_grad < 1e-5) {  // f is convex in u: from here Newton converges quadratically, f
+                              // changes by rounding
         uK_ -= sK;
         uG_ -= sG;
         if (max_grad < 1e-8) break;
@@ -252,11 +255,13 @@ class LaplaceObjective {
     grad = VectorXd::Zero(p);
     const int iS = n_theta_ + n_beta_, iP = iS + 1;
     const int iK = k_is_stimulus_ ? iS : iP, iG = k_is_stimulus_ ? iP : iS;
-    // Blocks of C = H^-1: C_KK = M^-1, C_KG = -M^-1 B D_G^-1, diag C_GG = 1/D_G + diag(B' M^-1 B)/D_G^2.
+    // Blocks of C = H^-1: C_KK = M^-1, C_KG = -M^-1 B D_G^-1, diag C_GG = 1/D_G + diag(B' M^-1
+    // B)/D_G^2.
     const MatrixXd Minv = H_.llt.solve(MatrixXd::Identity(nK_, nK_));
     const MatrixXd Y = Minv * H_.B;
     VectorXd cGG(nG_);
-    for (int g = 0; g < nG_; ++g) cGG[g] = 1 / H_.dG[g] + H_.B.col(g).dot(Y.col(g)) / (H_.dG[g] * H_.dG[g]);
+    for (int g = 0; g < nG_; ++g)
+      cGG[g] = 1 / H_.dG[g] + H_.B.col(g).dot(Y.col(g)) / (H_.dG[g] * H_.dG[g]);
     auto cKG = [&](int k, int g) { return -Y(k, g) / H_.dG[g]; };
     const std::size_t n = d_.y.size();
     std::vector<double> h(n);
@@ -276,7 +281,8 @@ class LaplaceObjective {
       const int y = d_.y[i];
       if (y < n_theta_) grad[y] += t.dl_u + 0.5 * h[i] * t.dw_u - 0.5 * za * t.dd1_u;
       if (y > 0) grad[y - 1] += t.dl_l + 0.5 * h[i] * t.dw_l - 0.5 * za * t.dd1_l;
-      const double common = t.d1 + 0.5 * h[i] * t.w3 - 0.5 * za * t.w;  // d/ds of the terms through s
+      const double common =
+          t.d1 + 0.5 * h[i] * t.w3 - 0.5 * za * t.w;  // d/ds of the terms through s
       if (fixed_ && d_.level[i] > 0) grad[n_theta_ + d_.level[i] - 1] += common;
       grad[iK] += common * uK_[k] - 0.5 * t.d1 * zK[k] + t.w * (Minv(k, k) * tK_ + cKG(k, g) * tG_);
       grad[iG] += common * uG_[g] - 0.5 * t.d1 * zG[g] + t.w * (cGG[g] * tG_ + cKG(k, g) * tK_);
@@ -289,31 +295,41 @@ void check_data(const OrdinalData& d, bool fixed) {
   if (d.level.size() != n || d.participant.size() != n || d.stimulus.size() != n)
     throw Error("ordinal model: the data's columns differ in length");
   if (n == 0) throw Error("ordinal model: no observations");
-  std::vector<long> cat(std::max(d.n_categories, 0)), lev(std::max(d.n_levels, 0)), par(std::max(d.n_participants, 0)),
-      sti(std::max(d.n_stimuli, 0));
+  std::vector<long> cat(std::max(d.n_categories, 0)), lev(std::max(d.n_levels, 0)),
+      par(std::max(d.n_participants, 0)), sti(std::max(d.n_stimuli, 0));
   for (std::size_t i = 0; i < n; ++i) {
-    if (d.y[i] < 0 || d.y[i] >= d.n_categories || d.level[i] < 0 || d.level[i] >= d.n_levels || d.participant[i] < 0 ||
-        d.participant[i] >= d.n_participants || d.stimulus[i] < 0 || d.stimulus[i] >= d.n_stimuli)
-      throw Error("ordinal model: observation " + std::to_string(i + 1) + " has a code out of range");
+    if (d.y[i] < 0 || d.y[i] >= d.n_categories || d.level[i] < 0 || d.level[i] >= d.n_levels ||
+        d.participant[i] < 0 || d.participant[i] >= d.n_participants || d.stimulus[i] < 0 ||
+        d.stimulus[i] >= d.n_stimuli)
+      throw Error("ordinal model: observation " + std::to_string(i + 1) +
+                  " has a code out of range");
     ++cat[d.y[i]];
     ++lev[d.level[i]];
     ++par[d.participant[i]];
     ++sti[d.stimulus[i]];
   }
-  if (d.n_categories < 2) throw Error("ordinal model: the ratings use only one value, so there is no threshold to estimate");
+  if (d.n_categories < 2)
+    throw Error(
+        "ordinal model: the ratings use only one value, so there is no threshold to estimate");
   for (int j = 0; j < d.n_categories; ++j)
-    if (!cat[j]) throw Error("ordinal model: response category " + std::to_string(j + 1) + " is never observed");
+    if (!cat[j])
+      throw Error("ordinal model: response category " + std::to_string(j + 1) +
+                  " is never observed");
   if (d.n_participants < 3 || d.n_stimuli < 3)
-    throw Error("ordinal model: needs at least 3 participants and 3 stimuli (a random effect needs 3 levels, as in R's clmm); got " +
-                std::to_string(d.n_participants) + " and " + std::to_string(d.n_stimuli));
+    throw Error(
+        "ordinal model: needs at least 3 participants and 3 stimuli (a random effect needs 3 "
+        "levels, as in R's clmm); got " +
+        std::to_string(d.n_participants) + " and " + std::to_string(d.n_stimuli));
   for (auto c : par)
     if (!c) throw Error("ordinal model: a participant has no observations");
   for (auto c : sti)
     if (!c) throw Error("ordinal model: a stimulus has no observations");
   if (fixed) {
-    if (d.n_levels < 2) throw Error("ordinal model: needs at least 2 levels to estimate their effects");
+    if (d.n_levels < 2)
+      throw Error("ordinal model: needs at least 2 levels to estimate their effects");
     for (int l = 0; l < d.n_levels; ++l)
-      if (!lev[l]) throw Error("ordinal model: level " + std::to_string(l + 1) + " has no observations");
+      if (!lev[l])
+        throw Error("ordinal model: level " + std::to_string(l + 1) + " has no observations");
   }
 }
 
@@ -328,7 +344,8 @@ MatrixXd numeric_hessian(LaplaceObjective& obj, const VectorXd& x) {
     xp[j] += h;
     xm[j] -= h;
     const double fp = obj(xp, &gp), fm = obj(xm, &gm);
-    if (!std::isfinite(fp) || !std::isfinite(fm)) return MatrixXd::Constant(p, p, std::numeric_limits<double>::quiet_NaN());
+    if (!std::isfinite(fp) || !std::isfinite(fm))
+      return MatrixXd::Constant(p, p, std::numeric_limits<double>::quiet_NaN());
     Hs.col(j) = (gp - gm) / (2 * h);
   }
   return (Hs + Hs.transpose()) / 2;
@@ -336,10 +353,12 @@ MatrixXd numeric_hessian(LaplaceObjective& obj, const VectorXd& x) {
 
 }  // namespace
 
-double clmm_objective(const OrdinalData& data, bool fixed_effects, const std::vector<double>& par, std::vector<double>* gradient) {
+double clmm_objective(const OrdinalData& data, bool fixed_effects, const std::vector<double>& par,
+                      std::vector<double>* gradient) {
   check_data(data, fixed_effects);
   LaplaceObjective obj(data, fixed_effects);
-  if (static_cast<int>(par.size()) != obj.n_par()) throw Error("ordinal model: wrong number of parameters");
+  if (static_cast<int>(par.size()) != obj.n_par())
+    throw Error("ordinal model: wrong number of parameters");
   VectorXd x = Eigen::Map<const VectorXd>(par.data(), static_cast<Eigen::Index>(par.size())), g;
   const double v = obj(x, gradient ? &g : nullptr);
   if (gradient) gradient->assign(g.data(), g.data() + g.size());
@@ -397,7 +416,8 @@ ClmmFit fit_clmm(const OrdinalData& data, const ClmmOptions& options) {
       }
       const double rho = 1 / sy;
       const MatrixXd I = MatrixXd::Identity(p, p);
-      Hinv = (I - rho * s * yv.transpose()) * Hinv * (I - rho * yv * s.transpose()) + rho * s * s.transpose();
+      Hinv = (I - rho * s * yv.transpose()) * Hinv * (I - rho * yv * s.transpose()) +
+             rho * s * s.transpose();
     }
     x = x_new;
     f = f_new;
@@ -416,7 +436,9 @@ ClmmFit fit_clmm(const OrdinalData& data, const ClmmOptions& options) {
     for (int h = 0; h < 30; ++h, t /= 2) {
       x_new = x - t * step;
       f_new = obj(x_new, &g_new);
-      if (std::isfinite(f_new) && (f_new <= f || g_new.lpNorm<Eigen::Infinity>() < g.lpNorm<Eigen::Infinity>())) break;
+      if (std::isfinite(f_new) &&
+          (f_new <= f || g_new.lpNorm<Eigen::Infinity>() < g.lpNorm<Eigen::Infinity>()))
+        break;
       f_new = inf;
     }
     if (!std::isfinite(f_new)) break;
@@ -429,12 +451,14 @@ ClmmFit fit_clmm(const OrdinalData& data, const ClmmOptions& options) {
   f = obj(x, &g);  // leaves the modes at the estimate
   const double max_grad = g.lpNorm<Eigen::Infinity>();
   if (!(max_grad < std::max(options.gradient_tol, 1e-4)))
-    throw Error("ordinal model: the fit did not converge (max |gradient| " + std::to_string(max_grad) + " after " +
-                std::to_string(it) + " iterations)");
+    throw Error("ordinal model: the fit did not converge (max |gradient| " +
+                std::to_string(max_grad) + " after " + std::to_string(it) + " iterations)");
   for (int j = 0; j < nt + nb; ++j)
     if (std::abs(x[j]) > 30)
-      throw Error("ordinal model: an estimate is not finite (a threshold or effect beyond 30 on the logit scale: a level or a "
-                  "rating value at one end with no overlap?)");
+      throw Error(
+          "ordinal model: an estimate is not finite (a threshold or effect beyond 30 on the logit "
+          "scale: a level or a "
+          "rating value at one end with no overlap?)");
 
   ClmmFit fit;
   fit.n = data.y.size();
@@ -452,26 +476,31 @@ ClmmFit fit_clmm(const OrdinalData& data, const ClmmOptions& options) {
   obj(x, &g);
   std::vector<int> keep;
   for (int j = 0; j < p; ++j)
-    if (!((j == nt + nb && fit.stimulus_at_boundary) || (j == nt + nb + 1 && fit.participant_at_boundary))) keep.push_back(j);
+    if (!((j == nt + nb && fit.stimulus_at_boundary) ||
+          (j == nt + nb + 1 && fit.participant_at_boundary)))
+      keep.push_back(j);
   const Eigen::Index m = static_cast<Eigen::Index>(keep.size());
   MatrixXd Hk(m, m);
   for (Eigen::Index a = 0; a < m; ++a)
     for (Eigen::Index b = 0; b < m; ++b) Hk(a, b) = Hess(keep[a], keep[b]);
   Eigen::LLT<MatrixXd> llt(Hk);
   if (!Hk.allFinite() || llt.info() != Eigen::Success)
-    throw Error("ordinal model: the Hessian at the estimate is not positive definite, so there are no standard errors");
+    throw Error(
+        "ordinal model: the Hessian at the estimate is not positive definite, so there are no "
+        "standard errors");
   const MatrixXd V = llt.solve(MatrixXd::Identity(m, m));
   const int nf = nt + nb;
   fit.vcov.resize(static_cast<std::size_t>(nf) * nf);
   for (int a = 0; a < nf; ++a)
     for (int b = 0; b < nf; ++b) fit.vcov[static_cast<std::size_t>(a) * nf + b] = V(a, b);
-  for (int j = 0; j < nf; ++j) (j < nt ? fit.threshold_se : fit.effect_se).push_back(std::sqrt(V(j, j)));
+  for (int j = 0; j < nf; ++j)
+    (j < nt ? fit.threshold_se : fit.effect_se).push_back(std::sqrt(V(j, j)));
   fit.evaluations = obj.evaluations();
   return fit;
 }
 
-OrdinalAnalysis analyze_ordinal(const RatingTable& table, const std::vector<std::string>& levels, double conf_level, int scale_min,
-                                int scale_max) {
+OrdinalAnalysis analyze_ordinal(const RatingTable& table, const std::vector<std::string>& levels,
+                                double conf_level, int scale_min, int scale_max) {
   OrdinalAnalysis a;
   a.levels = levels;
   a.conf_level = conf_level;
@@ -489,22 +518,29 @@ OrdinalAnalysis analyze_ordinal(const RatingTable& table, const std::vector<std:
   }
   if (rows.empty()) throw Error("ordinal model: no ratings");
   if (values.size() < 2)
-    throw Error("ordinal model: every rating is " + std::to_string(static_cast<long>(*values.begin())) +
+    throw Error("ordinal model: every rating is " +
+                std::to_string(static_cast<long>(*values.begin())) +
                 ", so there is no threshold between rating values to estimate");
-  if (levels.size() < 2) throw Error("ordinal model: needs at least 2 levels, got " + std::to_string(levels.size()));
+  if (levels.size() < 2)
+    throw Error("ordinal model: needs at least 2 levels, got " + std::to_string(levels.size()));
   if (participants.size() < 3)
-    throw Error("ordinal model: needs at least 3 participants (a random effect needs 3 levels, as in R's clmm); got " +
-                std::to_string(participants.size()));
+    throw Error(
+        "ordinal model: needs at least 3 participants (a random effect needs 3 levels, as in R's "
+        "clmm); got " +
+        std::to_string(participants.size()));
   if (stimuli.size() < 3)
-    throw Error("ordinal model: needs at least 3 stimuli (a random effect needs 3 levels, as in R's clmm); got " +
-                std::to_string(stimuli.size()));
+    throw Error(
+        "ordinal model: needs at least 3 stimuli (a random effect needs 3 levels, as in R's clmm); "
+        "got " +
+        std::to_string(stimuli.size()));
   a.rating_values.assign(values.begin(), values.end());
   std::string unused;
   for (int v = scale_min; v <= scale_max; ++v)
     if (!values.count(v)) unused += (unused.empty() ? "" : ", ") + std::to_string(v);
   if (!unused.empty())
-    a.notes.push_back("Ordinal model: rating value(s) " + unused + " of the " + std::to_string(scale_min) + "\u2013" +
-                      std::to_string(scale_max) + " scale were never given, so the model has thresholds only between the " +
+    a.notes.push_back("Ordinal model: rating value(s) " + unused + " of the " +
+                      std::to_string(scale_min) + "\u2013" + std::to_string(scale_max) +
+                      " scale were never given, so the model has thresholds only between the " +
                       std::to_string(values.size()) + " values used (as R's ordered(rating)).");
   int next = 0;
   for (auto& [id, idx] : participants) idx = next++;
@@ -539,8 +575,11 @@ OrdinalAnalysis analyze_ordinal(const RatingTable& table, const std::vector<std:
   a.null_fit = fit_clmm(d, null);
   a.lr = 2 * (a.fit.log_likelihood - a.null_fit.log_likelihood);
   a.lr_df = static_cast<double>(levels.size() - 1);
-  a.lr_p = a.lr >= 0 ? boost::math::cdf(boost::math::complement(boost::math::chi_squared_distribution<double>(a.lr_df), a.lr)) : 1.0;
-  const int nt = static_cast<int>(a.fit.thresholds.size()), nf = nt + static_cast<int>(a.fit.effects.size());
+  a.lr_p = a.lr >= 0 ? boost::math::cdf(boost::math::complement(
+                           boost::math::chi_squared_distribution<double>(a.lr_df), a.lr))
+                     : 1.0;
+  const int nt = static_cast<int>(a.fit.thresholds.size()),
+            nf = nt + static_cast<int>(a.fit.effects.size());
   const boost::math::normal_distribution<double> normal;
   const double zc = boost::math::quantile(boost::math::complement(normal, (1 - conf_level) / 2));
   auto beta = [&](std::size_t l) { return l ? a.fit.effects[l - 1] : 0.0; };
@@ -565,9 +604,10 @@ OrdinalAnalysis analyze_ordinal(const RatingTable& table, const std::vector<std:
       a.contrasts.push_back(c);
     }
   // Tukey's order: (1,0), (2,0), ..., (2,1), ...: sort by b, then a.
-  std::stable_sort(a.contrasts.begin(), a.contrasts.end(), [](const OrdinalContrast& x, const OrdinalContrast& y) {
-    return x.b != y.b ? x.b < y.b : x.a < y.a;
-  });
+  std::stable_sort(a.contrasts.begin(), a.contrasts.end(),
+                   [](const OrdinalContrast& x, const OrdinalContrast& y) {
+                     return x.b != y.b ? x.b < y.b : x.a < y.a;
+                   });
   return a;
 }
 

@@ -27,9 +27,9 @@ struct OrdinalData {
 };
 
 struct ClmmOptions {
-  bool fixed_effects = true;    // false: the null model, thresholds and random effects only
-  int max_iterations = 500;     // outer BFGS iterations
-  double gradient_tol = 1e-7;   // on max |gradient| of the Laplace objective
+  bool fixed_effects = true;   // false: the null model, thresholds and random effects only
+  int max_iterations = 500;    // outer BFGS iterations
+  double gradient_tol = 1e-7;  // on max |gradient| of the Laplace objective
 };
 
 struct ClmmFit {
@@ -57,7 +57,8 @@ ClmmFit fit_clmm(const OrdinalData& data, const ClmmOptions& options = {});
 // The Laplace objective (-log likelihood) and its gradient at parameters
 // (thresholds, effects, sd_stimulus, sd_participant); for tests. Infinite where thresholds are
 // not increasing.
-double clmm_objective(const OrdinalData& data, bool fixed_effects, const std::vector<double>& par, std::vector<double>* gradient);
+double clmm_objective(const OrdinalData& data, bool fixed_effects, const std::vector<double>& par,
+                      std::vector<double>* gradient);
 
 // A contrast between two levels on the log-odds scale: estimate = beta_a - beta_b, so
 // exp(estimate) is the odds ratio of a higher rating (above any threshold) for a against b.
@@ -73,10 +74,12 @@ struct OrdinalAnalysis {
   std::vector<double> rating_values;  // the response categories used, in order
   std::vector<std::string> levels;    // of the grouping column; levels[0] is the baseline
   ClmmFit fit, null_fit;              // with and without the grouping column
-  double lr = 0, lr_df = 0, lr_p = 0;  // likelihood-ratio test of the grouping column, as anova(m0, m)
+  double lr = 0, lr_df = 0,
+         lr_p = 0;  // likelihood-ratio test of the grouping column, as anova(m0, m)
   double conf_level = 0.95;
-  std::vector<OrdinalContrast> contrasts;  // every pair, in Tukey's order (1,0), (2,0), ..., (2,1), ...
-  std::vector<std::string> notes;          // e.g. a rating value of the scale that nobody used
+  std::vector<OrdinalContrast>
+      contrasts;                   // every pair, in Tukey's order (1,0), (2,0), ..., (2,1), ...
+  std::vector<std::string> notes;  // e.g. a rating value of the scale that nobody used
 };
 
 // natlab analyze fits the ordinal model for up to this many levels (each adds a parameter to a
@@ -86,7 +89,7 @@ constexpr std::size_t max_ordinal_levels = 30;
 // Fits both models to the rows of `table` whose group is one of `levels` (in that order).
 // `scale_min`..`scale_max` is the rating scale, to name unused values. Throws natlab::Error
 // when the data cannot support the model (see fit_clmm; also all ratings equal).
-OrdinalAnalysis analyze_ordinal(const RatingTable& table, const std::vector<std::string>& levels, double conf_level = 0.95,
-                                int scale_min = 1, int scale_max = 5);
+OrdinalAnalysis analyze_ordinal(const RatingTable& table, const std::vector<std::string>& levels,
+                                double conf_level = 0.95, int scale_min = 1, int scale_max = 5);
 
 }  // namespace natlab::analysis

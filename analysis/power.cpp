@@ -38,12 +38,13 @@ std::uint64_t splitmix64(std::uint64_t x) {
 
 // One simulated study's ratings, as analysis inputs.
 struct Study {
-  Groups groups;     // ratings per level, for the ANOVA and Tukey
-  OrdinalData data;  // the same ratings coded for the ordinal model
+  Groups groups;      // ratings per level, for the ANOVA and Tukey
+  OrdinalData data;   // the same ratings coded for the ordinal model
   RatingTable table;  // and as rows, for the linear mixed model (with_table)
 };
 
-Study simulate_study(const PowerDesign& d, const PowerEffects& e, int participants, std::uint64_t seed, bool with_table) {
+Study simulate_study(const PowerDesign& d, const PowerEffects& e, int participants,
+                     std::uint64_t seed, bool with_table) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal(0.0, 1.0);
   Study s;
@@ -66,7 +67,9 @@ Study simulate_study(const PowerDesign& d, const PowerEffects& e, int participan
       for (int j = 0; j < d.stimuli[l]; ++j, ++stim)
         for (int r = 0; r < d.repetitions; ++r) {
           double v = e.means[l] + a[p] + b[stim] + e.sd_residual * normal(rng);
-          if (d.discrete) v = std::clamp(std::round(v), static_cast<double>(d.scale_min), static_cast<double>(d.scale_max));
+          if (d.discrete)
+            v = std::clamp(std::round(v), static_cast<double>(d.scale_min),
+                           static_cast<double>(d.scale_max));
           s.groups[l].push_back(v);
           if (with_table) {
             Rating row;
@@ -101,7 +104,8 @@ double clmm_lr_p(OrdinalData d) {
   null.fixed_effects = false;
   const ClmmFit m = fit_clmm(d, full), m0 = fit_clmm(d, null);
   const double lr = std::max(0.0, 2 * (m.log_likelihood - m0.log_likelihood));
-  return boost::math::cdf(boost::math::complement(boost::math::chi_squared_distribution<double>(d.n_levels - 1), lr));
+  return boost::math::cdf(
+      boost::math::complement(boost::math::chi_squared_distribution<double>(d.n_levels - 1), lr));
 }
 
 struct Tally {
@@ -112,11 +116,14 @@ struct Tally {
 }  // namespace
 
 void PowerDesign::validate() const {
-  if (levels.size() < 2) throw Error("power: the design needs at least 2 levels (categories with stimuli), got " + std::to_string(levels.size()));
+  if (levels.size() < 2)
+    throw Error("power: the design needs at least 2 levels (categories with stimuli), got " +
+                std::to_string(levels.size()));
   if (stimuli.size() != levels.size()) throw Error("power: one stimulus count per level");
   for (std::size_t l = 0; l < levels.size(); ++l)
     if (stimuli[l] < 1) throw Error("power: level '" + levels[l] + "' has no stimuli");
-  if (repetitions < 1) throw Error("power: repetitions must be at least 1, not " + std::to_string(repetitions));
+  if (repetitions < 1)
+    throw Error("power: repetitions must be at least 1, not " + std::to_string(repetitions));
   if (scale_max <= scale_min) throw Error("power: the rating scale needs at least 2 values");
 }
 
@@ -125,7 +132,8 @@ void PowerEffects::validate(const PowerDesign& design) const {
   for (double m : means)
     if (!std::isfinite(m)) throw Error("power: a level's mean is not a finite number");
   auto check_sd = [](double v, const char* what) {
-    if (!(v >= 0) || !std::isfinite(v)) throw Error(std::string("power: ") + what + " must be a finite number >= 0");
+    if (!(v >= 0) || !std::isfinite(v))
+      throw Error(std::string("power: ") + what + " must be a finite number >= 0");
   };
   check_sd(sd_participant, "the participant SD");
   check_sd(sd_stimulus, "the stimulus SD");
@@ -136,14 +144,18 @@ void PowerEffects::validate(const PowerDesign& design) const {
 void PowerOptions::validate() const {
   if (participants.empty()) throw Error("power: the list of participant numbers is empty");
   for (int n : participants)
-    if (n < 2) throw Error("power: a study needs at least 2 participants, not " + std::to_string(n));
-  if (simulations < 1) throw Error("power: the number of simulations must be at least 1, not " + std::to_string(simulations));
+    if (n < 2)
+      throw Error("power: a study needs at least 2 participants, not " + std::to_string(n));
+  if (simulations < 1)
+    throw Error("power: the number of simulations must be at least 1, not " +
+                std::to_string(simulations));
   if (!(alpha > 0 && alpha < 1)) throw Error("power: alpha must be between 0 and 1");
   if (!anova && !tukey && !clmm && !lmm) throw Error("power: no analysis chosen");
   if (threads < 1) throw Error("power: threads must be at least 1");
 }
 
-double anova_power(const std::vector<long>& n, const std::vector<double>& means, double sd, double alpha) {
+double anova_power(const std::vector<long>& n, const std::vector<double>& means, double sd,
+                   double alpha) {
   long total = 0;
   double mean = 0;
   for (std::size_t i = 0; i < n.size(); ++i) total += n[i], mean += n[i] * means[i];
@@ -151,19 +163,24 @@ double anova_power(const std::vector<long>& n, const std::vector<double>& means,
   double lambda = 0;
   for (std::size_t i = 0; i < n.size(); ++i) lambda += n[i] * (means[i] - mean) * (means[i] - mean);
   lambda /= sd * sd;
-  const double df1 = static_cast<double>(n.size() - 1), df2 = static_cast<double>(total) - static_cast<double>(n.size());
-  const double crit = boost::math::quantile(boost::math::complement(boost::math::fisher_f_distribution<double>(df1, df2), alpha));
+  const double df1 = static_cast<double>(n.size() - 1),
+               df2 = static_cast<double>(total) - static_cast<double>(n.size());
+  const double crit = boost::math::quantile(
+      boost::math::complement(boost::math::fisher_f_distribution<double>(df1, df2), alpha));
   if (lambda == 0) return alpha;
-  return boost::math::cdf(boost::math::complement(boost::math::non_central_f_distribution<double>(df1, df2, lambda), crit));
+  return boost::math::cdf(boost::math::complement(
+      boost::math::non_central_f_distribution<double>(df1, df2, lambda), crit));
 }
 
 double power_mc_se(double p, long n) { return std::sqrt(p * (1 - p) / static_cast<double>(n)); }
 
-PowerResult simulate_power(const PowerDesign& design, const PowerEffects& effects, const PowerOptions& options) {
+PowerResult simulate_power(const PowerDesign& design, const PowerEffects& effects,
+                           const PowerOptions& options) {
   design.validate();
   effects.validate(design);
   options.validate();
-  if (options.clmm && !design.discrete) throw Error("power: the ordinal model (clmm) needs whole-number ratings, not --continuous");
+  if (options.clmm && !design.discrete)
+    throw Error("power: the ordinal model (clmm) needs whole-number ratings, not --continuous");
   PowerResult r{design, effects, options, {}, {}, {}};
   r.options.progress = nullptr;
   const std::size_t k = design.levels.size();
@@ -176,19 +193,24 @@ PowerResult simulate_power(const PowerDesign& design, const PowerEffects& effect
     PowerPoint pt;
     pt.participants = participants;
     std::vector<long> n(k);
-    for (std::size_t l = 0; l < k; ++l) n[l] = static_cast<long>(participants) * design.stimuli[l] * design.repetitions;
+    for (std::size_t l = 0; l < k; ++l)
+      n[l] = static_cast<long>(participants) * design.stimuli[l] * design.repetitions;
     for (long x : n) pt.n_ratings += x;
     const bool exact = !design.discrete && effects.sd_participant == 0 && effects.sd_stimulus == 0;
-    pt.anova_exact = exact ? anova_power(n, effects.means, effects.sd_residual, options.alpha) : nan;
+    pt.anova_exact =
+        exact ? anova_power(n, effects.means, effects.sd_residual, options.alpha) : nan;
     const double df_within = static_cast<double>(pt.n_ratings - static_cast<long>(k));
-    const double q_crit = options.tukey ? qtukey(1 - options.alpha, static_cast<int>(k), df_within) : 0;
+    const double q_crit =
+        options.tukey ? qtukey(1 - options.alpha, static_cast<int>(k), df_within) : 0;
 
     std::atomic<long> next{0};
     std::vector<Tally> tallies(options.threads);
     auto work = [&](Tally& t) {
       t.pairs.assign(r.pairs.size(), 0);
       for (long i; (i = next++) < options.simulations;) {
-        const std::uint64_t seed = splitmix64(options.seed ^ splitmix64((static_cast<std::uint64_t>(participants) << 40) + static_cast<std::uint64_t>(i)));
+        const std::uint64_t seed =
+            splitmix64(options.seed ^ splitmix64((static_cast<std::uint64_t>(participants) << 40) +
+                                                 static_cast<std::uint64_t>(i)));
         const Study s = simulate_study(design, effects, participants, seed, options.lmm);
         bool any = false;
         try {
@@ -251,25 +273,34 @@ PowerResult simulate_power(const PowerDesign& design, const PowerEffects& effect
     pt.lmm = options.lmm ? sum.lmm / N : nan;
     pt.lmm_failed = sum.lmm_failed;
     if (sum.lmm_failed)
-      r.notes.push_back("With " + std::to_string(participants) + " participants the linear mixed model could not be fitted in " +
-                        std::to_string(sum.lmm_failed) + " of " + std::to_string(options.simulations) +
+      r.notes.push_back("With " + std::to_string(participants) +
+                        " participants the linear mixed model could not be fitted in " +
+                        std::to_string(sum.lmm_failed) + " of " +
+                        std::to_string(options.simulations) +
                         " simulated studies (counted as not significant).");
     if (sum.clmm_failed)
-      r.notes.push_back("With " + std::to_string(participants) + " participants the ordinal model could not be fitted in " +
-                        std::to_string(sum.clmm_failed) + " of " + std::to_string(options.simulations) +
+      r.notes.push_back("With " + std::to_string(participants) +
+                        " participants the ordinal model could not be fitted in " +
+                        std::to_string(sum.clmm_failed) + " of " +
+                        std::to_string(options.simulations) +
                         " simulated studies (counted as not significant).");
     r.points.push_back(pt);
   }
   if (effects.sd_participant > 0 || effects.sd_stimulus > 0)
-    r.notes.push_back("The one-way ANOVA on single ratings treats the ratings as independent; with participant or stimulus "
-                      "variation its rate of significant results is not a valid power (nor its false-positive rate alpha): "
-                      "the ordinal or linear mixed model (--analyses clmm, lmm) is the analysis to plan for.");
+    r.notes.push_back(
+        "The one-way ANOVA on single ratings treats the ratings as independent; with participant "
+        "or stimulus "
+        "variation its rate of significant results is not a valid power (nor its false-positive "
+        "rate alpha): "
+        "the ordinal or linear mixed model (--analyses clmm, lmm) is the analysis to plan for.");
   return r;
 }
 
 namespace {
 
-nlohmann::json num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+nlohmann::json num(double x) {
+  return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
+}
 
 std::string cell(double x) {
   if (!std::isfinite(x)) return "NA";
@@ -286,7 +317,8 @@ LinePlotSpec power_figure(const PowerResult& r) {
   LinePlotSpec f;
   f.x_label = "Participants";
   f.y_label = "Power";
-  f.title = "\u03B1 = " + format_number(r.options.alpha, 3) + ", " + std::to_string(r.options.simulations) + " simulated studies per point";
+  f.title = "\u03B1 = " + format_number(r.options.alpha, 3) + ", " +
+            std::to_string(r.options.simulations) + " simulated studies per point";
   f.reference_y = 0.8;
   auto add = [&](const std::string& label, auto value) {
     LineSeries s;
@@ -299,7 +331,8 @@ LinePlotSpec power_figure(const PowerResult& r) {
   };
   if (r.options.anova) add("ANOVA", [](const PowerPoint& p) { return p.anova; });
   if (r.options.tukey)
-    for (std::size_t j = 0; j < r.pairs.size(); ++j) add("Tukey " + pair_label(r, j), [j](const PowerPoint& p) { return p.tukey[j]; });
+    for (std::size_t j = 0; j < r.pairs.size(); ++j)
+      add("Tukey " + pair_label(r, j), [j](const PowerPoint& p) { return p.tukey[j]; });
   if (r.options.clmm) add("clmm LR test", [](const PowerPoint& p) { return p.clmm; });
   if (r.options.lmm) add("LMM F test", [](const PowerPoint& p) { return p.lmm; });
   return f;
@@ -313,18 +346,26 @@ nlohmann::json to_json(const PowerResult& r) {
   for (const auto& p : r.points) {
     json tk = json::array();
     for (std::size_t j = 0; j < r.pairs.size(); ++j)
-      tk.push_back({{"a", r.design.levels[r.pairs[j].first]}, {"b", r.design.levels[r.pairs[j].second]}, {"power", num(p.tukey[j])},
+      tk.push_back({{"a", r.design.levels[r.pairs[j].first]},
+                    {"b", r.design.levels[r.pairs[j].second]},
+                    {"power", num(p.tukey[j])},
                     {"mc_se", num(power_mc_se(p.tukey[j], r.options.simulations))}});
     points.push_back({{"participants", p.participants},
                       {"n_ratings", p.n_ratings},
-                      {"anova", {{"power", num(p.anova)}, {"mc_se", num(power_mc_se(p.anova, r.options.simulations))},
-                                 {"exact", num(p.anova_exact)}}},
+                      {"anova",
+                       {{"power", num(p.anova)},
+                        {"mc_se", num(power_mc_se(p.anova, r.options.simulations))},
+                        {"exact", num(p.anova_exact)}}},
                       {"tukey", tk},
                       {"tukey_any", num(p.tukey_any)},
-                      {"clmm", {{"power", num(p.clmm)}, {"mc_se", num(power_mc_se(p.clmm, r.options.simulations))},
-                                {"failed", p.clmm_failed}}},
-                      {"lmm", {{"power", num(p.lmm)}, {"mc_se", num(power_mc_se(p.lmm, r.options.simulations))},
-                               {"failed", p.lmm_failed}}}});
+                      {"clmm",
+                       {{"power", num(p.clmm)},
+                        {"mc_se", num(power_mc_se(p.clmm, r.options.simulations))},
+                        {"failed", p.clmm_failed}}},
+                      {"lmm",
+                       {{"power", num(p.lmm)},
+                        {"mc_se", num(power_mc_se(p.lmm, r.options.simulations))},
+                        {"failed", p.lmm_failed}}}});
   }
   json analyses = json::array();
   if (r.options.anova) analyses.push_back("anova");
@@ -334,11 +375,22 @@ nlohmann::json to_json(const PowerResult& r) {
   return {{"format", power_format},
           {"version", power_version},
           {"natlab_version", build_info::version},
-          {"design", {{"levels", r.design.levels}, {"stimuli", r.design.stimuli}, {"repetitions", r.design.repetitions},
-                      {"scale", {r.design.scale_min, r.design.scale_max}}, {"discrete", r.design.discrete}}},
-          {"effects", {{"means", r.effects.means}, {"sd_participant", r.effects.sd_participant}, {"sd_stimulus", r.effects.sd_stimulus},
-                       {"sd_residual", r.effects.sd_residual}}},
-          {"options", {{"simulations", r.options.simulations}, {"seed", r.options.seed}, {"alpha", r.options.alpha}, {"analyses", analyses}}},
+          {"design",
+           {{"levels", r.design.levels},
+            {"stimuli", r.design.stimuli},
+            {"repetitions", r.design.repetitions},
+            {"scale", {r.design.scale_min, r.design.scale_max}},
+            {"discrete", r.design.discrete}}},
+          {"effects",
+           {{"means", r.effects.means},
+            {"sd_participant", r.effects.sd_participant},
+            {"sd_stimulus", r.effects.sd_stimulus},
+            {"sd_residual", r.effects.sd_residual}}},
+          {"options",
+           {{"simulations", r.options.simulations},
+            {"seed", r.options.seed},
+            {"alpha", r.options.alpha},
+            {"analyses", analyses}}},
           {"points", points},
           {"notes", r.notes}};
 }
@@ -353,14 +405,16 @@ std::vector<std::string> write_power_report(const PowerResult& r, const std::str
   output::write_text_atomically(json_path, to_json(r).dump(2) + "\n");
   written.push_back(json_path);
   std::string csv = "participants,n_ratings,anova,anova_mc_se,anova_exact";
-  for (std::size_t j = 0; j < r.pairs.size(); ++j) csv += ",tukey_" + r.design.levels[r.pairs[j].first] + "_" + r.design.levels[r.pairs[j].second];
+  for (std::size_t j = 0; j < r.pairs.size(); ++j)
+    csv += ",tukey_" + r.design.levels[r.pairs[j].first] + "_" + r.design.levels[r.pairs[j].second];
   csv += ",tukey_any,clmm,clmm_failed,lmm,lmm_failed\n";
   for (const auto& p : r.points) {
-    csv += std::to_string(p.participants) + "," + std::to_string(p.n_ratings) + "," + cell(p.anova) + "," +
-           cell(power_mc_se(p.anova, r.options.simulations)) + "," + cell(p.anova_exact);
+    csv += std::to_string(p.participants) + "," + std::to_string(p.n_ratings) + "," +
+           cell(p.anova) + "," + cell(power_mc_se(p.anova, r.options.simulations)) + "," +
+           cell(p.anova_exact);
     for (double t : p.tukey) csv += "," + cell(t);
-    csv += "," + cell(p.tukey_any) + "," + cell(p.clmm) + "," + std::to_string(p.clmm_failed) + "," + cell(p.lmm) + "," +
-           std::to_string(p.lmm_failed) + "\n";
+    csv += "," + cell(p.tukey_any) + "," + cell(p.clmm) + "," + std::to_string(p.clmm_failed) +
+           "," + cell(p.lmm) + "," + std::to_string(p.lmm_failed) + "\n";
   }
   const std::string csv_path = (fs::path(dir) / "power.csv").string();
   output::write_text_atomically(csv_path, csv);
@@ -368,10 +422,15 @@ std::vector<std::string> write_power_report(const PowerResult& r, const std::str
   const LinePlotSpec f = power_figure(r);
   for (const char* ext : {"svg", "png"}) {
     const std::string path = (fs::path(dir) / (std::string("power.") + ext)).string();
-    output::write_atomically(path, [&](const std::string& temp) {
-      if (ext[0] == 's') write_line_plot_svg(f, temp);
-      else write_line_plot_png(f, temp);
-    }, true);
+    output::write_atomically(
+        path,
+        [&](const std::string& temp) {
+          if (ext[0] == 's')
+            write_line_plot_svg(f, temp);
+          else
+            write_line_plot_png(f, temp);
+        },
+        true);
     written.push_back(path);
   }
   return written;

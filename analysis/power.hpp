@@ -27,8 +27,8 @@ struct PowerDesign {
   std::vector<int> stimuli;         // per level
   int repetitions = 3;              // ratings of each stimulus by each participant
   int scale_min = 1, scale_max = 5;
-  bool discrete = true;             // round and clamp to the scale, as participants answer
-  void validate() const;            // throws natlab::Error naming the problem
+  bool discrete = true;   // round and clamp to the scale, as participants answer
+  void validate() const;  // throws natlab::Error naming the problem
 };
 
 struct PowerEffects {
@@ -58,9 +58,9 @@ struct PowerPoint {
   double anova_exact = 0;
   std::vector<double> tukey;  // per pair, in Tukey's order (1,0), (2,0), ..., (2,1), ...
   double tukey_any = 0;       // share with at least one significant pair
-  double clmm = 0;            // share with the likelihood-ratio test at p < alpha (NaN when not run)
-  long clmm_failed = 0;       // studies in which the ordinal model could not be fitted (not significant)
-  double lmm = 0;             // share with the linear mixed model's F test at p < alpha (NaN when not run)
+  double clmm = 0;       // share with the likelihood-ratio test at p < alpha (NaN when not run)
+  long clmm_failed = 0;  // studies in which the ordinal model could not be fitted (not significant)
+  double lmm = 0;  // share with the linear mixed model's F test at p < alpha (NaN when not run)
   long lmm_failed = 0;
 };
 
@@ -68,17 +68,20 @@ struct PowerResult {
   PowerDesign design;
   PowerEffects effects;
   PowerOptions options;
-  std::vector<std::pair<std::size_t, std::size_t>> pairs;  // (a, b) level indices of PowerPoint::tukey
+  std::vector<std::pair<std::size_t, std::size_t>>
+      pairs;  // (a, b) level indices of PowerPoint::tukey
   std::vector<PowerPoint> points;
   std::vector<std::string> notes;
 };
 
-PowerResult simulate_power(const PowerDesign& design, const PowerEffects& effects, const PowerOptions& options);
+PowerResult simulate_power(const PowerDesign& design, const PowerEffects& effects,
+                           const PowerOptions& options);
 
 // Power of the one-way ANOVA with groups of n[i] normal observations of mean means[i] and
 // common SD sd: P(F > F_crit) under the noncentral F with lambda = sum n_i (mu_i - mu)^2 / sd^2
 // (Boost.Math non_central_f).
-double anova_power(const std::vector<long>& n, const std::vector<double>& means, double sd, double alpha);
+double anova_power(const std::vector<long>& n, const std::vector<double>& means, double sd,
+                   double alpha);
 
 // Monte Carlo standard error of a simulated share p from n studies: sqrt(p (1 - p) / n).
 double power_mc_se(double p, long n);
@@ -87,7 +90,8 @@ double power_mc_se(double p, long n);
 inline constexpr const char* power_format = "natlab-power-results";
 inline constexpr int power_version = 1;
 nlohmann::json to_json(const PowerResult& r);
-// Writes power.json, power.csv, power.svg and power.png into dir (created if needed); returns the paths.
+// Writes power.json, power.csv, power.svg and power.png into dir (created if needed); returns the
+// paths.
 std::vector<std::string> write_power_report(const PowerResult& r, const std::string& dir);
 
 }  // namespace natlab::analysis

@@ -73,7 +73,8 @@ Columns find_columns(const std::vector<std::string>& header, const ReadOptions& 
   for (std::size_t i = 0; i < names.size(); ++i) {
     auto it = std::find(header.begin(), header.end(), names[i]);
     if (it == header.end()) {
-      if (i == 2 && names[i] == "source") continue;  // grouping by source: a file without the column is its default source
+      if (i == 2 && names[i] == "source")
+        continue;  // grouping by source: a file without the column is its default source
       c.missing += (c.missing.empty() ? "'" : ", '") + names[i] + "'";
     } else {
       c.index[i] = it - header.begin();
@@ -108,7 +109,8 @@ std::string first_line(const std::string& text) {
 
 char separator_for(const fs::path& p) {
   std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   return ext == ".csv" ? ',' : '\t';
 }
 
@@ -121,7 +123,8 @@ std::string read_file(const fs::path& p) {
 }
 
 void append(RatingTable& to, RatingTable&& from) {
-  to.rows.insert(to.rows.end(), std::make_move_iterator(from.rows.begin()), std::make_move_iterator(from.rows.end()));
+  to.rows.insert(to.rows.end(), std::make_move_iterator(from.rows.begin()),
+                 std::make_move_iterator(from.rows.end()));
   to.files.insert(to.files.end(), from.files.begin(), from.files.end());
   to.missing += from.missing;
   to.out_of_scale += from.out_of_scale;
@@ -139,11 +142,14 @@ void check_unique_trials(const RatingTable& t) {
     auto [it, fresh] = first.try_emplace({r.participant, r.session, r.stimulus, r.repetition}, &r);
     if (fresh) continue;
     if (++count <= 5)
-      dups.push_back(r.where + ": participant " + r.participant + ", session " + r.session + ", stimulus " + r.stimulus +
-                     ", repetition " + r.repetition + " is already rated at " + it->second->where);
+      dups.push_back(r.where + ": participant " + r.participant + ", session " + r.session +
+                     ", stimulus " + r.stimulus + ", repetition " + r.repetition +
+                     " is already rated at " + it->second->where);
   }
   if (dups.empty()) return;
-  std::string msg = std::to_string(count) + " duplicated trial row(s) (the same participant, session, stimulus and repetition):";
+  std::string msg =
+      std::to_string(count) +
+      " duplicated trial row(s) (the same participant, session, stimulus and repetition):";
   for (const auto& d : dups) msg += "\n  " + d;
   if (count > 5) msg += "\n  ... and " + std::to_string(count - 5) + " more";
   throw Error(msg);
@@ -152,17 +158,20 @@ void check_unique_trials(const RatingTable& t) {
 // The value of a rating field: nullopt for a missing response ("n/a", "NA"; counted) or one off
 // the scale left out with --exclude-out-of-scale (counted); throws "WHERE: ..." for one that is
 // not a number or off the scale.
-std::optional<double> rating_value(const std::string& r, const std::string& where, const ReadOptions& options, RatingTable& table) {
+std::optional<double> rating_value(const std::string& r, const std::string& where,
+                                   const ReadOptions& options, RatingTable& table) {
   if (is_missing(r)) {
     ++table.missing;
     return std::nullopt;
   }
-  const std::string scale = std::to_string(options.scale_min) + "–" + std::to_string(options.scale_max);
+  const std::string scale =
+      std::to_string(options.scale_min) + "–" + std::to_string(options.scale_max);
   const char* begin = r.c_str();
   char* end = nullptr;
   errno = 0;
   double v = std::strtod(begin, &end);
-  const bool decimal = r.find_first_not_of("0123456789+-.eE") == std::string::npos;  // strtod takes 0x3 and inf
+  const bool decimal =
+      r.find_first_not_of("0123456789+-.eE") == std::string::npos;  // strtod takes 0x3 and inf
   if (r.empty() || !decimal || end != begin + r.size() || errno == ERANGE || !std::isfinite(v))
     throw Error(where + ": rating '" + r + "' is not a number (use n/a for no response)");
   if (v != std::floor(v) || v < options.scale_min || v > options.scale_max) {
@@ -171,7 +180,8 @@ std::optional<double> rating_value(const std::string& r, const std::string& wher
       return std::nullopt;
     }
     throw Error(where + ": rating '" + r + "' is not a whole number on the " + scale +
-                " scale (give the scale with --scale MIN,MAX, or leave such rows out with --exclude-out-of-scale)");
+                " scale (give the scale with --scale MIN,MAX, or leave such rows out with "
+                "--exclude-out-of-scale)");
   }
   return v;
 }
@@ -188,7 +198,8 @@ std::vector<std::string_view> json_values(std::string_view text) {
     if (i >= text.size()) break;
     const std::size_t begin = i;
     if (text[i] != '[' && text[i] != '{') {
-      out.push_back(text.substr(begin));  // not an array or object: let the JSON parser say what is wrong
+      out.push_back(
+          text.substr(begin));  // not an array or object: let the JSON parser say what is wrong
       break;
     }
     int depth = 0;
@@ -196,8 +207,10 @@ std::vector<std::string_view> json_values(std::string_view text) {
     for (; i < text.size(); ++i) {
       const char c = text[i];
       if (in_string) {
-        if (c == '\\') ++i;
-        else if (c == '"') in_string = false;
+        if (c == '\\')
+          ++i;
+        else if (c == '"')
+          in_string = false;
       } else if (c == '"') {
         in_string = true;
       } else if (c == '[' || c == '{') {
@@ -223,9 +236,12 @@ std::vector<std::vector<std::string>> csv_records(const std::string& text) {
   for (; i < text.size(); ++i) {
     const char c = text[i];
     if (quoted) {
-      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') field += '"', ++i;
-      else if (c == '"') quoted = false;
-      else field += c;
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"')
+        field += '"', ++i;
+      else if (c == '"')
+        quoted = false;
+      else
+        field += c;
     } else if (c == '"') {
       quoted = true;
       any = true;
@@ -261,19 +277,22 @@ std::string jspsych_text(const nlohmann::json& v) {
   if (v.is_number_integer()) return std::to_string(v.get<long long>());
   if (v.is_number()) {
     const double d = v.get<double>();
-    if (std::isfinite(d) && d == std::floor(d) && std::abs(d) < 1e15) return std::to_string(static_cast<long long>(d));
+    if (std::isfinite(d) && d == std::floor(d) && std::abs(d) < 1e15)
+      return std::to_string(static_cast<long long>(d));
   }
   return v.dump();
 }
 
 bool looks_like_jspsych_csv(const std::string& header_line) {
   const auto h = split_line(header_line, ',');
-  return std::find(h.begin(), h.end(), "trial_type") != h.end() && std::find(h.begin(), h.end(), "trial_index") != h.end();
+  return std::find(h.begin(), h.end(), "trial_type") != h.end() &&
+         std::find(h.begin(), h.end(), "trial_index") != h.end();
 }
 
 }  // namespace
 
-RatingTable parse_jspsych(const std::string& text, const std::string& name, bool json, const ReadOptions& options) {
+RatingTable parse_jspsych(const std::string& text, const std::string& name, bool json,
+                          const ReadOptions& options) {
   RatingTable table;
   table.files.push_back(name);
   // One trial: field -> value (text); `where` names it in messages.
@@ -293,9 +312,11 @@ RatingTable parse_jspsych(const std::string& text, const std::string& name, bool
     row.session = get("session");
     row.repetition = get("repetition");
     row.where = where;
-    if (row.participant.empty() || row.participant == "n/a" || row.stimulus.empty() || row.group.empty() || row.group == "n/a")
+    if (row.participant.empty() || row.participant == "n/a" || row.stimulus.empty() ||
+        row.group.empty() || row.group == "n/a")
       throw Error(where + ": a natlab-rating trial without participant, stimulus or " + options.by);
-    const std::optional<double> v = rating_value(get("rating").empty() ? "n/a" : get("rating"), where, options, table);
+    const std::optional<double> v =
+        rating_value(get("rating").empty() ? "n/a" : get("rating"), where, options, table);
     if (!v) return;
     row.value = *v;
     table.rows.push_back(std::move(row));
@@ -313,7 +334,8 @@ RatingTable parse_jspsych(const std::string& text, const std::string& name, bool
       if (!doc.is_array()) throw Error(name + ": not jsPsych data (expected an array of trials)");
       for (const auto& trial : doc) {
         ++index;
-        if (!trial.is_object()) throw Error(name + ": trial " + std::to_string(index) + " is not an object");
+        if (!trial.is_object())
+          throw Error(name + ": trial " + std::to_string(index) + " is not an object");
         std::map<std::string, std::string> t;
         for (const auto& [k, v] : trial.items()) t[k] = jspsych_text(v);
         take(t, name + ": trial " + std::to_string(index));
@@ -328,8 +350,9 @@ RatingTable parse_jspsych(const std::string& text, const std::string& name, bool
       ++lineno;
       const auto& f = records[r];
       if (f.size() != header.size()) {
-        table.bad_rows.push_back(name + ": record " + std::to_string(r + 1) + ": " + std::to_string(f.size()) + " of " +
-                                 std::to_string(header.size()) + " fields (left out)");
+        table.bad_rows.push_back(name + ": record " + std::to_string(r + 1) + ": " +
+                                 std::to_string(f.size()) + " of " + std::to_string(header.size()) +
+                                 " fields (left out)");
         continue;
       }
       std::map<std::string, std::string> t;
@@ -340,7 +363,8 @@ RatingTable parse_jspsych(const std::string& text, const std::string& name, bool
   return table;
 }
 
-RatingTable parse_ratings(const std::string& text, const std::string& name, char sep, const ReadOptions& options) {
+RatingTable parse_ratings(const std::string& text, const std::string& name, char sep,
+                          const ReadOptions& options) {
   RatingTable table;
   table.files.push_back(name);
   std::istringstream in(text);
@@ -350,23 +374,32 @@ RatingTable parse_ratings(const std::string& text, const std::string& name, char
   const auto header = split_line(line, sep);
   const Columns cols = find_columns(header, options);
   if (!cols.missing.empty()) throw error_at(name, 1, "missing column " + cols.missing);
-  if (!cols.duplicated.empty()) throw error_at(name, 1, "column '" + cols.duplicated + "' appears twice in the header");
+  if (!cols.duplicated.empty())
+    throw error_at(name, 1, "column '" + cols.duplicated + "' appears twice in the header");
   long lineno = 1;
   while (std::getline(in, line)) {
     ++lineno;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const auto f = split_line(line, sep);
     if (f.size() != header.size()) {
-      table.bad_rows.push_back(name + ":" + std::to_string(lineno) + ": " + std::to_string(f.size()) + " of " +
-                               std::to_string(header.size()) + " fields (" +
-                               (f.size() < header.size() ? "an incomplete row" : "a row with more fields than the header") +
-                               ", left out)");
+      table.bad_rows.push_back(
+          name + ":" + std::to_string(lineno) + ": " + std::to_string(f.size()) + " of " +
+          std::to_string(header.size()) + " fields (" +
+          (f.size() < header.size() ? "an incomplete row"
+                                    : "a row with more fields than the header") +
+          ", left out)");
       continue;
     }
     const std::string where = name + ":" + std::to_string(lineno);
     const std::optional<double> v = rating_value(f[cols.index[3]], where, options, table);
     if (!v) continue;
-    Rating row{f[cols.index[0]], f[cols.index[1]], cols.index[2] >= 0 ? f[cols.index[2]] : "", *v, "", "", ""};
+    Rating row{f[cols.index[0]],
+               f[cols.index[1]],
+               cols.index[2] >= 0 ? f[cols.index[2]] : "",
+               *v,
+               "",
+               "",
+               ""};
     if (cols.session >= 0) row.session = f[cols.session];
     if (cols.repetition >= 0) row.repetition = f[cols.repetition];
     if (cols.source >= 0 && !f[cols.source].empty()) row.source = f[cols.source];
@@ -388,25 +421,31 @@ RatingTable read_ratings(const std::vector<std::string>& paths, const ReadOption
     std::error_code ec;
     fs::path canonical = fs::weakly_canonical(p, ec);
     auto [at, fresh] = seen.try_emplace(ec ? p : canonical, p.string());
-    if (!fresh) throw Error("'" + p.string() + "' is given twice (also as '" + at->second + "'): its ratings would count twice");
+    if (!fresh)
+      throw Error("'" + p.string() + "' is given twice (also as '" + at->second +
+                  "'): its ratings would count twice");
     std::string text = read_file(p);
     const char sep = separator_for(p);
     // jsPsych data (the online study): JSON, JATOS's .txt result file, or jsPsych's CSV.
     std::string ext = p.extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return std::tolower(c); });
     const bool json = ext == ".json" || ext == ".txt";
     if (json || (sep == ',' && looks_like_jspsych_csv(first_line(text)))) {
       if (from_scan && json) {
-        // A folder's JSON that is not a jsPsych array (the study app's session and sidecar files) is passed over.
+        // A folder's JSON that is not a jsPsych array (the study app's session and sidecar files)
+        // is passed over.
         const auto start = text.find_first_not_of(" \t\r\n");
         if (start == std::string::npos || text[start] != '[') return;
       }
       auto [same, unique] = contents.try_emplace(content_hash(text), p.string());
       if (!unique && read_file(same->second) == text)
-        throw Error("'" + p.string() + "' has the same contents as '" + same->second + "': its ratings would count twice");
+        throw Error("'" + p.string() + "' has the same contents as '" + same->second +
+                    "': its ratings would count twice");
       RatingTable t = parse_jspsych(text, p.string(), json, options);
       if (t.rows.empty() && t.missing == 0 && t.out_of_scale == 0 && from_scan) {
-        table.skipped.push_back({p.string(), "no natlab-rating trials (not data of natlab's online study)"});
+        table.skipped.push_back(
+            {p.string(), "no natlab-rating trials (not data of natlab's online study)"});
         return;
       }
       append(table, std::move(t));
@@ -421,7 +460,8 @@ RatingTable read_ratings(const std::vector<std::string>& paths, const ReadOption
     }
     auto [same, unique] = contents.try_emplace(content_hash(text), p.string());
     if (!unique && read_file(same->second) == text)
-      throw Error("'" + p.string() + "' has the same contents as '" + same->second + "': its ratings would count twice");
+      throw Error("'" + p.string() + "' has the same contents as '" + same->second +
+                  "': its ratings would count twice");
     append(table, parse_ratings(text, p.string(), sep, options));
   };
   for (const auto& arg : paths) {
@@ -429,19 +469,23 @@ RatingTable read_ratings(const std::vector<std::string>& paths, const ReadOption
     std::error_code ec;
     if (fs::is_directory(p, ec)) {
       std::vector<fs::path> found;
-      for (const auto& e : fs::recursive_directory_iterator(p, fs::directory_options::follow_directory_symlink)) {
+      for (const auto& e :
+           fs::recursive_directory_iterator(p, fs::directory_options::follow_directory_symlink)) {
         if (!e.is_regular_file()) continue;
         std::string fname = e.path().filename().string();
         std::string ext = e.path().extension().string();
-        std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+        std::transform(ext.begin(), ext.end(), ext.begin(),
+                       [](unsigned char c) { return std::tolower(c); });
         if (ext != ".tsv" && ext != ".csv" && ext != ".json" && ext != ".txt") continue;
-        if (fname.size() >= 11 && fname.compare(fname.size() - 11, 11, "_events.tsv") == 0) continue;
+        if (fname.size() >= 11 && fname.compare(fname.size() - 11, 11, "_events.tsv") == 0)
+          continue;
         found.push_back(e.path());
       }
       std::sort(found.begin(), found.end());
       for (const auto& f : found) take(f, true);
     } else if (fs::exists(p, ec)) {
-      if (!fs::is_regular_file(p, ec)) throw Error("cannot read '" + arg + "': not a regular file (a fifo or a device?)");
+      if (!fs::is_regular_file(p, ec))
+        throw Error("cannot read '" + arg + "': not a regular file (a fifo or a device?)");
       take(p, false);
     } else {
       throw Error("cannot open '" + arg + "': no such file or folder");
@@ -450,7 +494,11 @@ RatingTable read_ratings(const std::vector<std::string>& paths, const ReadOption
   if (table.rows.empty()) {
     std::string named;
     for (const auto& p : paths) named += (named.empty() ? "" : ", ") + p;
-    throw Error("no ratings found in " + named + (table.files.empty() ? " (no .tsv or .csv file with the columns participant, stimulus, " + options.by + ", rating)" : ""));
+    throw Error("no ratings found in " + named +
+                (table.files.empty()
+                     ? " (no .tsv or .csv file with the columns participant, stimulus, " +
+                           options.by + ", rating)"
+                     : ""));
   }
   check_unique_trials(table);
   return table;

@@ -12,7 +12,7 @@ struct RepeatedMeasuresAnova {
   double ss_conditions = 0, ss_subjects = 0, ss_error = 0;
   double df_conditions = 0, df_subjects = 0, df_error = 0;
   double ms_conditions = 0, ms_error = 0;
-  double f = 0, p = 0;          // sphericity assumed
+  double f = 0, p = 0;              // sphericity assumed
   double gg_epsilon = 1, p_gg = 0;  // Greenhouse-Geisser
   double hf_epsilon = 1, p_hf = 0;  // Huynh-Feldt (as R: epsilon may exceed 1, p uses min(1, eps))
   double partial_eta_squared = 0;   // SS_conditions / (SS_conditions + SS_error)

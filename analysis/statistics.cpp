@@ -25,22 +25,29 @@ double round_to_digits(double x, int digits) {
   return std::strtod(buf, nullptr);
 }
 
-double mean_of(const std::vector<double>& x) { return std::accumulate(x.begin(), x.end(), 0.0) / x.size(); }
+double mean_of(const std::vector<double>& x) {
+  return std::accumulate(x.begin(), x.end(), 0.0) / x.size();
+}
 
 double f_upper(double f, double df1, double df2) {
-  // No F distribution for df <= 0 (e.g. a Huynh-Feldt epsilon below 0 with 2 participants): NaN, as R's pf.
+  // No F distribution for df <= 0 (e.g. a Huynh-Feldt epsilon below 0 with 2 participants): NaN, as
+  // R's pf.
   if (!(df1 > 0) || !(df2 > 0)) return std::numeric_limits<double>::quiet_NaN();
-  if (!(f >= 0) || std::isinf(f)) return std::isinf(f) ? 0.0 : std::numeric_limits<double>::quiet_NaN();
-  return boost::math::cdf(boost::math::complement(boost::math::fisher_f_distribution<double>(df1, df2), f));
+  if (!(f >= 0) || std::isinf(f))
+    return std::isinf(f) ? 0.0 : std::numeric_limits<double>::quiet_NaN();
+  return boost::math::cdf(
+      boost::math::complement(boost::math::fisher_f_distribution<double>(df1, df2), f));
 }
 
 double chi2_upper(double x, double df) {
   if (!(x >= 0)) return std::numeric_limits<double>::quiet_NaN();
-  return boost::math::cdf(boost::math::complement(boost::math::chi_squared_distribution<double>(df), x));
+  return boost::math::cdf(
+      boost::math::complement(boost::math::chi_squared_distribution<double>(df), x));
 }
 
 void check_groups(const Groups& groups) {
-  if (groups.size() < 2) throw Error("need at least 2 groups, got " + std::to_string(groups.size()));
+  if (groups.size() < 2)
+    throw Error("need at least 2 groups, got " + std::to_string(groups.size()));
   std::size_t n = 0;
   for (const auto& g : groups) {
     if (g.empty()) throw Error("a group has no observations");
@@ -50,7 +57,8 @@ void check_groups(const Groups& groups) {
 }
 
 void check_table(const SubjectTable& y) {
-  if (y.size() < 2) throw Error("need at least 2 subjects with every condition, got " + std::to_string(y.size()));
+  if (y.size() < 2)
+    throw Error("need at least 2 subjects with every condition, got " + std::to_string(y.size()));
   if (y[0].size() < 2) throw Error("need at least 2 conditions");
   for (const auto& row : y)
     if (row.size() != y[0].size()) throw Error("subject table is not rectangular");
@@ -103,7 +111,8 @@ OneWayAnova one_way_anova(const Groups& groups) {
   a.ms_between = a.ss_between / a.df_between;
   a.ms_within = a.ss_within / a.df_within;
   a.f = a.ms_between / a.ms_within;
-  a.p = a.ms_within > 0 ? f_upper(a.f, a.df_between, a.df_within) : std::numeric_limits<double>::quiet_NaN();
+  a.p = a.ms_within > 0 ? f_upper(a.f, a.df_between, a.df_within)
+                        : std::numeric_limits<double>::quiet_NaN();
   a.eta_squared = a.ss_between / a.ss_total;
   a.omega_squared = (a.ss_between - a.df_between * a.ms_within) / (a.ss_total + a.ms_within);
   return a;
@@ -213,7 +222,8 @@ RepeatedMeasuresAnova repeated_measures_anova(const SubjectTable& y) {
 std::vector<double> mid_ranks(const std::vector<double>& x, double* tie_term) {
   std::vector<std::size_t> order(x.size());
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return x[a] < x[b]; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return x[a] < x[b]; });
   std::vector<double> r(x.size());
   double ties = 0;
   for (std::size_t i = 0; i < order.size();) {

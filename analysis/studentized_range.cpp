@@ -22,7 +22,8 @@ using boost::math::quadrature::gauss_kronrod;
 // bisecting the piece with the largest error estimate until the summed estimate is below
 // rel_tol * |integral|. Unlike recursive bisection, pieces that contribute nothing stop early.
 template <class F>
-double integrate(F&& f, const double* breaks, std::size_t nbreaks, double rel_tol, int max_pieces = 400) {
+double integrate(F&& f, const double* breaks, std::size_t nbreaks, double rel_tol,
+                 int max_pieces = 400) {
   struct Piece {
     double a, b, value, error;
   };
@@ -149,7 +150,8 @@ double range_studentized(double q, int k, double df, bool upper) {
   const double s_mode = df > 1 ? std::sqrt((df - 1) / df) : 0.5 * (s_lo + s_hi);
   const double sd = 1.0 / std::sqrt(2.0 * df);
   // [0, s_lo] stays in: far in the upper tail (p below ~1e-20) the integrand's mass sits there.
-  std::vector<double> breaks{0.0, s_lo, std::max(s_lo, s_mode - 2 * sd), s_mode, std::min(s_hi, s_mode + 2 * sd), s_hi};
+  std::vector<double> breaks{
+      0.0, s_lo, std::max(s_lo, s_mode - 2 * sd), s_mode, std::min(s_hi, s_mode + 2 * sd), s_hi};
   // The inner probability changes from 0 to 1 where q s is a few units: for large q with few df
   // that is a sliver near s = 0 (ptukey(3e4, 2, 3, upper) came out 1e-22 instead of 2.3e-13).
   for (double w : {0.5, 2.0, 8.0, 32.0})
@@ -164,7 +166,8 @@ double range_studentized(double q, int k, double df, bool upper) {
 }
 
 void check_probability(double p) {
-  if (!(p >= 0 && p <= 1)) throw Error("studentized range: probability must be in [0, 1], got " + std::to_string(p));
+  if (!(p >= 0 && p <= 1))
+    throw Error("studentized range: probability must be in [0, 1], got " + std::to_string(p));
 }
 
 // A starting value for the quantile: the approximation of Odeh & Evans (1974) for the normal
@@ -172,9 +175,13 @@ void check_probability(double p) {
 double initial_quantile(double p, int k, double df) {
   const double ps = 0.5 - 0.5 * p;
   const double yi = std::sqrt(std::log(1.0 / (ps * ps)));
-  double t = yi + ((((yi * -0.453642210148e-04 - 0.204231210125) * yi - 0.342242088547) * yi - 1.0) * yi + 0.322232421088) /
-                      ((((yi * 0.38560700634e-02 + 0.103537752850) * yi + 0.531103462366) * yi + 0.588581570495) * yi +
-                       0.993484626060e-01);
+  double t =
+      yi + ((((yi * -0.453642210148e-04 - 0.204231210125) * yi - 0.342242088547) * yi - 1.0) * yi +
+            0.322232421088) /
+               ((((yi * 0.38560700634e-02 + 0.103537752850) * yi + 0.531103462366) * yi +
+                 0.588581570495) *
+                    yi +
+                0.993484626060e-01);
   const double vmax = 120.0;
   if (df < vmax) t += (t * t * t + t) / df / 4.0;
   double q = 0.8832 - 0.2368 * t;
@@ -190,7 +197,9 @@ double solve(const StudentizedRange& d, double p, bool upper) {
   const double at_zero = upper ? 1.0 : 0.0;  // the probability at q = 0
   if (p == at_zero) return 0.0;
   if (p == 1.0 - at_zero) return std::numeric_limits<double>::infinity();
-  auto g = [&](double q) { return upper ? p - cdf_upper(d, q) : cdf(d, q) - p; };  // increasing in q
+  auto g = [&](double q) {
+    return upper ? p - cdf_upper(d, q) : cdf(d, q) - p;
+  };  // increasing in q
   const double p_lower = upper ? 1.0 - p : p;
   double a = initial_quantile(std::clamp(p_lower, 0.01, 0.999), d.k(), d.df());
   double ga = g(a);
@@ -199,7 +208,8 @@ double solve(const StudentizedRange& d, double p, bool upper) {
   // 1e11) are bracketed in a few dozen steps instead of hundreds of slow evaluations.
   double factor = 1.25;
   for (int i = 0; (ga > 0) == (gb > 0) && ga != 0 && gb != 0; ++i) {
-    if (i > 200 || !std::isfinite(b) || b <= 0) throw Error("studentized range: cannot bracket the quantile");
+    if (i > 200 || !std::isfinite(b) || b <= 0)
+      throw Error("studentized range: cannot bracket the quantile");
     a = b;
     ga = gb;
     b = ga > 0 ? b / factor : b * factor;
@@ -213,7 +223,8 @@ double solve(const StudentizedRange& d, double p, bool upper) {
     std::swap(ga, gb);
   }
   std::uintmax_t iterations = 100;
-  auto r = boost::math::tools::toms748_solve(g, a, b, ga, gb, boost::math::tools::eps_tolerance<double>(43), iterations);
+  auto r = boost::math::tools::toms748_solve(
+      g, a, b, ga, gb, boost::math::tools::eps_tolerance<double>(43), iterations);
   return 0.5 * (r.first + r.second);
 }
 
@@ -221,11 +232,17 @@ double solve(const StudentizedRange& d, double p, bool upper) {
 
 StudentizedRange::StudentizedRange(int k, double df) : k_(k), df_(df) {
   if (k < 2) throw Error("studentized range: need at least 2 means, got " + std::to_string(k));
-  if (!(df >= 1)) throw Error("studentized range: degrees of freedom must be >= 1 or inf, got " + std::to_string(df));
+  if (!(df >= 1))
+    throw Error("studentized range: degrees of freedom must be >= 1 or inf, got " +
+                std::to_string(df));
 }
 
-double cdf(const StudentizedRange& d, double q) { return range_studentized(q, d.k(), d.df(), false); }
-double cdf_upper(const StudentizedRange& d, double q) { return range_studentized(q, d.k(), d.df(), true); }
+double cdf(const StudentizedRange& d, double q) {
+  return range_studentized(q, d.k(), d.df(), false);
+}
+double cdf_upper(const StudentizedRange& d, double q) {
+  return range_studentized(q, d.k(), d.df(), true);
+}
 double quantile(const StudentizedRange& d, double p) { return solve(d, p, false); }
 double quantile_upper(const StudentizedRange& d, double p) { return solve(d, p, true); }
 

@@ -4,8 +4,9 @@
 // q = (max - min) / s for k independent N(mu, sigma^2) means and an independent estimate s of sigma
 // with df degrees of freedom (s^2 * df / sigma^2 ~ chi^2(df)); df = infinity means sigma is known.
 // Equivalents of R's ptukey/qtukey (with nranges = 1), computed by adaptive Gauss-Kronrod
-// quadrature from Boost.Math over Boost.Math's normal and chi-squared distributions; upper tails are
-// integrated directly rather than taken as 1 - cdf, so small p-values keep their relative accuracy.
+// quadrature from Boost.Math over Boost.Math's normal and chi-squared distributions; upper tails
+// are integrated directly rather than taken as 1 - cdf, so small p-values keep their relative
+// accuracy.
 #include <limits>
 
 namespace natlab::analysis {
@@ -22,8 +23,8 @@ class StudentizedRange {
   double df_;
 };
 
-double cdf(const StudentizedRange& d, double q);        // P(Q <= q)
-double cdf_upper(const StudentizedRange& d, double q);  // P(Q > q), accurate in the far tail
+double cdf(const StudentizedRange& d, double q);             // P(Q <= q)
+double cdf_upper(const StudentizedRange& d, double q);       // P(Q > q), accurate in the far tail
 double quantile(const StudentizedRange& d, double p);        // q with P(Q <= q) = p
 double quantile_upper(const StudentizedRange& d, double p);  // q with P(Q > q) = p
 

@@ -55,8 +55,8 @@ struct StudyResults {
   std::vector<std::string> files;
   std::vector<SkippedFile> skipped;
   long n_ratings = 0, n_missing = 0;
-  long n_out_of_scale = 0;             // left out with ReadOptions::exclude_out_of_scale
-  std::vector<std::string> bad_rows;   // incomplete rows left out, "file:line: why"
+  long n_out_of_scale = 0;            // left out with ReadOptions::exclude_out_of_scale
+  std::vector<std::string> bad_rows;  // incomplete rows left out, "file:line: why"
   std::size_t n_participants = 0, n_stimuli = 0;
   std::vector<std::string> levels;
   std::vector<LevelSummary> descriptives;
@@ -80,7 +80,9 @@ struct StudyResults {
 };
 
 // Throws natlab::Error (an unknown level, fewer than 2 levels, too few observations, ratings
-// that do not vary within any level, a manifest that lists none of the rated stimuli). Without `cues` the results say so in a note.
-StudyResults analyze_study(const RatingTable& table, const StudyConfig& config, const CueManifest* cues = nullptr);
+// that do not vary within any level, a manifest that lists none of the rated stimuli). Without
+// `cues` the results say so in a note.
+StudyResults analyze_study(const RatingTable& table, const StudyConfig& config,
+                           const CueManifest* cues = nullptr);
 
 }  // namespace natlab::analysis

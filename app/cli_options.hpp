@@ -15,7 +15,8 @@ inline CLI::Validator seed_validator() {
   return CLI::Validator(
       [](std::string& s) -> std::string {
         const std::string range = "a seed is a whole number 0..2^64-1 (0..18446744073709551615)";
-        if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos) return range + ", not '" + s + "'";
+        if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos)
+          return range + ", not '" + s + "'";
         errno = 0;
         char* end = nullptr;
         (void)std::strtoull(s.c_str(), &end, 10);
@@ -25,7 +26,8 @@ inline CLI::Validator seed_validator() {
       "", "seed");
 }
 
-inline CLI::Option* add_seed_option(CLI::App* app, std::uint64_t& seed, const std::string& description) {
+inline CLI::Option* add_seed_option(CLI::App* app, std::uint64_t& seed,
+                                    const std::string& description) {
   return app->add_option("--seed", seed, description)->check(seed_validator());
 }
 

@@ -23,12 +23,14 @@ JointMap resolve_joint_map(const std::string& name_or_path) {
 }  // namespace
 
 void add_dataset_commands(CLI::App& app) {
-  auto* dataset = app.add_subcommand("dataset", "Build and inspect training datasets of motion clips");
+  auto* dataset =
+      app.add_subcommand("dataset", "Build and inspect training datasets of motion clips");
   dataset->require_subcommand(1);
 
   struct BuildArgs {
     std::vector<std::string> inputs;
-    std::string out, joint_map, label = "auto", label_regex, split_by = "take", bone_lengths = "standard";
+    std::string out, joint_map, label = "auto", label_regex, split_by = "take",
+                                bone_lengths = "standard";
     double test_fraction = 0.1;
     std::uint64_t seed = 1;
     int window = 240, hop = 120;
@@ -38,30 +40,48 @@ void add_dataset_commands(CLI::App& app) {
   auto args = std::make_shared<BuildArgs>();
   auto* build = dataset->add_subcommand(
       "build",
-      "Turn BVH takes into a dataset: import (any rig, via a joint map), retarget to the 21-joint standard skeleton "
-      "in metres with the standard character's bone lengths, resample to 60 fps, cut 240-frame windows with hop 120, encode (D = 66), label, split 10 % of each "
-      "class's takes for testing, and store normalisation statistics. Writes one .npz readable by numpy.");
-  build->add_option("inputs", args->inputs, "BVH files or folders (searched recursively)")->required();
-  build->add_option("--out,-o", args->out, "output dataset file (.npz; written under a temporary name, then renamed; "
-                                         "never one of the inputs)")->required();
-  build->add_option("--joint-map", args->joint_map,
-                    "built-in map (bandai-namco, cmu) or a joint map .toml file; default: detect a built-in map");
-  build->add_option("--label", args->label, "label rule: auto, bandai-json, filename, regex, folder")
+      "Turn BVH takes into a dataset: import (any rig, via a joint map), retarget to the 21-joint "
+      "standard skeleton "
+      "in metres with the standard character's bone lengths, resample to 60 fps, cut 240-frame "
+      "windows with hop 120, encode (D = 66), label, split 10 % of each "
+      "class's takes for testing, and store normalisation statistics. Writes one .npz readable by "
+      "numpy.");
+  build->add_option("inputs", args->inputs, "BVH files or folders (searched recursively)")
+      ->required();
+  build
+      ->add_option("--out,-o", args->out,
+                   "output dataset file (.npz; written under a temporary name, then renamed; "
+                   "never one of the inputs)")
+      ->required();
+  build->add_option(
+      "--joint-map", args->joint_map,
+      "built-in map (bandai-namco, cmu) or a joint map .toml file; default: detect a built-in map");
+  build
+      ->add_option("--label", args->label, "label rule: auto, bandai-json, filename, regex, folder")
       ->check(CLI::IsMember({"auto", "bandai-json", "filename", "regex", "folder"}));
-  build->add_option("--label-regex", args->label_regex, "with --label regex: pattern whose first group is the label");
-  build->add_option("--test-fraction", args->test_fraction, "fraction of each class set aside for testing")->check(CLI::Range(0.0, 0.99));
-  build->add_option("--split-by", args->split_by,
-                    "take: whole takes go to the test split (default; honest test figures); clip: the thesis's rule")
+  build->add_option("--label-regex", args->label_regex,
+                    "with --label regex: pattern whose first group is the label");
+  build
+      ->add_option("--test-fraction", args->test_fraction,
+                   "fraction of each class set aside for testing")
+      ->check(CLI::Range(0.0, 0.99));
+  build
+      ->add_option("--split-by", args->split_by,
+                   "take: whole takes go to the test split (default; honest test figures); clip: "
+                   "the thesis's rule")
       ->check(CLI::IsMember({"take", "clip"}));
-  build->add_option("--bone-lengths", args->bone_lengths,
-                    "standard: conform every take to the standard character (default); source: keep each performer's")
+  build
+      ->add_option("--bone-lengths", args->bone_lengths,
+                   "standard: conform every take to the standard character (default); source: keep "
+                   "each performer's")
       ->check(CLI::IsMember({"standard", "source"}));
   add_seed_option(build, args->seed, "seed of the test split (0..2^64-1)");
   build->add_option("--window", args->window, "clip length in frames")->check(CLI::PositiveNumber);
   build->add_option("--hop", args->hop, "frames between window starts")->check(CLI::PositiveNumber);
   build->add_option("--threads", args->threads, "import threads (default: all cores)");
-  build->add_flag("--quantize", args->quantize,
-                  "round values to a binary grid (0.24 mm) so the compressed file is half the size");
+  build->add_flag(
+      "--quantize", args->quantize,
+      "round values to a binary grid (0.24 mm) so the compressed file is half the size");
   build->add_flag("--store", args->store, "write the .npz uncompressed (faster, larger)");
   build->callback([args] {
     // Outputs never destroy inputs: --out is none of the inputs, the takes found in them or the
@@ -74,7 +94,8 @@ void add_dataset_commands(CLI::App& app) {
     DatasetBuildOptions options;
     options.window = {args->window, args->hop};
     options.label = {args->label, args->label_regex};
-    if (args->label == "regex" && args->label_regex.empty()) throw Error("--label regex needs --label-regex PATTERN");
+    if (args->label == "regex" && args->label_regex.empty())
+      throw Error("--label regex needs --label-regex PATTERN");
     options.test_fraction = args->test_fraction;
     options.seed = args->seed;
     options.split_by = args->split_by;
@@ -94,7 +115,8 @@ void add_dataset_commands(CLI::App& app) {
   });
 
   auto info_path = std::make_shared<std::string>();
-  auto* info = dataset->add_subcommand("info", "Print clips per class and split, durations and channel statistics");
+  auto* info = dataset->add_subcommand(
+      "info", "Print clips per class and split, durations and channel statistics");
   info->add_option("file", *info_path, "dataset file (default: the shipped Bandai Namco dataset)");
   info->callback([info_path] {
     std::string path = info_path->empty() ? paths::default_dataset() : *info_path;

@@ -52,14 +52,15 @@ double parse_double(const std::string& s, const std::string& what) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (s.empty() || used != s.size() || !std::isfinite(v)) throw Error(what + ": '" + s + "' is not a number");
+  if (s.empty() || used != s.size() || !std::isfinite(v))
+    throw Error(what + ": '" + s + "' is not a number");
   return v;
 }
 
 // The fitted analysis's means per level, and SDs: from its linear mixed model's variance
 // components where results.json has them, else the ANOVA's residual SD only.
-void read_results(const std::string& path, const an::PowerDesign& design, an::PowerEffects& e, std::vector<std::string>& notes,
-                  bool& have_sds) {
+void read_results(const std::string& path, const an::PowerDesign& design, an::PowerEffects& e,
+                  std::vector<std::string>& notes, bool& have_sds) {
   std::ifstream in(path);
   if (!in) throw Error("--from: cannot open '" + path + "'");
   nlohmann::json j;
@@ -69,7 +70,9 @@ void read_results(const std::string& path, const an::PowerDesign& design, an::Po
     throw Error("--from " + path + ": not JSON (" + std::string(ex.what()) + ")");
   }
   if (!j.is_object() || j.value("format", "") != "natlab-analysis-results")
-    throw Error("--from " + path + ": not a natlab analysis (results.json of natlab analyze, format natlab-analysis-results)");
+    throw Error(
+        "--from " + path +
+        ": not a natlab analysis (results.json of natlab analyze, format natlab-analysis-results)");
   std::map<std::string, double> means;
   for (const auto& d : j.at("descriptives"))
     if (d.contains("ratings") && d["ratings"].contains("mean") && d["ratings"]["mean"].is_number())
@@ -77,7 +80,8 @@ void read_results(const std::string& path, const an::PowerDesign& design, an::Po
   e.means.clear();
   for (const auto& l : design.levels) {
     auto it = means.find(l);
-    if (it == means.end()) throw Error("--from " + path + ": has no mean rating for level '" + l + "' of the protocol");
+    if (it == means.end())
+      throw Error("--from " + path + ": has no mean rating for level '" + l + "' of the protocol");
     e.means.push_back(it->second);
   }
   const auto& ms = j.at("anova").at("within").at("ms");
@@ -86,14 +90,16 @@ void read_results(const std::string& path, const an::PowerDesign& design, an::Po
   have_sds = false;
   // The linear mixed model's variance components (as R's VarCorr: group, var1, var2, variance, sd).
   const nlohmann::json* vc = nullptr;
-  if (j.contains("linear_mixed_model") && j["linear_mixed_model"].is_object() && j["linear_mixed_model"].contains("variance_components"))
+  if (j.contains("linear_mixed_model") && j["linear_mixed_model"].is_object() &&
+      j["linear_mixed_model"].contains("variance_components"))
     vc = &j["linear_mixed_model"]["variance_components"];
   if (vc && vc->is_array()) {
     auto text = [](const nlohmann::json& v, const char* key) {
       return v.contains(key) && v[key].is_string() ? v[key].get<std::string>() : std::string();
     };
     for (const auto& v : *vc) {
-      if (!v.is_object() || !v.contains("sd") || !v["sd"].is_number() || !text(v, "var2").empty()) continue;
+      if (!v.is_object() || !v.contains("sd") || !v["sd"].is_number() || !text(v, "var2").empty())
+        continue;
       const std::string group = text(v, "group"), var1 = text(v, "var1");
       const double sd = v["sd"].get<double>();
       if (group == "participant" && var1 == "(Intercept)") e.sd_participant = sd;
@@ -101,10 +107,14 @@ void read_results(const std::string& path, const an::PowerDesign& design, an::Po
       if (group == "Residual") e.sd_residual = sd;
     }
     have_sds = true;
-    notes.push_back("means per level and SDs of participants, stimuli and residual from the linear mixed model in " + path);
+    notes.push_back(
+        "means per level and SDs of participants, stimuli and residual from the linear mixed model "
+        "in " +
+        path);
   } else {
-    notes.push_back("means per level and the residual SD (sqrt of the ANOVA's MS within) from " + path +
-                    "; it has no linear mixed model, so the participant and stimulus SDs are 0 unless given");
+    notes.push_back(
+        "means per level and the residual SD (sqrt of the ANOVA's MS within) from " + path +
+        "; it has no linear mixed model, so the participant and stimulus SDs are 0 unless given");
   }
 }
 
@@ -120,7 +130,8 @@ an::PowerDesign read_design(const std::string& path) {
   root.integer("version", version, 1, 1);
   std::string name;
   root.string("name", name);
-  std::vector<std::pair<std::string, int>> counts{{"Bln", 15}, {"Gen", 15}, {"Orig", 15}};  // sorted, as natlab analyze
+  std::vector<std::pair<std::string, int>> counts{
+      {"Bln", 15}, {"Gen", 15}, {"Orig", 15}};  // sorted, as natlab analyze
   if (auto stimuli = root.table("stimuli")) {
     for (auto& [level, count] : counts) {
       std::string key = level;
@@ -141,7 +152,9 @@ an::PowerDesign read_design(const std::string& path) {
   return design;
 }
 
-std::string fixed(double v, int d) { return std::isfinite(v) ? an::format_fixed(v, d) : std::string("-"); }
+std::string fixed(double v, int d) {
+  return std::isfinite(v) ? an::format_fixed(v, d) : std::string("-");
+}
 
 void run_power(const PowerCommandOptions& o) {
   an::PowerDesign design = read_design(o.protocol);
@@ -155,20 +168,25 @@ void run_power(const PowerCommandOptions& o) {
     read_results(o.from, design, e, notes, have_sds);
   } else {
     if (o.effect.empty())
-      throw Error("no effect to plan for: give --effect LEVEL=DIFF,... (e.g. --effect Gen=-1.0,Orig=0.2) or --from results.json");
+      throw Error(
+          "no effect to plan for: give --effect LEVEL=DIFF,... (e.g. --effect Gen=-1.0,Orig=0.2) "
+          "or --from results.json");
     const double ref = std::isnan(o.mean) ? (design.scale_min + design.scale_max) / 2.0 : o.mean;
     e.means.assign(design.levels.size(), ref);
     for (const auto& item : o.effect) {
       const auto eq = item.find('=');
-      if (eq == std::string::npos) throw Error("--effect: '" + item + "' is not LEVEL=DIFF (e.g. Gen=-1.0)");
+      if (eq == std::string::npos)
+        throw Error("--effect: '" + item + "' is not LEVEL=DIFF (e.g. Gen=-1.0)");
       const std::string level = item.substr(0, eq);
       const auto it = std::find(design.levels.begin(), design.levels.end(), level);
       if (it == design.levels.end()) {
         std::string known;
         for (const auto& l : design.levels) known += (known.empty() ? "" : ", ") + l;
-        throw Error("--effect: no level '" + level + "' in the protocol's design (levels: " + known + ")");
+        throw Error("--effect: no level '" + level +
+                    "' in the protocol's design (levels: " + known + ")");
       }
-      e.means[static_cast<std::size_t>(it - design.levels.begin())] = ref + parse_double(item.substr(eq + 1), "--effect " + level);
+      e.means[static_cast<std::size_t>(it - design.levels.begin())] =
+          ref + parse_double(item.substr(eq + 1), "--effect " + level);
     }
   }
   if (o.sd_participant_set) e.sd_participant = o.sd_participant;
@@ -185,19 +203,26 @@ void run_power(const PowerCommandOptions& o) {
       throw Error("--participants: '" + item + "' is not a whole number of participants >= 2");
     po.participants.push_back(static_cast<int>(v));
   }
-  if (po.participants.empty()) throw Error("--participants: the list is empty (give e.g. --participants 5,10,20,40)");
+  if (po.participants.empty())
+    throw Error("--participants: the list is empty (give e.g. --participants 5,10,20,40)");
   po.simulations = o.simulations;
   po.seed = o.seed;
   po.alpha = o.alpha;
   po.anova = po.tukey = po.clmm = po.lmm = false;
   for (const auto& a : o.analyses) {
-    if (a == "anova") po.anova = true;
-    else if (a == "tukey") po.tukey = true;
-    else if (a == "clmm") po.clmm = true;
-    else if (a == "lmm") po.lmm = true;
-    else throw Error("--analyses: unknown analysis '" + a + "' (anova, tukey, clmm, lmm)");
+    if (a == "anova")
+      po.anova = true;
+    else if (a == "tukey")
+      po.tukey = true;
+    else if (a == "clmm")
+      po.clmm = true;
+    else if (a == "lmm")
+      po.lmm = true;
+    else
+      throw Error("--analyses: unknown analysis '" + a + "' (anova, tukey, clmm, lmm)");
   }
-  po.threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  po.threads = o.threads > 0 ? o.threads
+                             : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   design.validate();
   e.validate(design);
   po.validate();
@@ -207,12 +232,14 @@ void run_power(const PowerCommandOptions& o) {
     levels_text += (l ? ", " : "") + design.levels[l] + " " + std::to_string(design.stimuli[l]);
     means_text += (l ? ", " : "") + design.levels[l] + " " + an::format_fixed(e.means[l], 2);
   }
-  std::cout << "design of " << o.protocol << ": stimuli " << levels_text << ", " << design.repetitions
-            << " repetitions, ratings " << design.scale_min << "\u2013" << design.scale_max
-            << (design.discrete ? " (whole numbers)" : " (continuous)") << "\n";
-  std::cout << "assumed: mean rating " << means_text << "; SD participant " << an::format_fixed(e.sd_participant, 2) << ", stimulus "
-            << an::format_fixed(e.sd_stimulus, 2) << ", residual " << an::format_fixed(e.sd_residual, 2) << "; alpha "
-            << an::format_number(po.alpha, 3) << ", " << po.simulations << " simulations per point, seed " << po.seed << "\n";
+  std::cout << "design of " << o.protocol << ": stimuli " << levels_text << ", "
+            << design.repetitions << " repetitions, ratings " << design.scale_min << "\u2013"
+            << design.scale_max << (design.discrete ? " (whole numbers)" : " (continuous)") << "\n";
+  std::cout << "assumed: mean rating " << means_text << "; SD participant "
+            << an::format_fixed(e.sd_participant, 2) << ", stimulus "
+            << an::format_fixed(e.sd_stimulus, 2) << ", residual "
+            << an::format_fixed(e.sd_residual, 2) << "; alpha " << an::format_number(po.alpha, 3)
+            << ", " << po.simulations << " simulations per point, seed " << po.seed << "\n";
   for (const auto& n : notes) std::cout << "note: " << n << "\n";
 
   const long total = po.simulations * static_cast<long>(po.participants.size());
@@ -226,14 +253,17 @@ void run_power(const PowerCommandOptions& o) {
   std::ostringstream head;
   char buf[64];
   head << "participants  ratings";
-  if (po.anova) head << "   ANOVA" << (design.discrete || e.sd_participant > 0 || e.sd_stimulus > 0 ? "" : " (exact)");
+  if (po.anova)
+    head << "   ANOVA"
+         << (design.discrete || e.sd_participant > 0 || e.sd_stimulus > 0 ? "" : " (exact)");
   for (const auto& [a, b] : r.pairs) {
     std::snprintf(buf, sizeof buf, "  %9s", (design.levels[a] + "-" + design.levels[b]).c_str());
     if (po.tukey) head << buf;
   }
   if (po.clmm) head << "    clmm";
   if (po.lmm) head << "     LMM";
-  std::cout << "power (share of simulated studies significant at alpha" << (po.tukey ? "; Tukey pairs by p adj" : "") << "):\n"
+  std::cout << "power (share of simulated studies significant at alpha"
+            << (po.tukey ? "; Tukey pairs by p adj" : "") << "):\n"
             << head.str() << "\n";
   for (const auto& p : r.points) {
     std::snprintf(buf, sizeof buf, "%12d  %7ld", p.participants, p.n_ratings);
@@ -252,8 +282,10 @@ void run_power(const PowerCommandOptions& o) {
     std::cout << "\n";
   }
   const double worst = an::power_mc_se(0.5, po.simulations);
-  std::cout << "Monte Carlo standard error of each share: at most " << an::format_fixed(worst, 3) << " (at 0.5)\n";
-  for (std::size_t i = notes.size(); i < r.notes.size(); ++i) std::cout << "note: " << r.notes[i] << "\n";
+  std::cout << "Monte Carlo standard error of each share: at most " << an::format_fixed(worst, 3)
+            << " (at 0.5)\n";
+  for (std::size_t i = notes.size(); i < r.notes.size(); ++i)
+    std::cout << "note: " << r.notes[i] << "\n";
   if (!o.out.empty()) {
     const auto written = an::write_power_report(r, o.out);
     std::cout << "wrote";
@@ -268,46 +300,72 @@ void run_power(const PowerCommandOptions& o) {
 
 void add_power_command(CLI::App& app) {
   auto o = std::make_shared<PowerCommandOptions>();
-  CLI::App* power = app.add_subcommand(
-      "power",
-      "Power of a planned study by simulation: the protocol's design (stimuli per category, repetitions, rating scale) "
-      "simulated many times with the assumed effects, each simulated study analysed as natlab analyze does; prints "
-      "power against the number of participants, and with --out writes power.json, power.csv and a figure.");
+  CLI::App* power = app.add_subcommand("power",
+                                       "Power of a planned study by simulation: the protocol's "
+                                       "design (stimuli per category, repetitions, rating scale) "
+                                       "simulated many times with the assumed effects, each "
+                                       "simulated study analysed as natlab analyze does; prints "
+                                       "power against the number of participants, and with --out "
+                                       "writes power.json, power.csv and a figure.");
   power->footer(
-      "A simulated rating is mean[category] + a[participant] + b[stimulus] + noise (normal, SDs --sd-participant,\n"
-      "--sd-stimulus, --sd-residual), rounded to the nearest whole number on the protocol's scale (unless --continuous).\n"
-      "Analyses: anova (one-way ANOVA on single ratings, the thesis's), tukey (Tukey's HSD per pair), clmm (the ordinal\n"
-      "mixed model's likelihood-ratio test; slow: two fits per study), lmm (the linear mixed model's F test, Satterthwaite\n"
+      "A simulated rating is mean[category] + a[participant] + b[stimulus] + noise (normal, SDs "
+      "--sd-participant,\n"
+      "--sd-stimulus, --sd-residual), rounded to the nearest whole number on the protocol's scale "
+      "(unless --continuous).\n"
+      "Analyses: anova (one-way ANOVA on single ratings, the thesis's), tukey (Tukey's HSD per "
+      "pair), clmm (the ordinal\n"
+      "mixed model's likelihood-ratio test; slow: two fits per study), lmm (the linear mixed "
+      "model's F test, Satterthwaite\n"
       "df). With --continuous and only residual noise the\n"
       "ANOVA's exact (noncentral F) power is printed beside the simulated one.\n"
-      "Example: natlab power protocols/naturalness.toml --effect Gen=-1.0,Orig=0.2 --sd-participant 0.5 \\\n"
+      "Example: natlab power protocols/naturalness.toml --effect Gen=-1.0,Orig=0.2 "
+      "--sd-participant 0.5 \\\n"
       "           --sd-stimulus 0.4 --participants 5,10,20,40 --out power/\n"
       "See docs/analysis.md, \"Planning a study: power\".");
-  power->add_option("protocol", o->protocol, "the protocol file (its [stimuli] counts and [session] repetitions and scale)")->required();
-  power->add_option("--effect", o->effect,
-                    "mean rating of a category minus the reference mean, LEVEL=DIFF, comma-separated (e.g. Gen=-1.0,Orig=0.2); "
-                    "categories not named: 0")
+  power
+      ->add_option("protocol", o->protocol,
+                   "the protocol file (its [stimuli] counts and [session] repetitions and scale)")
+      ->required();
+  power
+      ->add_option("--effect", o->effect,
+                   "mean rating of a category minus the reference mean, LEVEL=DIFF, "
+                   "comma-separated (e.g. Gen=-1.0,Orig=0.2); "
+                   "categories not named: 0")
       ->delimiter(',');
-  power->add_option("--mean", o->mean, "the reference mean rating (default: the middle of the scale)");
+  power->add_option("--mean", o->mean,
+                    "the reference mean rating (default: the middle of the scale)");
   power->add_option("--from", o->from,
-                    "results.json of natlab analyze: its mean rating per category and SDs (from its linear mixed model when "
+                    "results.json of natlab analyze: its mean rating per category and SDs (from "
+                    "its linear mixed model when "
                     "present, else the ANOVA's residual SD) as the assumed effects");
-  power->add_option("--sd-participant", o->sd_participant, "SD of the participants' offsets (default 0)")
+  power
+      ->add_option("--sd-participant", o->sd_participant,
+                   "SD of the participants' offsets (default 0)")
       ->each([o](const std::string&) { o->sd_participant_set = true; });
   power->add_option("--sd-stimulus", o->sd_stimulus, "SD of the stimuli's offsets (default 0)")
       ->each([o](const std::string&) { o->sd_stimulus_set = true; });
   power->add_option("--sd-residual", o->sd_residual, "SD of each rating's noise (default 1)")
       ->each([o](const std::string&) { o->sd_residual_set = true; });
-  power->add_option("--participants", o->participants, "numbers of participants to simulate, comma-separated")->capture_default_str();
-  power->add_option("--simulations", o->simulations, "simulated studies per number of participants")->capture_default_str();
-  add_seed_option(power, o->seed, "seed of the simulations (same seed, same result)")->capture_default_str();
+  power
+      ->add_option("--participants", o->participants,
+                   "numbers of participants to simulate, comma-separated")
+      ->capture_default_str();
+  power->add_option("--simulations", o->simulations, "simulated studies per number of participants")
+      ->capture_default_str();
+  add_seed_option(power, o->seed, "seed of the simulations (same seed, same result)")
+      ->capture_default_str();
   power->add_option("--alpha", o->alpha, "significance level")->capture_default_str();
-  power->add_option("--analyses", o->analyses, "analyses to run on each simulated study: anova, tukey, clmm, lmm")
+  power
+      ->add_option("--analyses", o->analyses,
+                   "analyses to run on each simulated study: anova, tukey, clmm, lmm")
       ->delimiter(',')
       ->capture_default_str();
-  power->add_flag("--continuous", o->continuous, "keep the simulated ratings continuous (no rounding to the scale)");
+  power->add_flag("--continuous", o->continuous,
+                  "keep the simulated ratings continuous (no rounding to the scale)");
   power->add_option("--threads", o->threads, "threads (default: all cores)");
-  power->add_option("--out,-o", o->out, "folder for power.json, power.csv, power.svg and power.png (created if needed)");
+  power->add_option(
+      "--out,-o", o->out,
+      "folder for power.json, power.csv, power.svg and power.png (created if needed)");
   power->callback([o] { run_power(*o); });
 }
 

@@ -61,22 +61,30 @@ void add_render_commands(CLI::App& app) {
   auto r = std::make_shared<RenderArgs>();
   auto* render = app.add_subcommand(
       "render",
-      "Render every motion .npy in a folder as a stick-figure H.264 MP4 (yuv420p, 60 fps, one video frame per motion "
-      "frame) beside it with the same name, or as a PNG still with --format png. Rendering options come from "
+      "Render every motion .npy in a folder as a stick-figure H.264 MP4 (yuv420p, 60 fps, one "
+      "video frame per motion "
+      "frame) beside it with the same name, or as a PNG still with --format png. Rendering options "
+      "come from "
       "--protocol, else DIR/protocol.toml (written by `stimuli build`), else the defaults.");
   render->add_option("dir", r->dir, "folder of motion .npy files")->required();
-  render->add_option("--format", r->format, "mp4 (video) or png (one still per motion)")->check(CLI::IsMember({"mp4", "png"}));
+  render->add_option("--format", r->format, "mp4 (video) or png (one still per motion)")
+      ->check(CLI::IsMember({"mp4", "png"}));
   render->add_option("--protocol", r->protocol, "protocol file whose [render] table to use");
-  render->add_option("--crf", r->crf, "override the protocol's x264 CRF (0..51)")->check(CLI::Range(0, 51));
+  render->add_option("--crf", r->crf, "override the protocol's x264 CRF (0..51)")
+      ->check(CLI::Range(0, 51));
   render->add_option("--preset", r->preset, "override the protocol's x264 preset");
-  render->add_option("--frame", r->frame, "with --format png: the frame to draw (default: the middle one)")
+  render
+      ->add_option("--frame", r->frame,
+                   "with --format png: the frame to draw (default: the middle one)")
       ->check(CLI::NonNegativeNumber);
-  render->add_option("--jobs,-j", r->jobs, "stimuli rendered at once (default: cores / 2; each job renders and encodes "
-                                            "on two threads)");
+  render->add_option("--jobs,-j", r->jobs,
+                     "stimuli rendered at once (default: cores / 2; each job renders and encodes "
+                     "on two threads)");
   render->callback([r] {
     auto files = motion_files(r->dir);
     std::string protocol_path = r->protocol;
-    if (protocol_path.empty() && fs::exists(fs::path(r->dir) / "protocol.toml")) protocol_path = (fs::path(r->dir) / "protocol.toml").string();
+    if (protocol_path.empty() && fs::exists(fs::path(r->dir) / "protocol.toml"))
+      protocol_path = (fs::path(r->dir) / "protocol.toml").string();
     Protocol protocol = protocol_path.empty() ? Protocol{} : load_protocol(protocol_path);
     RenderProtocol rp = protocol.render;
     if (r->crf >= 0) rp.video.crf = r->crf;
@@ -89,7 +97,8 @@ void add_render_commands(CLI::App& app) {
     for (const auto& file : files) {
       fs::path out = file;
       out.replace_extension(r->format == "mp4" ? ".mp4" : ".png");
-      output::check_output_file(out.string(), {{"motion", file.string()}}, r->format == "mp4" ? "the video" : "the still");
+      output::check_output_file(out.string(), {{"motion", file.string()}},
+                                r->format == "mp4" ? "the video" : "the still");
       outs.push_back(out);
     }
     unsigned jobs = r->jobs ? r->jobs : std::max(1u, std::thread::hardware_concurrency() / 2);
@@ -117,7 +126,9 @@ void add_render_commands(CLI::App& app) {
             });
           } else {
             int f = r->frame >= 0 ? r->frame : motion.frames / 2;
-            if (f >= motion.frames) throw Error("--frame " + std::to_string(f) + ": the motion has " + std::to_string(motion.frames) + " frames");
+            if (f >= motion.frames)
+              throw Error("--frame " + std::to_string(f) + ": the motion has " +
+                          std::to_string(motion.frames) + " frames");
             output::write_atomically(out.string(), [&](const std::string& tmp) {
               write_png(tmp, render_frame(motion, f, rp.camera, rp.style));
             });
@@ -127,7 +138,9 @@ void add_render_commands(CLI::App& app) {
         } catch (const std::exception& e) {
           std::lock_guard lock(m);
           if (first_error.empty())  // the motion reader's errors already name the file
-            first_error = std::string(e.what()).starts_with(files[i].string()) ? e.what() : files[i].string() + ": " + e.what();
+            first_error = std::string(e.what()).starts_with(files[i].string())
+                              ? e.what()
+                              : files[i].string() + ": " + e.what();
         }
       }
     };
@@ -137,8 +150,9 @@ void add_render_commands(CLI::App& app) {
     for (auto& t : threads) t.join();
     if (!first_error.empty()) throw Error(first_error);
     bar.finish();
-    std::cout << "wrote " << files.size() << " " << r->format << " file" << (files.size() == 1 ? "" : "s") << " beside the motions in " << r->dir
-              << " (" << rp.style.width << "x" << rp.style.height << ")\n";
+    std::cout << "wrote " << files.size() << " " << r->format << " file"
+              << (files.size() == 1 ? "" : "s") << " beside the motions in " << r->dir << " ("
+              << rp.style.width << "x" << rp.style.height << ")\n";
   });
 
   // ---- natlab figure ----
@@ -147,24 +161,34 @@ void add_render_commands(CLI::App& app) {
     FigureOptions options;
   };
   auto f = std::make_shared<FigureArgs>();
-  auto* figure = app.add_subcommand("figure",
-                                    "Paper figure of a motion (SPEC §4), orthographic side view: stroboscopic (poses side "
-                                    "by side along the path) or rotoscopic (all poses overlaid, lighter early, darker late)");
+  auto* figure = app.add_subcommand(
+      "figure",
+      "Paper figure of a motion (SPEC §4), orthographic side view: stroboscopic (poses side "
+      "by side along the path) or rotoscopic (all poses overlaid, lighter early, darker late)");
   figure->add_option("motion", f->motion, "motion .npy (T x 21 x 3, metres, 60 fps)")->required();
-  figure->add_option("--style", f->style, "stroboscopic or rotoscopic")->check(CLI::IsMember({"stroboscopic", "rotoscopic"}));
-  figure->add_option("--out,-o", f->out, "output FILE.png or FILE.svg (not the motion)")->required();
-  figure->add_option("--times", f->times, "stroboscopic: comma-separated times in seconds (default: --poses evenly spaced)");
-  figure->add_option("--poses", f->options.poses, "stroboscopic: number of evenly spaced poses")->check(CLI::Range(1, 200));
-  figure->add_option("--stride", f->options.stride, "rotoscopic: frames between overlaid poses")->check(CLI::PositiveNumber);
+  figure->add_option("--style", f->style, "stroboscopic or rotoscopic")
+      ->check(CLI::IsMember({"stroboscopic", "rotoscopic"}));
+  figure->add_option("--out,-o", f->out, "output FILE.png or FILE.svg (not the motion)")
+      ->required();
+  figure->add_option(
+      "--times", f->times,
+      "stroboscopic: comma-separated times in seconds (default: --poses evenly spaced)");
+  figure->add_option("--poses", f->options.poses, "stroboscopic: number of evenly spaced poses")
+      ->check(CLI::Range(1, 200));
+  figure->add_option("--stride", f->options.stride, "rotoscopic: frames between overlaid poses")
+      ->check(CLI::PositiveNumber);
   figure->add_option("--scale", f->options.pixels_per_metre, "pixels per metre");
   figure->callback([f] {
     FigureOptions o = f->options;
     o.style = f->style == "rotoscopic" ? FigureStyle::rotoscopic : FigureStyle::stroboscopic;
     if (!f->times.empty()) o.times = parse_times(f->times);
-    if (!f->out.ends_with(".png") && !f->out.ends_with(".svg")) throw Error("figure file must end in .png or .svg: " + f->out);
+    if (!f->out.ends_with(".png") && !f->out.ends_with(".svg"))
+      throw Error("figure file must end in .png or .svg: " + f->out);
     output::check_output_file(f->out, {{"motion", f->motion}});
     Motion motion = load_motion_npy(f->motion);
-    output::write_atomically(f->out, [&](const std::string& tmp) { write_figure(motion, tmp, o); }, /*keep_extension=*/true);
+    output::write_atomically(
+        f->out, [&](const std::string& tmp) { write_figure(motion, tmp, o); },
+        /*keep_extension=*/true);
     std::cout << "wrote " << f->out << "\n";
   });
 }

@@ -31,25 +31,39 @@ void parse_size(const std::string& s, int& w, int& h) {
 
 void add_run_command(CLI::App& app) {
   auto a = std::make_shared<RunArgs>();
-  auto* run = app.add_subcommand(
-      "run",
-      "Run a naturalness study session: a full-screen window shows instructions, practice, the trials "
-      "(each stimulus drawn live, played, then rated 1–5 with number keys or the mouse), breaks and an end screen. "
-      "Every rating is on disk before the next trial starts; an interrupted session resumes where it stopped.");
-  run->add_option("protocol", a->protocol, "study protocol (.toml), e.g. protocols/naturalness.toml")->required()->check(CLI::ExistingFile);
-  run->add_option("--stimuli", a->stimuli, "stimulus set folder made by `natlab stimuli build`")->required();
-  run->add_option("--participant", a->participant, "participant label (letters and digits), e.g. 01")->required();
+  auto* run = app.add_subcommand("run",
+                                 "Run a naturalness study session: a full-screen window shows "
+                                 "instructions, practice, the trials "
+                                 "(each stimulus drawn live, played, then rated 1–5 with number "
+                                 "keys or the mouse), breaks and an end screen. "
+                                 "Every rating is on disk before the next trial starts; an "
+                                 "interrupted session resumes where it stopped.");
+  run->add_option("protocol", a->protocol,
+                  "study protocol (.toml), e.g. protocols/naturalness.toml")
+      ->required()
+      ->check(CLI::ExistingFile);
+  run->add_option("--stimuli", a->stimuli, "stimulus set folder made by `natlab stimuli build`")
+      ->required();
+  run->add_option("--participant", a->participant,
+                  "participant label (letters and digits), e.g. 01")
+      ->required();
   run->add_option("--data", a->data, "data folder (BIDS-style: DATA/sub-ID/beh/...)");
   run->add_flag("--windowed", a->windowed, "a window instead of full screen");
   run->add_option("--size", a->size, "window size with --windowed, WIDTHxHEIGHT");
   run->add_option("--display", a->display, "monitor to use (0 = primary)");
-  run->add_flag("--resume", a->resume, "continue the participant's unfinished session without asking");
-  run->add_flag("--new-session", a->new_session, "start a new session even if one is unfinished (nothing is overwritten)");
-  run->add_option("--simulate", a->simulate, "replace the participant by a scripted responder seeded with SEED");
-  run->add_flag("--fast", a->fast, "with --simulate: no waiting, every frame drawn once as fast as possible");
-  run->add_option("--stop-after", a->stop_after, "with --simulate: end the session after N ratings (to try resuming)")
+  run->add_flag("--resume", a->resume,
+                "continue the participant's unfinished session without asking");
+  run->add_flag("--new-session", a->new_session,
+                "start a new session even if one is unfinished (nothing is overwritten)");
+  run->add_option("--simulate", a->simulate,
+                  "replace the participant by a scripted responder seeded with SEED");
+  run->add_flag("--fast", a->fast,
+                "with --simulate: no waiting, every frame drawn once as fast as possible");
+  run->add_option("--stop-after", a->stop_after,
+                  "with --simulate: end the session after N ratings (to try resuming)")
       ->check(CLI::NonNegativeNumber);
-  run->add_option("--screenshots", a->screenshots, "save the first frame of every kind of screen as PNG into this folder");
+  run->add_option("--screenshots", a->screenshots,
+                  "save the first frame of every kind of screen as PNG into this folder");
   run->callback([a] {
     if (a->fast && a->simulate < 0) throw Error("--fast needs --simulate SEED");
     if (a->resume && a->new_session) throw Error("--resume and --new-session exclude each other");
@@ -72,7 +86,9 @@ void add_run_command(CLI::App& app) {
     expect.protocol_path = a->protocol;
     expect.frames = stimulus_protocol.stimuli.frames;
     expect.fps = stimulus_protocol.stimuli.fps;
-    expect.counts = {{"Gen", stimulus_protocol.stimuli.gen}, {"Orig", stimulus_protocol.stimuli.orig}, {"Bln", stimulus_protocol.stimuli.bln}};
+    expect.counts = {{"Gen", stimulus_protocol.stimuli.gen},
+                     {"Orig", stimulus_protocol.stimuli.orig},
+                     {"Bln", stimulus_protocol.stimuli.bln}};
     setup.stimuli = experiment::load_stimulus_set(a->stimuli, expect);
     setup.datadir = a->data;
     setup.participant = a->participant;
@@ -84,7 +100,8 @@ void add_run_command(CLI::App& app) {
     setup.simulate.fast = a->fast;
     setup.simulate.stop_after = a->stop_after;
     setup.screenshots_dir = a->screenshots;
-    if (!a->screenshots.empty() && std::filesystem::exists(a->screenshots) && !std::filesystem::is_directory(a->screenshots))
+    if (!a->screenshots.empty() && std::filesystem::exists(a->screenshots) &&
+        !std::filesystem::is_directory(a->screenshots))
       throw Error("--screenshots " + a->screenshots + ": exists and is not a folder");
 
     // An unfinished or completed session is resumed or followed by a new one as the flags say,
@@ -97,18 +114,23 @@ void add_run_command(CLI::App& app) {
     experiment::StudyResult r = experiment::run_study(setup);
     for (const auto& w : r.warnings) std::cerr << "natlab: warning: " << w << "\n";
     if (r.status == "not-started") {
-      std::cout << "participant " << a->participant << ": no session started (answered N on screen)\n";
+      std::cout << "participant " << a->participant
+                << ": no session started (answered N on screen)\n";
       throw CLI::RuntimeError(3);
     }
     const auto& t = r.timing;
-    std::cout << "session " << r.session << " of participant " << a->participant << (r.resumed ? " (resumed)" : "") << ": "
-              << r.status << ", " << r.rated_total << " of " << r.trials << " trials rated (" << r.rated_now << " now)\n"
+    std::cout << "session " << r.session << " of participant " << a->participant
+              << (r.resumed ? " (resumed)" : "") << ": " << r.status << ", " << r.rated_total
+              << " of " << r.trials << " trials rated (" << r.rated_now << " now)\n"
               << "data: " << r.ratings_path << "\n";
-    std::printf("timing: %s, frame period %.2f ms, %ld stimulus frames, %ld dropped, longest interval %.1f ms, "
-                "render median %.2f ms, 99th percentile %.2f ms\n",
-                t.vsync ? "vsync" : "not vsync-locked (paced by the clock)", t.frame_period_ms, t.stimulus_flips, t.dropped,
-                t.max_interval_ms, t.median_render_ms, t.p99_render_ms);
-    if (r.status == "write-error") throw Error("the session stopped because data could not be written: " + r.message);
+    std::printf(
+        "timing: %s, frame period %.2f ms, %ld stimulus frames, %ld dropped, longest interval %.1f "
+        "ms, "
+        "render median %.2f ms, 99th percentile %.2f ms\n",
+        t.vsync ? "vsync" : "not vsync-locked (paced by the clock)", t.frame_period_ms,
+        t.stimulus_flips, t.dropped, t.max_interval_ms, t.median_render_ms, t.p99_render_ms);
+    if (r.status == "write-error")
+      throw Error("the session stopped because data could not be written: " + r.message);
     if (!r.message.empty() && r.status != "write-error") std::cout << "note: " << r.message << "\n";
     if (r.status == "aborted") throw CLI::RuntimeError(3);
   });

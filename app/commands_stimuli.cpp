@@ -18,7 +18,8 @@ namespace fs = std::filesystem;
 
 void add_stimuli_commands(CLI::App& app) {
   // ---- natlab stimuli build ----
-  auto* stimuli = app.add_subcommand("stimuli", "Build the stimulus sets of a study (Gen, Orig, Bln)");
+  auto* stimuli =
+      app.add_subcommand("stimuli", "Build the stimulus sets of a study (Gen, Orig, Bln)");
   stimuli->require_subcommand(1);
   struct BuildArgs {
     std::string protocol, out;
@@ -26,25 +27,36 @@ void add_stimuli_commands(CLI::App& app) {
     bool force = false;
   };
   auto b = std::make_shared<BuildArgs>();
-  auto* build = stimuli->add_subcommand(
-      "build",
-      "Build a protocol's stimulus set: Gen (model samples), Orig (test-split clips), Bln (50/50 blends of Orig pairs). "
-      "Writes one motion .npy per stimulus (T x 21 x 3, metres, Y up, 60 fps) and manifest.json, and prints the "
-      "per-category medians of the naturalness cues. The folder must be new or empty; --force rebuilds a stimulus set "
-      "there (removing only the files its manifest names, inside the folder) or writes into a folder that is not empty.");
-  build->add_option("protocol", b->protocol, "protocol file (.toml), e.g. protocols/naturalness.toml")->required();
+  auto* build =
+      stimuli->add_subcommand("build",
+                              "Build a protocol's stimulus set: Gen (model samples), Orig "
+                              "(test-split clips), Bln (50/50 blends of Orig pairs). "
+                              "Writes one motion .npy per stimulus (T x 21 x 3, metres, Y up, 60 "
+                              "fps) and manifest.json, and prints the "
+                              "per-category medians of the naturalness cues. The folder must be "
+                              "new or empty; --force rebuilds a stimulus set "
+                              "there (removing only the files its manifest names, inside the "
+                              "folder) or writes into a folder that is not empty.");
+  build
+      ->add_option("protocol", b->protocol,
+                   "protocol file (.toml), e.g. protocols/naturalness.toml")
+      ->required();
   build->add_option("--out,-o", b->out, "output folder (new or empty)")->required();
-  auto* seed_opt = add_seed_option(build, b->seed, "seed 0..2^64-1 (default: the protocol's stimuli.seed)");
+  auto* seed_opt =
+      add_seed_option(build, b->seed, "seed 0..2^64-1 (default: the protocol's stimuli.seed)");
   build->add_flag("--force", b->force,
-                  "replace the stimulus set in --out (only the files its manifest names go), or write into a folder "
+                  "replace the stimulus set in --out (only the files its manifest names go), or "
+                  "write into a folder "
                   "that is not empty");
   build->callback([b, seed_opt] {
-    output::check_output_folder(b->out, b->force, "stimuli build", output::StimulusSetFolder::replace_with_force,
+    output::check_output_folder(b->out, b->force, "stimuli build",
+                                output::StimulusSetFolder::replace_with_force,
                                 {{"protocol", b->protocol}});
     Protocol protocol = load_protocol(b->protocol);
     const StimulusProtocol& sp = protocol.stimuli;
     std::uint64_t seed = seed_opt->count() ? b->seed : sp.seed;
-    std::string dataset_path = sp.dataset.empty() ? paths::default_dataset() : protocol.resolve(sp.dataset);
+    std::string dataset_path =
+        sp.dataset.empty() ? paths::default_dataset() : protocol.resolve(sp.dataset);
     Dataset ds = load_dataset(dataset_path);
     std::optional<Model> model;
     std::string model_path = sp.model.empty() ? paths::default_model() : protocol.resolve(sp.model);
@@ -69,8 +81,9 @@ void add_stimuli_commands(CLI::App& app) {
         if (ec) throw Error("cannot copy the protocol into " + b->out + ": " + ec.message());
       });
     }
-    std::cout << "wrote " << set.stimuli.size() << " stimuli (Gen " << sp.gen << ", Orig " << sp.orig << ", Bln " << sp.bln
-              << ", seed " << seed << ") and manifest.json to " << b->out << "\n\n"
+    std::cout << "wrote " << set.stimuli.size() << " stimuli (Gen " << sp.gen << ", Orig "
+              << sp.orig << ", Bln " << sp.bln << ", seed " << seed << ") and manifest.json to "
+              << b->out << "\n\n"
               << "naturalness cues, per-category medians:\n"
               << describe_cues(set);
   });

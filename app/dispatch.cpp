@@ -26,9 +26,9 @@ int exec_helper(const char* program, char** argv) {
   }
   const std::string exe = (self.parent_path() / program).string();
   execv(exe.c_str(), argv);
-  std::cerr << "natlab: error: cannot run " << exe << " (" << std::strerror(errno) << "): `natlab " << argv[1]
-            << "` runs in " << program << ", which belongs beside natlab; build it with the " << program
-            << " target\n";
+  std::cerr << "natlab: error: cannot run " << exe << " (" << std::strerror(errno) << "): `natlab "
+            << argv[1] << "` runs in " << program
+            << ", which belongs beside natlab; build it with the " << program << " target\n";
   return 1;
 }
 

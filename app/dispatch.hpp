@@ -46,7 +46,8 @@ void add_helper_commands(CLI::App& app, std::string_view group, char** argv);
 // writes its entries of helper_commands (`PROGRAM --list-commands FILE`, a build step) or runs
 // the command line as natlab would.
 using CommandGroup = std::pair<const char*, void (*)(CLI::App&)>;
-int helper_main(const char* program, const std::vector<CommandGroup>& groups, int argc, char** argv);
+int helper_main(const char* program, const std::vector<CommandGroup>& groups, int argc,
+                char** argv);
 
 // Parses argv with `app` and runs the chosen subcommand; prints errors the natlab way and
 // returns the exit status (0, 1 for natlab::Error, 2 for other exceptions, CLI11's for usage).
@@ -54,7 +55,8 @@ int run_app(CLI::App& app, int argc, char** argv);
 
 // natlab's description of itself, the first line of every --help.
 inline constexpr const char* kDescription =
-    "natlab: naturalness studies of human motion — datasets, a generative model, stimuli, a study app and its "
+    "natlab: naturalness studies of human motion — datasets, a generative model, stimuli, a study "
+    "app and its "
     "statistics";
 
 }  // namespace natlab::cli

@@ -7,7 +7,8 @@
 
 int main(int argc, char** argv) {
   using namespace natlab::cli;
-  if (const HelperCommand* c = find_helper_command(argc, argv)) return exec_helper(c->program, argv);
+  if (const HelperCommand* c = find_helper_command(argc, argv))
+    return exec_helper(c->program, argv);
 
   CLI::App app{kDescription};
   app.set_version_flag("--version", natlab::build_info::version);
@@ -15,7 +16,7 @@ int main(int argc, char** argv) {
   add_dataset_commands(app);
   add_helper_commands(app, "model", argv);  // train, sample, encode, interpolate, evaluate
   add_helper_commands(app, "study", argv);  // run
-  add_export_commands(app);                // export web
+  add_export_commands(app);                 // export web
   add_analysis_commands(app);
   add_power_command(app);
   add_helper_commands(app, "stimuli", argv);  // stimuli build

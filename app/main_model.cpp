@@ -5,6 +5,7 @@
 
 int main(int argc, char** argv) {
   return natlab::cli::helper_main(
-      "natlab-model", {{"model", natlab::cli::add_model_commands}, {"stimuli", natlab::cli::add_stimuli_commands}}, argc,
-      argv);
+      "natlab-model",
+      {{"model", natlab::cli::add_model_commands}, {"stimuli", natlab::cli::add_stimuli_commands}},
+      argc, argv);
 }

@@ -4,5 +4,8 @@
 #include "app/dispatch.hpp"
 
 int main(int argc, char** argv) {
-  return natlab::cli::helper_main("natlab-study", {{"study", natlab::cli::add_run_command}, {"render", natlab::cli::add_render_commands}}, argc, argv);
+  return natlab::cli::helper_main(
+      "natlab-study",
+      {{"study", natlab::cli::add_run_command}, {"render", natlab::cli::add_render_commands}}, argc,
+      argv);
 }

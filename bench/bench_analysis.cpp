@@ -24,11 +24,17 @@ double ms_per_call(F&& f, int n) {
 
 int main() {
   volatile double sink = 0;
-  std::printf("ptukey(3.5, 3, 27)            %.3f ms/call\n", ms_per_call([&](int i) { sink = an::ptukey(3.5 + 1e-3 * i, 3, 27); }, 50));
-  std::printf("ptukey(3.5, 3, 27, upper)     %.3f ms/call\n", ms_per_call([&](int i) { sink = an::ptukey(3.5 + 1e-3 * i, 3, 27, false); }, 50));
-  std::printf("ptukey(4.5, 10, 1347, upper)  %.3f ms/call\n", ms_per_call([&](int i) { sink = an::ptukey(4.5 + 1e-3 * i, 10, 1347, false); }, 20));
-  std::printf("ptukey(3.5, 3, inf)           %.3f ms/call\n", ms_per_call([&](int i) { sink = an::ptukey(3.5 + 1e-3 * i, 3, an::infinite_df); }, 500));
-  std::printf("qtukey(0.95, 3, 1347)         %.3f ms/call\n", ms_per_call([&](int i) { sink = an::qtukey(0.95 - 1e-4 * i, 3, 1347); }, 5));
+  std::printf("ptukey(3.5, 3, 27)            %.3f ms/call\n",
+              ms_per_call([&](int i) { sink = an::ptukey(3.5 + 1e-3 * i, 3, 27); }, 50));
+  std::printf("ptukey(3.5, 3, 27, upper)     %.3f ms/call\n",
+              ms_per_call([&](int i) { sink = an::ptukey(3.5 + 1e-3 * i, 3, 27, false); }, 50));
+  std::printf("ptukey(4.5, 10, 1347, upper)  %.3f ms/call\n",
+              ms_per_call([&](int i) { sink = an::ptukey(4.5 + 1e-3 * i, 10, 1347, false); }, 20));
+  std::printf(
+      "ptukey(3.5, 3, inf)           %.3f ms/call\n",
+      ms_per_call([&](int i) { sink = an::ptukey(3.5 + 1e-3 * i, 3, an::infinite_df); }, 500));
+  std::printf("qtukey(0.95, 3, 1347)         %.3f ms/call\n",
+              ms_per_call([&](int i) { sink = an::qtukey(0.95 - 1e-4 * i, 3, 1347); }, 5));
 
   // A simulated study in the study app's layout.
   const auto dir = std::filesystem::temp_directory_path() / "natlab-bench-analysis";
@@ -43,7 +49,8 @@ int main() {
     auto beh = dir / id / "beh";
     std::filesystem::create_directories(beh);
     std::ofstream out(beh / (std::string(id) + "_task-naturalness_beh.tsv"));
-    out << "participant\tsession\ttrial\tblock\tstimulus\tcategory\trepetition\trating\tresponse_time_ms\n";
+    out << "participant\tsession\ttrial\tblock\tstimulus\tcategory\trepetition\trating\tresponse_"
+           "time_ms\n";
     int trial = 0;
     for (int rep = 1; rep <= 3; ++rep)
       for (int c = 0; c < 3; ++c)
@@ -51,8 +58,8 @@ int main() {
           int r = static_cast<int>(std::lround(means[c] + noise(rng)));
           r = std::min(5, std::max(1, r));
           ++trial;
-          out << id << "\t1\t" << trial << "\t" << rep << "\t" << cats[c] << "_" << s << "\t" << cats[c] << "\t" << rep << "\t"
-              << r << "\t" << 800 + trial << "\n";
+          out << id << "\t1\t" << trial << "\t" << rep << "\t" << cats[c] << "_" << s << "\t"
+              << cats[c] << "\t" << rep << "\t" << r << "\t" << 800 + trial << "\n";
         }
   }
   const auto out_dir = dir / "report";
@@ -64,8 +71,10 @@ int main() {
   an::write_report(res, out_dir);
   auto t3 = Clock::now();
   auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
-  std::printf("analyze 10 x 135 ratings: read %.1f ms, statistics %.1f ms, report+figure %.1f ms, total %.1f ms\n", ms(t0, t1),
-              ms(t1, t2), ms(t2, t3), ms(t0, t3));
+  std::printf(
+      "analyze 10 x 135 ratings: read %.1f ms, statistics %.1f ms, report+figure %.1f ms, total "
+      "%.1f ms\n",
+      ms(t0, t1), ms(t1, t2), ms(t2, t3), ms(t0, t3));
   std::filesystem::remove_all(dir);
   return sink > 2 ? 1 : 0;
 }

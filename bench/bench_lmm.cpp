@@ -37,17 +37,20 @@ std::string write_study(const std::filesystem::path& dir, int participants, unsi
   for (int p = 0; p < participants; ++p)
     for (int r = 0; r < 3; ++r)
       for (int s = 0; s < 45; ++s) {
-        const double v = std::min(5.0, std::max(1.0, std::round(means[s / 15] + a[p] + b[s] + 0.9 * normal(rng))));
+        const double v = std::min(
+            5.0, std::max(1.0, std::round(means[s / 15] + a[p] + b[s] + 0.9 * normal(rng))));
         char line[96];
-        std::snprintf(line, sizeof line, "sub-%03d\t%s_%02d\t%s\t%d\t%d\n", p + 1, cats[s / 15], s % 15 + 1, cats[s / 15], r + 1,
-                      static_cast<int>(v));
+        std::snprintf(line, sizeof line, "sub-%03d\t%s_%02d\t%s\t%d\t%d\n", p + 1, cats[s / 15],
+                      s % 15 + 1, cats[s / 15], r + 1, static_cast<int>(v));
         out << line;
       }
   return path.string();
 }
 
 bool have_r() {
-  return std::system("Rscript -e 'suppressPackageStartupMessages({library(lmerTest); library(emmeans)})' >/dev/null 2>&1") == 0;
+  return std::system(
+             "Rscript -e 'suppressPackageStartupMessages({library(lmerTest); library(emmeans)})' "
+             ">/dev/null 2>&1") == 0;
 }
 
 }  // namespace
@@ -73,26 +76,37 @@ int main() {
         reml = m.reml;
         ddf = m.anova.den_df;
       }
-      std::printf("%s %3d x 135 ratings: natlab %.3f s (best of %d; fit, F test, df of every contrast, Tukey), REML %.6f, F ddf %.4f\n",
-                  what, participants, best, runs, reml, ddf);
+      std::printf(
+          "%s %3d x 135 ratings: natlab %.3f s (best of %d; fit, F test, df of every contrast, "
+          "Tukey), REML %.6f, F ddf %.4f\n",
+          what, participants, best, runs, reml, ddf);
       std::fflush(stdout);
       if (!r) {
-        std::printf("%s %3d x 135 ratings: R not run (needs Rscript with lme4, lmerTest, emmeans: apt-get install r-cran-lmertest "
-                    "r-cran-emmeans)\n", what, participants);
+        std::printf(
+            "%s %3d x 135 ratings: R not run (needs Rscript with lme4, lmerTest, emmeans: apt-get "
+            "install r-cran-lmertest "
+            "r-cran-emmeans)\n",
+            what, participants);
         continue;
       }
-      const std::string formula = slopes ? "rating ~ category + (1 + category | participant) + (1 | stimulus)"
-                                         : "rating ~ category + (1 | participant) + (1 | stimulus)";
+      const std::string formula =
+          slopes ? "rating ~ category + (1 + category | participant) + (1 | stimulus)"
+                 : "rating ~ category + (1 | participant) + (1 | stimulus)";
       const std::string cmd =
-          "Rscript -e 'suppressPackageStartupMessages({library(lmerTest); library(emmeans)}); d <- read.delim(\"" + file +
-          "\"); d$category <- factor(d$category); f <- " + formula +
+          "Rscript -e 'suppressPackageStartupMessages({library(lmerTest); library(emmeans)}); d <- "
+          "read.delim(\"" +
+          file + "\"); d$category <- factor(d$category); f <- " + formula +
           "; t1 <- system.time(m1 <- lme4::lmer(f, data = d))[[\"elapsed\"]]; "
           "t2 <- system.time({m <- lmerTest::lmer(f, data = d); a <- anova(m); "
-          "e <- summary(emmeans(m, pairwise ~ category, lmer.df = \"satterthwaite\", lmerTest.limit = 1e6)$contrasts)})[[\"elapsed\"]]; "
-          "cat(sprintf(\"%s %3d x 135 ratings: R      %.3f s (lmer alone), %.3f s (with anova and emmeans; lme4 %s, R %s), REML %.6f, "
-          "F ddf %.4f\\n\", \"" + std::string(what) + "\", " + std::to_string(participants) +
+          "e <- summary(emmeans(m, pairwise ~ category, lmer.df = \"satterthwaite\", "
+          "lmerTest.limit = 1e6)$contrasts)})[[\"elapsed\"]]; "
+          "cat(sprintf(\"%s %3d x 135 ratings: R      %.3f s (lmer alone), %.3f s (with anova and "
+          "emmeans; lme4 %s, R %s), REML %.6f, "
+          "F ddf %.4f\\n\", \"" +
+          std::string(what) + "\", " + std::to_string(participants) +
           "L, t1, t2, packageVersion(\"lme4\"), getRversion(), REMLcrit(m), a$DenDF))' 2>/dev/null";
-      if (std::system(cmd.c_str()) != 0) std::printf("%s %3d x 135 ratings: R failed\n", what, participants);
+      if (std::system(cmd.c_str()) != 0)
+        std::printf("%s %3d x 135 ratings: R failed\n", what, participants);
     }
   std::filesystem::remove_all(dir);
   return 0;

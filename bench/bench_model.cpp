@@ -31,7 +31,8 @@ int main(int argc, char** argv) {
   // (batches + 1) × 256 clips with augmentation: the first batch is a warm-up and not timed.
   const int batch = 256, want = (batches + 1) * batch / 2;
   Dataset ds = full;
-  ds.clips.clear(), ds.labels.clear(), ds.is_test.clear(), ds.origins.clear(), ds.provenance.clear();
+  ds.clips.clear(), ds.labels.clear(), ds.is_test.clear(), ds.origins.clear(),
+      ds.provenance.clear();
   auto train_idx = full.indices(false);
   for (int k = 0; k < want; ++k) {
     int i = train_idx[static_cast<std::size_t>(k) % train_idx.size()];
@@ -47,11 +48,15 @@ int main(int argc, char** argv) {
   tc.epochs = 1;
   tc.batch = batch;
   Model probe(mc);
-  std::printf("DGHMM bench: channels %d/%d/%d, final %d, latent %d, T %d, D %d, %lld parameters, %u threads\n",
-              mc.channels[0], mc.channels[1], mc.channels[2], mc.final_channels, mc.latent, mc.window, mc.dims,
-              static_cast<long long>(probe.parameter_count()), std::thread::hardware_concurrency());
+  std::printf(
+      "DGHMM bench: channels %d/%d/%d, final %d, latent %d, T %d, D %d, %lld parameters, %u "
+      "threads\n",
+      mc.channels[0], mc.channels[1], mc.channels[2], mc.final_channels, mc.latent, mc.window,
+      mc.dims, static_cast<long long>(probe.parameter_count()),
+      std::thread::hardware_concurrency());
 
-  auto dir = std::filesystem::temp_directory_path() / ("natlab-bench-" + std::to_string(::getpid()));
+  auto dir =
+      std::filesystem::temp_directory_path() / ("natlab-bench-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   tc.mirror = false;  // (batches + 1) batches, as sized above
   double cpp_rate = 0;
@@ -76,8 +81,10 @@ int main(int argc, char** argv) {
     last = clock_type::now();
     train(ds, variant, tc, (dir / "bench.pt").string(), {}, cb);
     cpp_rate = timed_clips / timed;
-    std::printf("training (libtorch C++, %s decoder): %.1f clips/s  (%.2f s per batch of %d, %d batches timed)\n",
-                upsample, cpp_rate, timed / (timed_clips / batch), batch, timed_clips / batch);
+    std::printf(
+        "training (libtorch C++, %s decoder): %.1f clips/s  (%.2f s per batch of %d, %d batches "
+        "timed)\n",
+        upsample, cpp_rate, timed / (timed_clips / batch), batch, timed_clips / batch);
   }
 
   // Sampling latency with the shipped model when present.
@@ -90,7 +97,8 @@ int main(int argc, char** argv) {
       auto z = model.sample_latents(n, static_cast<std::uint64_t>(r));
       auto clips = model.unnormalise(model.decode(z, n));
       for (int i = 0; i < n; ++i)
-        decode_motion(clips.data() + static_cast<std::size_t>(i) * static_cast<std::size_t>(mc.window * mc.dims),
+        decode_motion(clips.data() + static_cast<std::size_t>(i) *
+                                         static_cast<std::size_t>(mc.window * mc.dims),
                       mc.window, 60.0, {});
     }
     double ms = 1000.0 * std::chrono::duration<double>(clock_type::now() - t0).count() / (reps * n);
@@ -101,8 +109,8 @@ int main(int argc, char** argv) {
   const std::string script = root + "/scripts/bench_model_pytorch.py";
   if (pytorch && std::filesystem::exists("/usr/bin/python3") && std::filesystem::exists(script)) {
     // Same thread count as the C++ run (PyTorch's own default here is 1).
-    std::string cmd = "/usr/bin/python3 " + script + " --batches " + std::to_string(batches) + " --threads " +
-                      std::to_string(std::thread::hardware_concurrency()) + " 2>&1";
+    std::string cmd = "/usr/bin/python3 " + script + " --batches " + std::to_string(batches) +
+                      " --threads " + std::to_string(std::thread::hardware_concurrency()) + " 2>&1";
     FILE* p = popen(cmd.c_str(), "r");
     double py_rate = 0;
     char line[512];

@@ -41,13 +41,17 @@ std::string write_study(const std::filesystem::path& dir, int participants, unsi
         int v = 1;
         for (double c : cuts) v += ystar > c;
         char line[96];
-        std::snprintf(line, sizeof line, "sub-%03d\t%s_%02d\t%s\t%d\n", p + 1, cats[s / 15], s % 15 + 1, cats[s / 15], v);
+        std::snprintf(line, sizeof line, "sub-%03d\t%s_%02d\t%s\t%d\n", p + 1, cats[s / 15],
+                      s % 15 + 1, cats[s / 15], v);
         out << line;
       }
   return path.string();
 }
 
-bool have_r_ordinal() { return std::system("Rscript -e 'suppressPackageStartupMessages(library(ordinal))' >/dev/null 2>&1") == 0; }
+bool have_r_ordinal() {
+  return std::system(
+             "Rscript -e 'suppressPackageStartupMessages(library(ordinal))' >/dev/null 2>&1") == 0;
+}
 
 }  // namespace
 
@@ -67,20 +71,30 @@ int main() {
       best = std::min(best, std::chrono::duration<double>(Clock::now() - t0).count());
       ll = o.fit.log_likelihood;
     }
-    std::printf("clmm %3d x 135 ratings: natlab %.3f s (best of %d; model and null model), logLik %.6f\n", participants, best, runs, ll);
+    std::printf(
+        "clmm %3d x 135 ratings: natlab %.3f s (best of %d; model and null model), logLik %.6f\n",
+        participants, best, runs, ll);
     std::fflush(stdout);
     if (!r) {
-      std::printf("clmm %3d x 135 ratings: R not run (needs Rscript with the ordinal package: apt-get install r-cran-ordinal)\n", participants);
+      std::printf(
+          "clmm %3d x 135 ratings: R not run (needs Rscript with the ordinal package: apt-get "
+          "install r-cran-ordinal)\n",
+          participants);
       continue;
     }
     const std::string cmd =
         "Rscript -e 'suppressPackageStartupMessages(library(ordinal)); d <- read.delim(\"" + file +
         "\"); d$category <- factor(d$category); "
-        "t <- system.time({m <- clmm(ordered(rating) ~ category + (1 | participant) + (1 | stimulus), data = d); "
-        "m0 <- clmm(ordered(rating) ~ 1 + (1 | participant) + (1 | stimulus), data = d)})[[\"elapsed\"]]; "
-        "cat(sprintf(\"clmm %3d x 135 ratings: R     %.3f s (ordinal %s, R %s; model and null model), logLik %.6f\\n\", " +
-        std::to_string(participants) + "L, t, packageVersion(\"ordinal\"), getRversion(), as.numeric(logLik(m))))' 2>/dev/null";
-    if (std::system(cmd.c_str()) != 0) std::printf("clmm %3d x 135 ratings: R failed\n", participants);
+        "t <- system.time({m <- clmm(ordered(rating) ~ category + (1 | participant) + (1 | "
+        "stimulus), data = d); "
+        "m0 <- clmm(ordered(rating) ~ 1 + (1 | participant) + (1 | stimulus), data = "
+        "d)})[[\"elapsed\"]]; "
+        "cat(sprintf(\"clmm %3d x 135 ratings: R     %.3f s (ordinal %s, R %s; model and null "
+        "model), logLik %.6f\\n\", " +
+        std::to_string(participants) +
+        "L, t, packageVersion(\"ordinal\"), getRversion(), as.numeric(logLik(m))))' 2>/dev/null";
+    if (std::system(cmd.c_str()) != 0)
+      std::printf("clmm %3d x 135 ratings: R failed\n", participants);
   }
   std::filesystem::remove_all(dir);
   return 0;

@@ -10,6 +10,7 @@ namespace natlab {
 // "must be LO..HI, not V"
 void require_in_range(const std::string& field, long value, long lo, long hi);
 // "must be in [LO, HI], not V" ("(LO" with open_lo); NaN and infinities fail.
-void require_in_range(const std::string& field, double value, double lo, double hi, bool open_lo = false);
+void require_in_range(const std::string& field, double value, double lo, double hi,
+                      bool open_lo = false);
 
 }  // namespace natlab

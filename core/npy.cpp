@@ -37,7 +37,8 @@ DType parse_descr(const std::string& s, const std::string& what) {
 }
 
 // Value of `key` in the header dict, e.g. 'descr': '<f4' -> "<f4".
-std::string header_field(const std::string& header, const std::string& key, const std::string& what) {
+std::string header_field(const std::string& header, const std::string& key,
+                         const std::string& what) {
   auto pos = header.find("'" + key + "'");
   if (pos == std::string::npos) throw Error(what + ": npy header lacks '" + key + "'");
   pos = header.find(':', pos);
@@ -63,8 +64,10 @@ std::string header_field(const std::string& header, const std::string& key, cons
 
 std::size_t dtype_size(DType d) {
   switch (d) {
-    case DType::f32: case DType::i32: return 4;
-    case DType::f64: case DType::i64: return 8;
+    case DType::f32:
+    case DType::i32: return 4;
+    case DType::f64:
+    case DType::i64: return 8;
     case DType::u8: return 1;
   }
   return 0;
@@ -118,13 +121,15 @@ Array decode(const std::vector<std::uint8_t>& bytes, const std::string& what) {
     offset = 10;
   } else if (major == 2 || major == 3) {
     if (bytes.size() < 12) throw Error(what + ": truncated .npy header");
-    header_len = bytes[8] | (bytes[9] << 8) | (bytes[10] << 16) | (static_cast<std::size_t>(bytes[11]) << 24);
+    header_len = bytes[8] | (bytes[9] << 8) | (bytes[10] << 16) |
+                 (static_cast<std::size_t>(bytes[11]) << 24);
     offset = 12;
   } else {
     throw Error(what + ": unsupported .npy version " + std::to_string(major));
   }
   if (offset + header_len > bytes.size()) throw Error(what + ": truncated .npy header");
-  std::string header(bytes.begin() + static_cast<long>(offset), bytes.begin() + static_cast<long>(offset + header_len));
+  std::string header(bytes.begin() + static_cast<long>(offset),
+                     bytes.begin() + static_cast<long>(offset + header_len));
 
   Array a;
   a.dtype = parse_descr(header_field(header, "descr", what), what);
@@ -149,16 +154,20 @@ Array decode(const std::vector<std::uint8_t>& bytes, const std::string& what) {
       throw Error(what + ": malformed npy shape (" + shape.substr(0, 80) + ")");
     if (a.shape.size() >= 32) throw Error(what + ": npy array has more than 32 dimensions");
     a.shape.push_back(dim);
-    if (dim == 0) zero = true;
-    else if (elements > max_elements / static_cast<std::size_t>(dim)) too_many = true;
-    else elements *= static_cast<std::size_t>(dim);
+    if (dim == 0)
+      zero = true;
+    else if (elements > max_elements / static_cast<std::size_t>(dim))
+      too_many = true;
+    else
+      elements *= static_cast<std::size_t>(dim);
   }
   if (!zero && too_many)
-    throw Error(what + ": .npy shape (" + shape.substr(0, 80) + ") needs more data than the file holds (truncated?)");
+    throw Error(what + ": .npy shape (" + shape.substr(0, 80) +
+                ") needs more data than the file holds (truncated?)");
   std::size_t nbytes = static_cast<std::size_t>(a.size()) * dtype_size(a.dtype);
   if (bytes.size() - start != nbytes)
-    throw Error(what + ": .npy data holds " + std::to_string(bytes.size() - start) + " bytes, shape needs " +
-                std::to_string(nbytes));
+    throw Error(what + ": .npy data holds " + std::to_string(bytes.size() - start) +
+                " bytes, shape needs " + std::to_string(nbytes));
   a.data.assign(bytes.begin() + static_cast<long>(start), bytes.end());
   return a;
 }
@@ -167,7 +176,8 @@ void save(const std::string& path, const Array& array) {
   auto bytes = encode(array);
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) throw Error("cannot write " + path);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  out.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
   out.close();
   if (!out) throw Error("cannot write " + path + " (disk full?)");
 }
@@ -177,13 +187,14 @@ std::vector<std::uint8_t> read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("cannot open " + path + ": " + std::strerror(errno));
   try {
-    return std::vector<std::uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    return std::vector<std::uint8_t>((std::istreambuf_iterator<char>(in)),
+                                     std::istreambuf_iterator<char>());
   } catch (const std::ios_base::failure& e) {
     throw Error("cannot read " + path + ": " + e.code().message());
   } catch (const std::bad_alloc&) {
     std::error_code ec;
-    throw Error("cannot read " + path + ": not enough memory for a file of " + std::to_string(std::filesystem::file_size(path, ec)) +
-                " bytes");
+    throw Error("cannot read " + path + ": not enough memory for a file of " +
+                std::to_string(std::filesystem::file_size(path, ec)) + " bytes");
   }
 }
 
@@ -201,8 +212,8 @@ std::string index_string(const std::vector<std::int64_t>& shape, std::int64_t fl
   return out + "]";
 }
 
-void check_finite(const std::vector<float>& values, const std::vector<std::int64_t>& shape, const std::string& what,
-                  double max_magnitude) {
+void check_finite(const std::vector<float>& values, const std::vector<std::int64_t>& shape,
+                  const std::string& what, double max_magnitude) {
   for (std::size_t i = 0; i < values.size(); ++i) {
     const float v = values[i];
     if (std::isfinite(v) && std::fabs(v) <= max_magnitude) continue;
@@ -211,7 +222,8 @@ void check_finite(const std::vector<float>& values, const std::vector<std::int64
     const std::string where = index_string(shape, static_cast<std::int64_t>(i));
     if (!std::isfinite(v)) throw Error(what + ": non-finite value " + buf + " at " + where);
     std::snprintf(buf + 32, 32, "%g", max_magnitude);
-    throw Error(what + ": value " + std::string(buf) + " at " + where + " is out of range (|value| > " + (buf + 32) + ")");
+    throw Error(what + ": value " + std::string(buf) + " at " + where +
+                " is out of range (|value| > " + (buf + 32) + ")");
   }
 }
 
@@ -232,7 +244,8 @@ std::vector<std::int32_t> to_i32(const Array& a, const std::string& what) {
     for (std::size_t i = 0; i < v.size(); ++i) {
       const std::int64_t x = a.as<std::int64_t>()[i];
       if (x < INT32_MIN || x > INT32_MAX)
-        throw Error(what + ": value " + std::to_string(x) + " at " + index_string(a.shape, static_cast<std::int64_t>(i)) +
+        throw Error(what + ": value " + std::to_string(x) + " at " +
+                    index_string(a.shape, static_cast<std::int64_t>(i)) +
                     " does not fit a 32-bit integer");
       v[i] = static_cast<std::int32_t>(x);
     }

@@ -15,7 +15,10 @@ struct Array {
   std::vector<std::uint8_t> data;  // raw little-endian bytes, C order
 
   std::int64_t size() const;  // number of elements
-  template <typename T> const T* as() const { return reinterpret_cast<const T*>(data.data()); }
+  template <typename T>
+  const T* as() const {
+    return reinterpret_cast<const T*>(data.data());
+  }
 };
 
 std::size_t dtype_size(DType dtype);
@@ -43,8 +46,8 @@ std::vector<std::uint8_t> read_file(const std::string& path);
 std::string index_string(const std::vector<std::int64_t>& shape, std::int64_t flat);
 // Throws "WHAT: non-finite value nan at [3, 17, 5]" or "WHAT: value 1e+30 at [..] is out of
 // range (|value| > MAX)" for the first value that is not finite or exceeds max_magnitude.
-void check_finite(const std::vector<float>& values, const std::vector<std::int64_t>& shape, const std::string& what,
-                  double max_magnitude = 1e30);
+void check_finite(const std::vector<float>& values, const std::vector<std::int64_t>& shape,
+                  const std::string& what, double max_magnitude = 1e30);
 
 // Checked accessors: throw when dtype or rank differ from what the caller needs.
 std::vector<float> to_f32(const Array& array, const std::string& what);

@@ -19,8 +19,9 @@ using ZipPtr = std::unique_ptr<zip_t, ZipCloser>;
 
 std::string zip_message(zip_t* z) { return zip_strerror(z); }
 
-void add_member(zip_t* z, const std::string& path, const std::string& name, std::vector<std::uint8_t> bytes,
-                bool compress, std::vector<std::vector<std::uint8_t>>& keep_alive) {
+void add_member(zip_t* z, const std::string& path, const std::string& name,
+                std::vector<std::uint8_t> bytes, bool compress,
+                std::vector<std::vector<std::uint8_t>>& keep_alive) {
   keep_alive.push_back(std::move(bytes));
   auto& data = keep_alive.back();
   zip_source_t* src = zip_source_buffer(z, data.data(), data.size(), 0);
@@ -30,8 +31,8 @@ void add_member(zip_t* z, const std::string& path, const std::string& name, std:
     zip_source_free(src);
     throw Error(path + ": cannot add " + name + ": " + zip_message(z));
   }
-  zip_set_file_compression(z, static_cast<zip_uint64_t>(index), compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE,
-                           compress ? 9 : 0);
+  zip_set_file_compression(z, static_cast<zip_uint64_t>(index),
+                           compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE, compress ? 9 : 0);
 }
 
 }  // namespace
@@ -45,9 +46,11 @@ void save(const std::string& path, const Archive& archive, bool compress) {
   if (!z) throw Error("cannot create " + path);
   std::vector<std::vector<std::uint8_t>> keep_alive;
   keep_alive.reserve(archive.arrays.size() + archive.text_members.size());
-  for (const auto& [name, array] : archive.arrays) add_member(z.get(), path, name + ".npy", npy::encode(array), compress, keep_alive);
+  for (const auto& [name, array] : archive.arrays)
+    add_member(z.get(), path, name + ".npy", npy::encode(array), compress, keep_alive);
   for (const auto& [name, text] : archive.text_members)
-    add_member(z.get(), path, name, std::vector<std::uint8_t>(text.begin(), text.end()), compress, keep_alive);
+    add_member(z.get(), path, name, std::vector<std::uint8_t>(text.begin(), text.end()), compress,
+               keep_alive);
   zip_t* raw = z.release();
   if (zip_close(raw) != 0) {
     std::string msg = zip_message(raw);
@@ -72,22 +75,26 @@ Archive load(const std::string& path) {
   zip_int64_t n = zip_get_num_entries(z.get(), 0);
   for (zip_int64_t i = 0; i < n; ++i) {
     zip_stat_t st;
-    if (zip_stat_index(z.get(), static_cast<zip_uint64_t>(i), 0, &st) != 0) throw Error(path + ": corrupt archive");
+    if (zip_stat_index(z.get(), static_cast<zip_uint64_t>(i), 0, &st) != 0)
+      throw Error(path + ": corrupt archive");
     std::string name = st.name;
     // Deflate shrinks at most ~1032:1; a member claiming more is corrupt (or a zip bomb).
-    if (ec || st.size / 1100 > file_size) throw Error(path + ": corrupt archive (member " + name + " claims " +
-                                                      std::to_string(st.size) + " bytes)");
+    if (ec || st.size / 1100 > file_size)
+      throw Error(path + ": corrupt archive (member " + name + " claims " +
+                  std::to_string(st.size) + " bytes)");
     std::vector<std::uint8_t> bytes;
     try {
       bytes.resize(st.size);
     } catch (const std::bad_alloc&) {
-      throw Error(path + ": member " + name + " (" + std::to_string(st.size) + " bytes) does not fit in memory");
+      throw Error(path + ": member " + name + " (" + std::to_string(st.size) +
+                  " bytes) does not fit in memory");
     }
     zip_file_t* f = zip_fopen_index(z.get(), static_cast<zip_uint64_t>(i), 0);
     if (!f) throw Error(path + ": cannot read member " + name);
     zip_int64_t got = zip_fread(f, bytes.data(), bytes.size());
     zip_fclose(f);
-    if (got < 0 || static_cast<zip_uint64_t>(got) != st.size) throw Error(path + ": truncated member " + name);
+    if (got < 0 || static_cast<zip_uint64_t>(got) != st.size)
+      throw Error(path + ": truncated member " + name);
     if (name.size() > 4 && name.ends_with(".npy")) {
       archive.arrays[name.substr(0, name.size() - 4)] = npy::decode(bytes, path + "/" + name);
     } else {

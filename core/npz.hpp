@@ -11,7 +11,7 @@
 namespace natlab::npz {
 
 struct Archive {
-  std::map<std::string, npy::Array> arrays;        // member "name.npy" -> array "name"
+  std::map<std::string, npy::Array> arrays;         // member "name.npy" -> array "name"
   std::map<std::string, std::string> text_members;  // e.g. "meta.json" -> contents
 };
 

@@ -70,7 +70,8 @@ bool same_file(const std::string& a, const std::string& b) {
   return !ec && same;
 }
 
-void check_output_file(const std::string& out, const std::vector<Input>& inputs, const std::string& what) {
+void check_output_file(const std::string& out, const std::vector<Input>& inputs,
+                       const std::string& what) {
   if (out.empty()) throw Error(what + ": no file name given");
   for (const auto& in : inputs)
     if (!in.path.empty() && same_file(out, in.path))
@@ -79,14 +80,16 @@ void check_output_file(const std::string& out, const std::vector<Input>& inputs,
   std::error_code ec;
   fs::file_status st = fs::status(out, ec);
   if (fs::exists(st) && !fs::is_regular_file(st))
-    throw Error(what + " " + out + " exists and is " + kind_of(st.type()) + ", not a regular file; natlab will not replace it");
+    throw Error(what + " " + out + " exists and is " + kind_of(st.type()) +
+                ", not a regular file; natlab will not replace it");
 }
 
 std::string temp_path(const std::string& out, bool keep_extension) {
   const std::string pid = std::to_string(::getpid());
   fs::path p(out);
   if (keep_extension && p.has_extension())
-    return (p.parent_path() / (p.stem().string() + ".tmp-" + pid + p.extension().string())).string();
+    return (p.parent_path() / (p.stem().string() + ".tmp-" + pid + p.extension().string()))
+        .string();
   return out + ".tmp-" + pid;
 }
 
@@ -100,7 +103,8 @@ void write_atomically(const std::string& out, const std::function<void(const std
     fs::remove(tmp, ec);
     // The user named `out`; a message about the temporary name would only puzzle.
     std::string message = e.what();
-    for (std::size_t at; (at = message.find(tmp)) != std::string::npos;) message.replace(at, tmp.size(), out);
+    for (std::size_t at; (at = message.find(tmp)) != std::string::npos;)
+      message.replace(at, tmp.size(), out);
     throw Error(message);
   } catch (...) {
     fs::remove(tmp, ec);
@@ -156,35 +160,43 @@ OutputFolder check_output_folder(const std::string& dir, bool force, const std::
   std::error_code ec;
   fs::file_status st = fs::status(dir, ec);
   if (!fs::exists(st)) return f;
-  if (!fs::is_directory(st)) throw Error(what + " " + dir + " exists and is " + kind_of(st.type()) + ", not a folder");
+  if (!fs::is_directory(st))
+    throw Error(what + " " + dir + " exists and is " + kind_of(st.type()) + ", not a folder");
   for (const auto& in : inputs)
     if (!in.path.empty() && same_file(dir, in.path))
-      throw Error(what + " " + dir + " is the " + in.what + " input: " + command + " will not write into it");
+      throw Error(what + " " + dir + " is the " + in.what + " input: " + command +
+                  " will not write into it");
   f.existed = true;
   f.was_empty = fs::directory_iterator(dir, ec) == fs::directory_iterator();
   if (ec) throw Error("cannot read " + dir + ": " + ec.message());
   f.format = manifest_format(dir);
   if (f.format == kStimulusSetFormat) {
     if (stimulus_sets == StimulusSetFolder::never)
-      throw Error(what + " " + dir + " holds a stimulus set: its manifest.json is the only record of which stimulus is "
-                  "Gen, Orig or Bln, and " + command + " would replace it; choose another folder");
+      throw Error(
+          what + " " + dir +
+          " holds a stimulus set: its manifest.json is the only record of which stimulus is "
+          "Gen, Orig or Bln, and " +
+          command + " would replace it; choose another folder");
     if (!force)
-      throw Error(what + " " + dir + " holds a stimulus set; pass --force to replace it (only the files its manifest "
+      throw Error(what + " " + dir +
+                  " holds a stimulus set; pass --force to replace it (only the files its manifest "
                   "names are removed)");
   } else if (!f.was_empty && !force) {
-    throw Error(what + " " + dir + " is not empty; choose an empty or new folder, or pass --force to write into it");
+    throw Error(what + " " + dir +
+                " is not empty; choose an empty or new folder, or pass --force to write into it");
   }
   return f;
 }
 
 OutputFolder prepare_output_folder(const std::string& dir, bool force, const std::string& command,
-                                   StimulusSetFolder stimulus_sets, const std::vector<Input>& inputs,
-                                   const std::string& what) {
+                                   StimulusSetFolder stimulus_sets,
+                                   const std::vector<Input>& inputs, const std::string& what) {
   OutputFolder f = check_output_folder(dir, force, command, stimulus_sets, inputs, what);
   if (f.existed) return f;
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec || !fs::is_directory(dir)) throw Error("cannot create output folder " + dir + (ec ? ": " + ec.message() : ""));
+  if (ec || !fs::is_directory(dir))
+    throw Error("cannot create output folder " + dir + (ec ? ": " + ec.message() : ""));
   return f;
 }
 

@@ -37,14 +37,16 @@ bool same_file(const std::string& a, const std::string& b);
 
 // Throws natlab::Error when `out` is one of `inputs`, or exists and is not a regular file.
 // `what` names the output in the message, e.g. "--out".
-void check_output_file(const std::string& out, const std::vector<Input>& inputs, const std::string& what = "--out");
+void check_output_file(const std::string& out, const std::vector<Input>& inputs,
+                       const std::string& what = "--out");
 
 // OUT.tmp-PID, or with keep_extension NAME.tmp-PID.EXT (for writers that look at the extension).
 std::string temp_path(const std::string& out, bool keep_extension = false);
 
 // Calls write(temp), then renames temp to out. When write throws or the rename fails, removes
 // temp and throws (natlab::Error "cannot write OUT: …" for the rename).
-void write_atomically(const std::string& out, const std::function<void(const std::string& temp)>& write,
+void write_atomically(const std::string& out,
+                      const std::function<void(const std::string& temp)>& write,
                       bool keep_extension = false);
 void write_text_atomically(const std::string& out, const std::string& text);
 
@@ -74,11 +76,13 @@ enum class StimulusSetFolder { replace_with_force, never };
 // force, anything at all; when one of `inputs` is the folder itself. Creates nothing, so a command
 // can check before its long work.
 OutputFolder check_output_folder(const std::string& dir, bool force, const std::string& command,
-                                 StimulusSetFolder stimulus_sets, const std::vector<Input>& inputs = {},
+                                 StimulusSetFolder stimulus_sets,
+                                 const std::vector<Input>& inputs = {},
                                  const std::string& what = "--out");
 // check_output_folder, then creates the folder (and its parents) when it does not exist.
 OutputFolder prepare_output_folder(const std::string& dir, bool force, const std::string& command,
-                                   StimulusSetFolder stimulus_sets, const std::vector<Input>& inputs = {},
+                                   StimulusSetFolder stimulus_sets,
+                                   const std::vector<Input>& inputs = {},
                                    const std::string& what = "--out");
 
 // Whether `name` (e.g. a file name read from a manifest) names a path inside `dir`: relative, no

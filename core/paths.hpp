@@ -5,9 +5,9 @@
 
 namespace natlab::paths {
 
-std::string home();                      // repository root with data/, models/, protocols/
-std::string default_dataset();           // data/bandai-namco.npz
-std::string default_model();             // models/default.pt
-std::string shared_data();               // ../shared/data beside the repository ("" if absent)
+std::string home();             // repository root with data/, models/, protocols/
+std::string default_dataset();  // data/bandai-namco.npz
+std::string default_model();    // models/default.pt
+std::string shared_data();      // ../shared/data beside the repository ("" if absent)
 
 }  // namespace natlab::paths

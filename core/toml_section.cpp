@@ -23,9 +23,11 @@ namespace {
 
 long line_of(const toml::node& n) { return static_cast<long>(n.source().begin.line); }
 
-void collect_lines(const toml::table& t, const std::string& prefix, std::map<std::string, long>& lines) {
+void collect_lines(const toml::table& t, const std::string& prefix,
+                   std::map<std::string, long>& lines) {
   for (const auto& [key, node] : t) {
-    const std::string full = prefix.empty() ? std::string(key.str()) : prefix + "." + std::string(key.str());
+    const std::string full =
+        prefix.empty() ? std::string(key.str()) : prefix + "." + std::string(key.str());
     lines[full] = line_of(node);
     if (const toml::table* sub = node.as_table()) collect_lines(*sub, full, lines);
   }
@@ -41,8 +43,10 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
   for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
   for (std::size_t i = 1; i <= a.size(); ++i)
     for (std::size_t j = 1; j <= b.size(); ++j) {
-      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+      d[i][j] = std::min(
+          {d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
+        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
     }
   return d[a.size()][b.size()];
 }
@@ -61,12 +65,14 @@ std::string range_text(double lo, double hi, bool open_lo) {
 
 void require_in_range(const std::string& field, long value, long lo, long hi) {
   if (value < lo || value > hi)
-    throw FieldError(field, "must be " + std::to_string(lo) + ".." + std::to_string(hi) + ", not " + std::to_string(value));
+    throw FieldError(field, "must be " + std::to_string(lo) + ".." + std::to_string(hi) + ", not " +
+                                std::to_string(value));
 }
 
 void require_in_range(const std::string& field, double value, double lo, double hi, bool open_lo) {
   if (!((open_lo ? value > lo : value >= lo) && value <= hi))
-    throw FieldError(field, "must be in " + range_text(lo, hi, open_lo) + ", not " + number_text(value));
+    throw FieldError(field,
+                     "must be in " + range_text(lo, hi, open_lo) + ", not " + number_text(value));
 }
 
 std::string nearest_name(const std::string& name, const std::set<std::string>& known) {
@@ -117,12 +123,15 @@ std::string TomlFile::where(const std::string& dotted_key) const {
 
 // ---------------------------------------------------------------- TomlSection
 
-TomlSection::TomlSection(std::shared_ptr<const TomlFile::Impl> file, const void* table, std::string prefix)
+TomlSection::TomlSection(std::shared_ptr<const TomlFile::Impl> file, const void* table,
+                         std::string prefix)
     : file_(std::move(file)), table_(table), prefix_(std::move(prefix)) {}
 
 const std::string& TomlSection::file() const { return file_->file; }
 
-std::string TomlSection::full(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
+std::string TomlSection::full(const std::string& key) const {
+  return prefix_.empty() ? key : prefix_ + "." + key;
+}
 
 Error TomlSection::error(const std::string& key, const std::string& message) const {
   auto it = file_->lines.find(full(key));
@@ -147,7 +156,8 @@ bool TomlSection::integer(const std::string& key, int& out, long lo, long hi) {
   auto v = n->value_exact<std::int64_t>();
   if (!n->is_integer() || !v) throw error(key, "expected an integer");
   if (*v < lo || *v > hi)
-    throw error(key, "must be " + std::to_string(lo) + ".." + std::to_string(hi) + ", not " + std::to_string(*v));
+    throw error(key, "must be " + std::to_string(lo) + ".." + std::to_string(hi) + ", not " +
+                         std::to_string(*v));
   out = static_cast<int>(*v);
   return true;
 }
@@ -166,9 +176,12 @@ bool TomlSection::number(const std::string& key, double& out) {
   const toml::node* n = as_node(node(key));
   if (!n) return false;
   if (!n->is_number()) throw error(key, "expected a number");
-  const double v = n->is_integer() ? static_cast<double>(*n->value_exact<std::int64_t>()) : *n->value_exact<double>();
+  const double v = n->is_integer() ? static_cast<double>(*n->value_exact<std::int64_t>())
+                                   : *n->value_exact<double>();
   if (!std::isfinite(v))
-    throw error(key, "must be a finite number, not " + std::string(std::isnan(v) ? "nan" : v > 0 ? "inf" : "-inf"));
+    throw error(key, "must be a finite number, not " + std::string(std::isnan(v) ? "nan"
+                                                                   : v > 0       ? "inf"
+                                                                                 : "-inf"));
   out = v;
   return true;
 }
@@ -198,7 +211,8 @@ bool TomlSection::string(const std::string& key, std::string& out) {
   return true;
 }
 
-bool TomlSection::choice(const std::string& key, std::string& out, const std::vector<std::string>& allowed) {
+bool TomlSection::choice(const std::string& key, std::string& out,
+                         const std::vector<std::string>& allowed) {
   std::string v = out;
   if (!string(key, v)) return false;
   if (std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
@@ -217,7 +231,8 @@ bool TomlSection::strings(const std::string& key, std::vector<std::string>& out)
   if (!a) throw error(key, "expected an array of strings");
   std::vector<std::string> values;
   for (const auto& e : *a) {
-    if (!e.is_string()) throw error_at(file_->file, line_of(e), full(key) + ": expected an array of strings");
+    if (!e.is_string())
+      throw error_at(file_->file, line_of(e), full(key) + ": expected an array of strings");
     values.push_back(*e.value_exact<std::string>());
   }
   out = std::move(values);

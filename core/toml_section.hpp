@@ -56,7 +56,7 @@ class TomlSection {
   bool integer(const std::string& key, int& out);
   bool integer(const std::string& key, int& out, long lo, long hi);
   bool seed(const std::string& key, std::uint64_t& out);  // 0 .. 2^63 - 1
-  bool number(const std::string& key, double& out);        // finite; integers accepted
+  bool number(const std::string& key, double& out);       // finite; integers accepted
   bool number(const std::string& key, double& out, double lo, double hi, bool open_lo = false);
   bool boolean(const std::string& key, bool& out);
   bool string(const std::string& key, std::string& out);
@@ -84,8 +84,9 @@ class TomlSection {
   // Throws for the first key nobody asked for, naming the nearest known key.
   void finish() const;
 
-  Error error(const std::string& key, const std::string& message) const;  // "FILE:LINE: KEY: message"
-  std::string full(const std::string& key) const;                          // "render.camera" + "fov"
+  Error error(const std::string& key,
+              const std::string& message) const;   // "FILE:LINE: KEY: message"
+  std::string full(const std::string& key) const;  // "render.camera" + "fov"
   const std::string& file() const;
 
  private:

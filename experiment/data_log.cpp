@@ -88,25 +88,33 @@ void write_all(int fd, const std::string& data, const std::string& path) {
 const std::vector<std::pair<std::string, std::string>>& rating_columns() {
   static const std::vector<std::pair<std::string, std::string>> columns = {
       {"participant", "Participant label (the sub-<label> of the folder)"},
-      {"session", "Session number of this participant (the run-<N> of the event log and session files)"},
+      {"session",
+       "Session number of this participant (the run-<N> of the event log and session files)"},
       {"trial", "Trial number within the session, from 1; practice trials are not in this table"},
       {"block", "Block number; a break separates blocks"},
       {"stimulus", "Stimulus id from the stimulus set's manifest (does not reveal the category)"},
       {"category", "Stimulus category (Gen, Orig, Bln)"},
-      {"repetition", "How many times this stimulus has been rated in this session, this trial included"},
-      {"rating", "Likert rating, 1 = most likely artificial … 5 = most likely natural; n/a = no response"},
-      {"response_time_ms", "Time from the onset of the rating scale (first frame it was shown) to the response, ms"},
+      {"repetition",
+       "How many times this stimulus has been rated in this session, this trial included"},
+      {"rating",
+       "Likert rating, 1 = most likely artificial … 5 = most likely natural; n/a = no response"},
+      {"response_time_ms",
+       "Time from the onset of the rating scale (first frame it was shown) to the response, ms"},
       {"response_device", "key or mouse"},
       {"response_key", "Key name (e.g. 3, KP_3) or click"},
       {"early_keys", "Number keys pressed before the scale appeared (ignored)"},
-      {"stimulus_onset_s", "Session clock (s since the session started) of the stimulus's first frame"},
+      {"stimulus_onset_s",
+       "Session clock (s since the session started) of the stimulus's first frame"},
       {"scale_onset_s", "Session clock of the rating scale's first frame"},
       {"response_s", "Session clock of the response"},
       {"wall_time", "Local date and time of the response (ISO 8601)"},
       {"frames_shown", "Display refreshes that showed the stimulus (all plays)"},
-      {"frames_dropped", "Frame intervals longer than 1.5 refresh periods while the stimulus played"},
-      {"max_frame_interval_ms", "Longest interval between two buffer swaps while the stimulus played, ms"},
-      {"vsync", "1 if presentation was locked to the display's vertical refresh, 0 if paced by the clock"},
+      {"frames_dropped",
+       "Frame intervals longer than 1.5 refresh periods while the stimulus played"},
+      {"max_frame_interval_ms",
+       "Longest interval between two buffer swaps while the stimulus played, ms"},
+      {"vsync",
+       "1 if presentation was locked to the display's vertical refresh, 0 if paced by the clock"},
   };
   return columns;
 }
@@ -115,9 +123,11 @@ void validate_participant_id(const std::string& id) {
   static const std::regex ok("^[A-Za-z0-9]+$");
   // It goes into file names (sub-ID_task-naturalness_run-N_session.json) of at most 255 bytes.
   if (id.size() > 64)
-    throw Error("participant ID is " + std::to_string(id.size()) + " characters long, at most 64 are allowed");
+    throw Error("participant ID is " + std::to_string(id.size()) +
+                " characters long, at most 64 are allowed");
   if (!std::regex_match(id, ok))
-    throw Error("participant ID '" + id + "' must be letters and digits only (it becomes the folder name sub-" + id + ")");
+    throw Error("participant ID '" + id +
+                "' must be letters and digits only (it becomes the folder name sub-" + id + ")");
 }
 
 ParticipantPaths participant_paths(const std::string& datadir, const std::string& participant) {
@@ -134,7 +144,8 @@ std::string ParticipantPaths::events(int session) const {
   return ratings.substr(0, ratings.size() - 8) + "_run-" + std::to_string(session) + "_events.tsv";
 }
 std::string ParticipantPaths::session_json(int session) const {
-  return ratings.substr(0, ratings.size() - 8) + "_run-" + std::to_string(session) + "_session.json";
+  return ratings.substr(0, ratings.size() - 8) + "_run-" + std::to_string(session) +
+         "_session.json";
 }
 
 namespace {
@@ -143,13 +154,15 @@ namespace {
 // nobody was told it was saved: cut the file back to its last newline. Returns the kept text.
 std::string cut_torn_last_line(const std::string& path, bool& repaired) {
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) return "";  // a device (/dev/full in tests) has no lines to repair
+  if (!fs::is_regular_file(path, ec))
+    return "";  // a device (/dev/full in tests) has no lines to repair
   std::ifstream in(path, std::ios::binary);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (!text.empty() && text.back() != '\n') {
     auto keep = text.rfind('\n');
     keep = keep == std::string::npos ? 0 : keep + 1;
-    if (::truncate(path.c_str(), static_cast<off_t>(keep)) != 0) throw Error(sys_error("cannot repair", path));
+    if (::truncate(path.c_str(), static_cast<off_t>(keep)) != 0)
+      throw Error(sys_error("cannot repair", path));
     text.resize(keep);
     repaired = true;
   }
@@ -184,8 +197,10 @@ SessionLock::SessionLock(const ParticipantPaths& paths) {
       errno = saved;
       throw Error(sys_error("cannot lock", path));
     }
-    throw Error("this participant's data is in use by another natlab run" + (holder.empty() ? "" : " (" + holder + ")") +
-                ": only one session per participant can run at a time; wait until it ends (lock: " + path + ")");
+    throw Error("this participant's data is in use by another natlab run" +
+                (holder.empty() ? "" : " (" + holder + ")") +
+                ": only one session per participant can run at a time; wait until it ends (lock: " +
+                path + ")");
   }
   char host[128] = "?";
   ::gethostname(host, sizeof host - 1);
@@ -217,7 +232,9 @@ RatingsFile::RatingsFile(const std::string& path) : path_(path) {
       ++line_no;
       if (line_no == 1) {
         if (line + "\n" != header_line())
-          throw error_at(path, 1, "this file's columns are not those of a natlab ratings table; refusing to append to it");
+          throw error_at(path, 1,
+                         "this file's columns are not those of a natlab ratings table; refusing to "
+                         "append to it");
         continue;
       }
       std::vector<std::string> cells;
@@ -234,7 +251,8 @@ RatingsFile::RatingsFile(const std::string& path) : path_(path) {
         why = "unreadable rating '" + cells[7] + "'";
       }
       if (!why.empty()) {
-        bad_rows_.push_back(path + ":" + std::to_string(line_no) + ": " + why + " (not a whole row; its trial counts as not rated)");
+        bad_rows_.push_back(path + ":" + std::to_string(line_no) + ": " + why +
+                            " (not a whole row; its trial counts as not rated)");
         continue;
       }
       trials_.emplace_back(std::stoi(cells[1]), std::stoi(cells[2]));
@@ -306,7 +324,8 @@ void EventLog::write(double t, const std::string& event, int trial, const std::s
 }
 
 void EventLog::flush() {
-  if (std::fflush(file_) != 0 || ::fsync(fileno(file_)) != 0) throw Error(sys_error("cannot write", path_));
+  if (std::fflush(file_) != 0 || ::fsync(fileno(file_)) != 0)
+    throw Error(sys_error("cannot write", path_));
 }
 
 void write_json_atomically(const std::string& path, const nlohmann::json& value) {
@@ -346,8 +365,10 @@ std::vector<std::pair<int, nlohmann::json>> existing_sessions(const ParticipantP
     nlohmann::json j = read_json(f);
     if (!j.is_object() || (j.contains("status") && !j["status"].is_string()) ||
         (j.contains("schedule") && !j["schedule"].is_object()))
-      throw Error(f + ": not a natlab session file (expected a JSON object with a status and a schedule); "
-                      "it was edited or replaced: restore it, or move it away to start a new session");
+      throw Error(
+          f +
+          ": not a natlab session file (expected a JSON object with a status and a schedule); "
+          "it was edited or replaced: restore it, or move it away to start a new session");
     out.emplace_back(std::stoi(m[1].str()), std::move(j));
   }
   std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first < b.first; });

@@ -25,17 +25,17 @@ struct RatingRow {
   int block = 0;
   std::string stimulus, category;
   int repetition = 0;
-  std::optional<int> rating;        // empty: no response (written "n/a")
-  double response_time_ms = 0;      // from the onset of the rating scale
-  std::string response_device;      // "key" or "mouse"
-  std::string response_key;         // e.g. "3", "KP_3", "click"
-  int early_keys = 0;               // keys pressed before the scale appeared (ignored)
-  double stimulus_onset_s = 0;      // session clock (s since session start) of the first frame
+  std::optional<int> rating;    // empty: no response (written "n/a")
+  double response_time_ms = 0;  // from the onset of the rating scale
+  std::string response_device;  // "key" or "mouse"
+  std::string response_key;     // e.g. "3", "KP_3", "click"
+  int early_keys = 0;           // keys pressed before the scale appeared (ignored)
+  double stimulus_onset_s = 0;  // session clock (s since session start) of the first frame
   double scale_onset_s = 0;
   double response_s = 0;
-  std::string wall_time;            // ISO 8601 local time of the response
+  std::string wall_time;  // ISO 8601 local time of the response
   int frames_shown = 0;
-  int frames_dropped = 0;           // frame intervals over 1.5 refresh periods
+  int frames_dropped = 0;  // frame intervals over 1.5 refresh periods
   double max_frame_interval_ms = 0;
   bool vsync = false;
 };
@@ -84,7 +84,8 @@ class RatingsFile {
 
   int rows_for_session(int session) const;  // rated trials of a session already on disk
   int last_trial(int session) const;        // 0 when none
-  std::vector<int> rated_trials(int session) const;  // trial numbers with a whole row, in file order
+  std::vector<int> rated_trials(
+      int session) const;  // trial numbers with a whole row, in file order
   bool repaired_torn_line() const { return repaired_; }
   const std::vector<std::string>& bad_rows() const { return bad_rows_; }  // "file:line: why"
   const std::string& path() const { return path_; }

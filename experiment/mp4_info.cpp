@@ -24,7 +24,8 @@ struct Box {
 };
 
 // The boxes in buf[begin, end), in order; a box whose size runs past `end` is an error.
-std::vector<Box> boxes(const Bytes& buf, std::size_t begin, std::size_t end, const std::string& path) {
+std::vector<Box> boxes(const Bytes& buf, std::size_t begin, std::size_t end,
+                       const std::string& path) {
   std::vector<Box> out;
   std::size_t at = begin;
   while (at + 8 <= end) {
@@ -37,8 +38,10 @@ std::vector<Box> boxes(const Bytes& buf, std::size_t begin, std::size_t end, con
     } else if (size == 0) {
       size = end - at;
     }
-    if (size < header || size > end - at) throw Error(path + ": not a whole MP4 file (a box runs past its end)");
-    out.push_back({std::string(reinterpret_cast<const char*>(&buf[at + 4]), 4), at + header, at + static_cast<std::size_t>(size)});
+    if (size < header || size > end - at)
+      throw Error(path + ": not a whole MP4 file (a box runs past its end)");
+    out.push_back({std::string(reinterpret_cast<const char*>(&buf[at + 4]), 4), at + header,
+                   at + static_cast<std::size_t>(size)});
     at += static_cast<std::size_t>(size);
   }
   return out;
@@ -73,11 +76,13 @@ Mp4Info probe_mp4(const std::string& path) {
       header = 16;
     }
     const std::string type(reinterpret_cast<const char*>(h + 4), 4);
-    if (at == 0 && type != "ftyp") throw Error(path + ": not an MP4 file (it does not begin with an ftyp box)");
+    if (at == 0 && type != "ftyp")
+      throw Error(path + ": not an MP4 file (it does not begin with an ftyp box)");
     if (type == "ftyp") ftyp = true;
     if (size == 0) size = file_size - at;  // to the end of the file
     if (size < header || size > file_size - at)
-      throw Error(path + ": not a whole MP4 file (its " + type + " box runs past the end of the file: cut off while it was written?)");
+      throw Error(path + ": not a whole MP4 file (its " + type +
+                  " box runs past the end of the file: cut off while it was written?)");
     if (type == "moov") {
       if (size > (256u << 20)) throw Error(path + ": its moov box is implausibly large");
       moov.resize(static_cast<std::size_t>(size - header));
@@ -87,7 +92,9 @@ Mp4Info probe_mp4(const std::string& path) {
     at += size;
   }
   if (!ftyp) throw Error(path + ": not an MP4 file (empty, or no ftyp box)");
-  if (moov.empty()) throw Error(path + ": not a whole MP4 file (no moov box: was it cut off while it was written?)");
+  if (moov.empty())
+    throw Error(path +
+                ": not a whole MP4 file (no moov box: was it cut off while it was written?)");
 
   for (const Box& trak : boxes(moov, 0, moov.size(), path)) {
     if (trak.type != "trak") continue;
@@ -97,7 +104,9 @@ Mp4Info probe_mp4(const std::string& path) {
     if (!mdia || !tkhd) continue;
     auto in_mdia = boxes(moov, mdia->begin, mdia->end, path);
     const Box* hdlr = find(in_mdia, "hdlr");
-    if (!hdlr || hdlr->end - hdlr->begin < 12 || std::string(reinterpret_cast<const char*>(&moov[hdlr->begin + 8]), 4) != "vide") continue;
+    if (!hdlr || hdlr->end - hdlr->begin < 12 ||
+        std::string(reinterpret_cast<const char*>(&moov[hdlr->begin + 8]), 4) != "vide")
+      continue;
     Mp4Info info;
     if (tkhd->end - tkhd->begin >= 8) {
       info.width = static_cast<int>(be(&moov[tkhd->end - 8], 4) >> 16);
@@ -108,10 +117,12 @@ Mp4Info probe_mp4(const std::string& path) {
       const unsigned char* p = &moov[mdhd->begin];
       const std::size_t n = mdhd->end - mdhd->begin;
       if (n >= 24 && p[0] == 0) {
-        double timescale = static_cast<double>(be(p + 12, 4)), duration = static_cast<double>(be(p + 16, 4));
+        double timescale = static_cast<double>(be(p + 12, 4)),
+               duration = static_cast<double>(be(p + 16, 4));
         if (timescale > 0) seconds = duration / timescale;
       } else if (n >= 36 && p[0] == 1) {
-        double timescale = static_cast<double>(be(p + 20, 4)), duration = static_cast<double>(be(p + 24, 8));
+        double timescale = static_cast<double>(be(p + 20, 4)),
+               duration = static_cast<double>(be(p + 24, 8));
         if (timescale > 0) seconds = duration / timescale;
       }
     }
@@ -127,11 +138,13 @@ Mp4Info probe_mp4(const std::string& path) {
     // stsd → the first sample entry (avc1: 78 bytes of VisualSampleEntry fields) → avcC.
     if (const Box* stsd = find(in_stbl, "stsd"); stsd && stsd->end - stsd->begin >= 16) {
       auto entries = boxes(moov, stsd->begin + 8, stsd->end, path);
-      if (!entries.empty() && (entries[0].type == "avc1" || entries[0].type == "avc3") && entries[0].end - entries[0].begin > 78) {
+      if (!entries.empty() && (entries[0].type == "avc1" || entries[0].type == "avc3") &&
+          entries[0].end - entries[0].begin > 78) {
         for (const Box& b : boxes(moov, entries[0].begin + 78, entries[0].end, path))
           if (b.type == "avcC" && b.end - b.begin >= 4) {
             char hex[16];
-            std::snprintf(hex, sizeof hex, "%02x%02x%02x", moov[b.begin + 1], moov[b.begin + 2], moov[b.begin + 3]);
+            std::snprintf(hex, sizeof hex, "%02x%02x%02x", moov[b.begin + 1], moov[b.begin + 2],
+                          moov[b.begin + 3]);
             info.codec = entries[0].type + "." + hex;
           }
       } else if (!entries.empty()) {

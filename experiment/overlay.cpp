@@ -73,7 +73,9 @@ int text_width(TTF_Font* font, const std::string& s) {
 }
 
 // Byte length of the UTF-8 sequence starting with `c`.
-std::size_t utf8_length(unsigned char c) { return c < 0x80 ? 1 : (c >> 5) == 6 ? 2 : (c >> 4) == 14 ? 3 : (c >> 3) == 30 ? 4 : 1; }
+std::size_t utf8_length(unsigned char c) {
+  return c < 0x80 ? 1 : (c >> 5) == 6 ? 2 : (c >> 4) == 14 ? 3 : (c >> 3) == 30 ? 4 : 1;
+}
 
 // `utf8` as lines no wider than `max_width`: split at '\n', wrapped at spaces; a word wider than
 // a line is broken between characters.
@@ -93,9 +95,12 @@ std::vector<std::string> wrap_lines(TTF_Font* font, const std::string& utf8, flo
       line.clear();
       // The word alone, broken between characters where it is wider than a line.
       while (text_width(font, word) > max_width) {
-        std::size_t cut = std::min(word.size(), utf8_length(static_cast<unsigned char>(word[0])));  // one character at least
+        std::size_t cut =
+            std::min(word.size(),
+                     utf8_length(static_cast<unsigned char>(word[0])));  // one character at least
         while (cut < word.size()) {
-          std::size_t next = std::min(word.size(), cut + utf8_length(static_cast<unsigned char>(word[cut])));
+          std::size_t next =
+              std::min(word.size(), cut + utf8_length(static_cast<unsigned char>(word[cut])));
           if (text_width(font, word.substr(0, next)) > max_width) break;
           cut = next;
         }
@@ -110,13 +115,15 @@ std::vector<std::string> wrap_lines(TTF_Font* font, const std::string& utf8, flo
 }
 
 template <class FontOf>
-Overlay::Fit fit_with(FontOf&& font_of, const std::string& utf8, int preferred_px, int min_px, float max_width, float max_height) {
+Overlay::Fit fit_with(FontOf&& font_of, const std::string& utf8, int preferred_px, int min_px,
+                      float max_width, float max_height) {
   Overlay::Fit f;
   min_px = std::max(1, std::min(min_px, preferred_px));
   for (int px = std::max(1, preferred_px); px >= min_px; --px) {
     TTF_Font* font = font_of(px);
     f.pixel_size = px;
-    f.height = static_cast<float>(wrap_lines(font, utf8, max_width).size()) * static_cast<float>(TTF_FontLineSkip(font));
+    f.height = static_cast<float>(wrap_lines(font, utf8, max_width).size()) *
+               static_cast<float>(TTF_FontLineSkip(font));
     if (f.height <= max_height) {
       f.fits = true;
       break;
@@ -126,13 +133,15 @@ Overlay::Fit fit_with(FontOf&& font_of, const std::string& utf8, int preferred_p
 }
 
 void start_ttf() {
-  if (TTF_WasInit() == 0 && TTF_Init() != 0) throw Error(std::string("cannot start SDL_ttf: ") + TTF_GetError());
+  if (TTF_WasInit() == 0 && TTF_Init() != 0)
+    throw Error(std::string("cannot start SDL_ttf: ") + TTF_GetError());
 }
 
 }  // namespace
 
 std::string default_font_path() {
-  for (const char* p : {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/TTF/DejaVuSans.ttf"})
+  for (const char* p :
+       {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/TTF/DejaVuSans.ttf"})
     if (std::filesystem::exists(p)) return p;
   throw Error("no DejaVu Sans font found (apt-get install fonts-dejavu-core)");
 }
@@ -142,7 +151,8 @@ struct Overlay::Impl {
   std::string font_path;
   std::map<int, TTF_Font*> fonts;
   std::map<std::pair<int, std::string>, Texture> cache;
-  std::map<std::tuple<int, int, std::string>, std::vector<std::string>> wrapped;  // (size, width, text) → lines
+  std::map<std::tuple<int, int, std::string>, std::vector<std::string>>
+      wrapped;  // (size, width, text) → lines
   GLuint program = 0, vao = 0, vbo = 0, frame_texture = 0;
   GLuint planes[3] = {0, 0, 0};  // a video frame's Y', Cb, Cr
   int plane_width[3] = {0, 0, 0}, plane_height[3] = {0, 0, 0};
@@ -209,7 +219,8 @@ struct Overlay::Impl {
     auto key = std::make_pair(size, line);
     auto it = cache.find(key);
     if (it != cache.end()) return it->second;
-    SDL_Surface* rendered = TTF_RenderUTF8_Blended(font(size), line.c_str(), SDL_Color{255, 255, 255, 255});
+    SDL_Surface* rendered =
+        TTF_RenderUTF8_Blended(font(size), line.c_str(), SDL_Color{255, 255, 255, 255});
     if (!rendered) throw Error(std::string("cannot render text: ") + TTF_GetError());
     SDL_Surface* rgba = SDL_ConvertSurfaceFormat(rendered, SDL_PIXELFORMAT_ABGR8888, 0);
     SDL_FreeSurface(rendered);
@@ -220,7 +231,8 @@ struct Overlay::Impl {
     gl.GenTextures(1, &t.id);
     gl.BindTexture(GL_TEXTURE_2D, t.id);
     gl.PixelStorei(GL_UNPACK_ROW_LENGTH, rgba->pitch / 4);
-    gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, t.width, t.height, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba->pixels);
+    gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, t.width, t.height, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                  rgba->pixels);
     gl.PixelStorei(GL_UNPACK_ROW_LENGTH, 0);
     gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
     gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
@@ -230,7 +242,8 @@ struct Overlay::Impl {
     return cache[key] = t;
   }
 
-  void quad(float x, float y, float w, float h, const Rgba& c, bool textured, bool full_colour = false, int mode = -1) {
+  void quad(float x, float y, float w, float h, const Rgba& c, bool textured,
+            bool full_colour = false, int mode = -1) {
     gl.UseProgram(program);
     gl.Uniform2f(u_origin, x, y);
     gl.Uniform2f(u_size, w, h);
@@ -244,7 +257,8 @@ struct Overlay::Impl {
   }
 };
 
-Overlay::Overlay(GlProcLoader loader, const std::string& font_path) : impl_(std::make_unique<Impl>(loader, font_path)) {}
+Overlay::Overlay(GlProcLoader loader, const std::string& font_path)
+    : impl_(std::make_unique<Impl>(loader, font_path)) {}
 Overlay::~Overlay() = default;
 
 void Overlay::begin(int width, int height) {
@@ -261,7 +275,9 @@ void Overlay::clear(const Rgb& c) {
   impl_->gl.Clear(GL_COLOR_BUFFER_BIT);
 }
 
-void Overlay::rect(float x, float y, float w, float h, const Rgba& colour) { impl_->quad(x, y, w, h, colour, false); }
+void Overlay::rect(float x, float y, float w, float h, const Rgba& colour) {
+  impl_->quad(x, y, w, h, colour, false);
+}
 
 void Overlay::outline(float x, float y, float w, float h, float t, const Rgba& c) {
   rect(x, y, w, t, c);
@@ -270,15 +286,18 @@ void Overlay::outline(float x, float y, float w, float h, float t, const Rgba& c
   rect(x + w - t, y, t, h, c);
 }
 
-float text_margin(int width) { return std::max(2.0f, std::ceil(0.03f * static_cast<float>(width))); }
+float text_margin(int width) {
+  return std::max(2.0f, std::ceil(0.03f * static_cast<float>(width)));
+}
 
-Overlay::Fit fit_text(const std::string& font_path, const std::string& utf8, int preferred_px, int min_px, float max_width,
-                      float max_height) {
+Overlay::Fit fit_text(const std::string& font_path, const std::string& utf8, int preferred_px,
+                      int min_px, float max_width, float max_height) {
   start_ttf();
   std::map<int, TTF_Font*> fonts;
   auto font_of = [&](int px) {
     TTF_Font*& f = fonts[px];
-    if (!f && !(f = TTF_OpenFont(font_path.c_str(), px))) throw Error("cannot open font " + font_path + ": " + TTF_GetError());
+    if (!f && !(f = TTF_OpenFont(font_path.c_str(), px)))
+      throw Error("cannot open font " + font_path + ": " + TTF_GetError());
     return f;
   };
   try {
@@ -292,11 +311,14 @@ Overlay::Fit fit_text(const std::string& font_path, const std::string& utf8, int
   }
 }
 
-Overlay::Fit Overlay::fit(const std::string& utf8, int preferred_px, int min_px, float max_width, float max_height) {
-  return fit_with([this](int px) { return impl_->font(px); }, utf8, preferred_px, min_px, max_width, max_height);
+Overlay::Fit Overlay::fit(const std::string& utf8, int preferred_px, int min_px, float max_width,
+                          float max_height) {
+  return fit_with([this](int px) { return impl_->font(px); }, utf8, preferred_px, min_px, max_width,
+                  max_height);
 }
 
-float Overlay::text(const std::string& utf8, float x, float y, int size, const Rgba& colour, float max_width) {
+float Overlay::text(const std::string& utf8, float x, float y, int size, const Rgba& colour,
+                    float max_width) {
   size = std::max(1, size);
   const float screen = static_cast<float>(impl_->width);
   const float room = 2 * (std::min(x, screen - x) - text_margin(impl_->width));
@@ -308,14 +330,16 @@ float Overlay::text(const std::string& utf8, float x, float y, int size, const R
       const Texture& t = impl_->glyphs(line, size);
       float left = x - static_cast<float>(t.width) / 2.0f;
       impl_->gl.BindTexture(GL_TEXTURE_2D, t.id);
-      impl_->quad(std::round(left), std::round(top), static_cast<float>(t.width), static_cast<float>(t.height), colour, true);
+      impl_->quad(std::round(left), std::round(top), static_cast<float>(t.width),
+                  static_cast<float>(t.height), colour, true);
     }
     top += line_height;
   }
   return top - y;
 }
 
-void Overlay::image(const std::uint8_t* rgba, int width, int height, float x, float y, float w, float h) {
+void Overlay::image(const std::uint8_t* rgba, int width, int height, float x, float y, float w,
+                    float h) {
   auto& gl = impl_->gl;
   if (!impl_->frame_texture) {
     gl.GenTextures(1, &impl_->frame_texture);
@@ -331,11 +355,13 @@ void Overlay::image(const std::uint8_t* rgba, int width, int height, float x, fl
   impl_->quad(x, y, w, h, {1, 1, 1, 1}, true, true);
 }
 
-void Overlay::video_frame(const DecodedVideo& video, std::size_t index, float x, float y, float w, float h) {
+void Overlay::video_frame(const DecodedVideo& video, std::size_t index, float x, float y, float w,
+                          float h) {
   auto& gl = impl_->gl;
   const DecodedVideo::Frame& f = video.frames.at(index);
   const bool chroma = !f.u.empty();
-  const std::uint8_t* data[3] = {f.y.data(), chroma ? f.u.data() : nullptr, chroma ? f.v.data() : nullptr};
+  const std::uint8_t* data[3] = {f.y.data(), chroma ? f.u.data() : nullptr,
+                                 chroma ? f.v.data() : nullptr};
   const int pw[3] = {video.width, video.chroma_width, video.chroma_width};
   const int ph[3] = {video.height, video.chroma_height, video.chroma_height};
   gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
@@ -379,7 +405,8 @@ Image Overlay::read_screen(int width, int height) {
   impl_->gl.ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, flipped.data());
   std::size_t row = static_cast<std::size_t>(width) * 4;
   for (int y = 0; y < height; ++y)
-    std::copy_n(&flipped[static_cast<std::size_t>(height - 1 - y) * row], row, &img.rgba[static_cast<std::size_t>(y) * row]);
+    std::copy_n(&flipped[static_cast<std::size_t>(height - 1 - y) * row], row,
+                &img.rgba[static_cast<std::size_t>(y) * row]);
   return img;
 }
 

@@ -32,7 +32,8 @@ class Overlay {
   // Lines are split at '\n' and wrapped at spaces (a word wider than a line is broken between
   // characters) to `max_width` pixels; 0: as wide as centring on x allows inside the screen less a
   // margin, so no text ever runs off the left or right edge.
-  float text(const std::string& utf8, float x, float y, int pixel_size, const Rgba& colour, float max_width = 0);
+  float text(const std::string& utf8, float x, float y, int pixel_size, const Rgba& colour,
+             float max_width = 0);
   // The largest size from `preferred_px` down to `min_px` at which the text, wrapped to
   // `max_width`, is at most `max_height` tall (see fit_text).
   struct Fit {
@@ -45,7 +46,8 @@ class Overlay {
   void image(const std::uint8_t* rgba, int width, int height, float x, float y, float w, float h);
   // Draws one frame of a decoded video into the rectangle: its Y'CbCr planes are uploaded as
   // they are (1.5 or 1 bytes a pixel) and converted to RGB by the shader.
-  void video_frame(const DecodedVideo& video, std::size_t frame, float x, float y, float w, float h);
+  void video_frame(const DecodedVideo& video, std::size_t frame, float x, float y, float w,
+                   float h);
   Image read_screen(int width, int height);
 
  private:
@@ -57,8 +59,8 @@ std::string default_font_path();
 
 // Overlay::fit without a window (SDL_ttf only): lets a session check its text pages fit the
 // screen before the window opens.
-Overlay::Fit fit_text(const std::string& font_path, const std::string& utf8, int preferred_px, int min_px, float max_width,
-                      float max_height);
+Overlay::Fit fit_text(const std::string& font_path, const std::string& utf8, int preferred_px,
+                      int min_px, float max_width, float max_height);
 // The margin kept free at the left and right edges of a screen `width` pixels wide.
 float text_margin(int width);
 

@@ -11,7 +11,8 @@ namespace {
 // Unbiased draw in [0, bound), the same on every platform (std::uniform_int_distribution is not).
 std::size_t draw(std::mt19937_64& rng, std::size_t bound) {
   std::uint64_t limit = UINT64_MAX - UINT64_MAX % bound, r;
-  do r = rng(); while (r >= limit);
+  do r = rng();
+  while (r >= limit);
   return static_cast<std::size_t>(r % bound);
 }
 
@@ -46,7 +47,8 @@ std::vector<int> random_order_without_repeats(int stimuli, int repetitions, std:
       ++counts[uk];
       if (ok) candidates.insert(candidates.end(), static_cast<std::size_t>(counts[uk]), k);
     }
-    if (candidates.empty()) throw Error("cannot order the trials without a stimulus twice in a row (too few stimuli)");
+    if (candidates.empty())
+      throw Error("cannot order the trials without a stimulus twice in a row (too few stimuli)");
     prev = candidates[draw(rng, candidates.size())];
     --counts[static_cast<std::size_t>(prev)];
     order.push_back(prev);
@@ -56,7 +58,8 @@ std::vector<int> random_order_without_repeats(int stimuli, int repetitions, std:
 
 }  // namespace
 
-std::uint64_t participant_seed(std::uint64_t protocol_seed, const std::string& participant, int session) {
+std::uint64_t participant_seed(std::uint64_t protocol_seed, const std::string& participant,
+                               int session) {
   std::uint64_t h = 1469598103934665603ULL ^ protocol_seed;
   for (unsigned char c : participant) h = (h ^ c) * 1099511628211ULL;
   h = (h ^ static_cast<std::uint64_t>(session)) * 1099511628211ULL;
@@ -65,7 +68,8 @@ std::uint64_t participant_seed(std::uint64_t protocol_seed, const std::string& p
 
 Schedule make_schedule(const ScheduleSpec& spec, std::uint64_t seed) {
   if (spec.stimuli < 1) throw Error("the schedule needs at least one stimulus");
-  if (spec.repetitions > 1 && spec.stimuli < 2) throw Error("a stimulus shown more than once needs at least 2 stimuli to avoid repeats");
+  if (spec.repetitions > 1 && spec.stimuli < 2)
+    throw Error("a stimulus shown more than once needs at least 2 stimuli to avoid repeats");
   std::mt19937_64 rng(seed);
   Schedule s;
 

@@ -9,10 +9,11 @@
 namespace natlab::experiment {
 
 struct Trial {
-  int number = 0;      // 1-based, over the main trials of the session (practice trials: 0)
-  int block = 0;       // 1-based block; a break separates blocks (practice: 0)
-  int stimulus = 0;    // index into the session's stimulus list
-  int repetition = 0;  // 1-based: how many times this stimulus has been shown so far, this one included
+  int number = 0;    // 1-based, over the main trials of the session (practice trials: 0)
+  int block = 0;     // 1-based block; a break separates blocks (practice: 0)
+  int stimulus = 0;  // index into the session's stimulus list
+  int repetition =
+      0;  // 1-based: how many times this stimulus has been shown so far, this one included
   bool practice = false;
 };
 
@@ -31,7 +32,8 @@ inline bool break_after(int number, int total, int break_every) {
 
 // The seed of a participant's schedule: the protocol seed mixed with the participant ID and
 // session number, so every participant (and session) gets their own order, reproducibly.
-std::uint64_t participant_seed(std::uint64_t protocol_seed, const std::string& participant, int session);
+std::uint64_t participant_seed(std::uint64_t protocol_seed, const std::string& participant,
+                               int session);
 
 struct Schedule {
   std::vector<Trial> practice;

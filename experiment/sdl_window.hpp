@@ -13,7 +13,8 @@ namespace natlab::experiment {
 
 struct SdlVideo {
   SdlVideo() {
-    if (SDL_InitSubSystem(SDL_INIT_VIDEO) != 0) throw Error(std::string("cannot start SDL video: ") + SDL_GetError());
+    if (SDL_InitSubSystem(SDL_INIT_VIDEO) != 0)
+      throw Error(std::string("cannot start SDL video: ") + SDL_GetError());
   }
   ~SdlVideo() { SDL_QuitSubSystem(SDL_INIT_VIDEO); }
 };
@@ -36,13 +37,15 @@ struct Window {
       SDL_GL_SetAttribute(SDL_GL_MULTISAMPLESAMPLES, attempt == 0 ? samples : 0);
       int displays = SDL_GetNumVideoDisplays();
       if (d.display < 0 || (displays > 0 && d.display >= displays))
-        throw Error("--display " + std::to_string(d.display) + ": there " + (displays == 1 ? "is 1 display" : "are " + std::to_string(displays) + " displays") +
-                    " (0 = primary)");
+        throw Error(
+            "--display " + std::to_string(d.display) + ": there " +
+            (displays == 1 ? "is 1 display" : "are " + std::to_string(displays) + " displays") +
+            " (0 = primary)");
       int index = std::clamp(d.display, 0, std::max(0, displays - 1));
       Uint32 flags = SDL_WINDOW_OPENGL | SDL_WINDOW_SHOWN;
       if (!d.windowed) flags |= SDL_WINDOW_FULLSCREEN_DESKTOP;
-      window = SDL_CreateWindow("natlab", SDL_WINDOWPOS_CENTERED_DISPLAY(index), SDL_WINDOWPOS_CENTERED_DISPLAY(index), d.width,
-                                d.height, flags);
+      window = SDL_CreateWindow("natlab", SDL_WINDOWPOS_CENTERED_DISPLAY(index),
+                                SDL_WINDOWPOS_CENTERED_DISPLAY(index), d.width, d.height, flags);
       if (window) {
         context = SDL_GL_CreateContext(window);
         if (!context) {

@@ -25,7 +25,8 @@ StopSignals::StopSignals() {
 }
 
 StopSignals::~StopSignals() {
-  for (std::size_t i = 0; i < std::size(signals_); ++i) sigaction(signals_[i], &previous_[i], nullptr);
+  for (std::size_t i = 0; i < std::size(signals_); ++i)
+    sigaction(signals_[i], &previous_[i], nullptr);
 }
 
 const char* signal_name(int sig) {
@@ -46,8 +47,8 @@ DiskReserve::DiskReserve(const std::string& dir) : path_(dir + "/.natlab-reserve
   ::close(fd);
   if (rc != 0) {
     ::unlink(path_.c_str());
-    throw Error("cannot start a session: no room for " + std::to_string(size / 1024) + " KB in " + dir + " (" +
-                std::strerror(rc) + ")");
+    throw Error("cannot start a session: no room for " + std::to_string(size / 1024) + " KB in " +
+                dir + " (" + std::strerror(rc) + ")");
   }
 }
 

@@ -24,7 +24,7 @@ class StopSignals {
 
  private:
   static constexpr int signals_[] = {SIGTERM, SIGINT, SIGHUP, SIGQUIT, SIGPIPE};
-  struct sigaction previous_[std::size(signals_)] {};
+  struct sigaction previous_[std::size(signals_)]{};
 };
 
 const char* signal_name(int sig);  // "SIGTERM", …

@@ -19,7 +19,8 @@ int scheduled_trials(const nlohmann::json& session) {
 
 }  // namespace
 
-std::optional<UnfinishedSession> find_unfinished_session(const ParticipantPaths& paths, const RatingsFile& ratings) {
+std::optional<UnfinishedSession> find_unfinished_session(const ParticipantPaths& paths,
+                                                         const RatingsFile& ratings) {
   auto sessions = existing_sessions(paths);
   if (sessions.empty()) return std::nullopt;
   const auto& [number, json] = sessions.back();
@@ -34,7 +35,9 @@ std::vector<int> completed_sessions(const ParticipantPaths& paths, const Ratings
   std::vector<int> out;
   for (const auto& [number, json] : existing_sessions(paths)) {
     const int total = scheduled_trials(json);
-    if (json.value("status", "") == "complete" || (total > 0 && ratings.rows_for_session(number) >= total)) out.push_back(number);
+    if (json.value("status", "") == "complete" ||
+        (total > 0 && ratings.rows_for_session(number) >= total))
+      out.push_back(number);
   }
   return out;
 }
@@ -51,7 +54,8 @@ std::string protocol_difference(const std::string& started_with, const std::stri
   std::string diff;
   int shown = 0;
   for (std::size_t i = 0; i < std::max(a.size(), b.size()) && shown < 5; ++i) {
-    const std::string x = i < a.size() ? "'" + a[i] + "'" : "(no line)", y = i < b.size() ? "'" + b[i] + "'" : "(no line)";
+    const std::string x = i < a.size() ? "'" + a[i] + "'" : "(no line)",
+                      y = i < b.size() ? "'" + b[i] + "'" : "(no line)";
     if (x == y) continue;
     diff += "\n  line " + std::to_string(i + 1) + ": " + x + " when the session started, now " + y;
     ++shown;
@@ -63,33 +67,39 @@ int next_session_number(const ParticipantPaths& paths, const RatingsFile& rating
   int last = 0;
   for (const auto& [number, json] : existing_sessions(paths)) last = std::max(last, number);
   for (int s = last + 1;; ++s)
-    if (ratings.rows_for_session(s) == 0 && !std::filesystem::exists(paths.session_json(s))) return s;
+    if (ratings.rows_for_session(s) == 0 && !std::filesystem::exists(paths.session_json(s)))
+      return s;
 }
 
-SessionPlan plan_new_session(const SessionProtocol& protocol, const std::vector<StimulusEntry>& stimuli,
+SessionPlan plan_new_session(const SessionProtocol& protocol,
+                             const std::vector<StimulusEntry>& stimuli,
                              const std::string& participant, int session) {
   SessionPlan plan;
   plan.session = session;
   plan.seed = participant_seed(protocol.seed, participant, session);
   plan.break_every = protocol.break_every;
-  Schedule s = make_schedule({static_cast<int>(stimuli.size()), protocol.repetitions, protocol.practice_trials, protocol.break_every},
+  Schedule s = make_schedule({static_cast<int>(stimuli.size()), protocol.repetitions,
+                              protocol.practice_trials, protocol.break_every},
                              plan.seed);
-  for (const auto& t : s.practice) plan.practice.push_back({t, stimuli[static_cast<std::size_t>(t.stimulus)].id});
-  for (const auto& t : s.trials) plan.trials.push_back({t, stimuli[static_cast<std::size_t>(t.stimulus)].id});
+  for (const auto& t : s.practice)
+    plan.practice.push_back({t, stimuli[static_cast<std::size_t>(t.stimulus)].id});
+  for (const auto& t : s.trials)
+    plan.trials.push_back({t, stimuli[static_cast<std::size_t>(t.stimulus)].id});
   return plan;
 }
 
 nlohmann::json schedule_json(const SessionPlan& plan) {
   nlohmann::json trials = nlohmann::json::array();
-  for (const auto& p : plan.trials) trials.push_back({p.trial.number, p.trial.block, p.stimulus_id, p.trial.repetition});
+  for (const auto& p : plan.trials)
+    trials.push_back({p.trial.number, p.trial.block, p.stimulus_id, p.trial.repetition});
   return {{"seed", plan.seed},
           {"break_every", plan.break_every},
           {"columns", {"trial", "block", "stimulus", "repetition"}},
           {"trials", trials}};
 }
 
-SessionPlan plan_resumed_session(const ParticipantPaths& paths, const RatingsFile& ratings, int session,
-                                 const std::vector<StimulusEntry>& stimuli) {
+SessionPlan plan_resumed_session(const ParticipantPaths& paths, const RatingsFile& ratings,
+                                 int session, const std::vector<StimulusEntry>& stimuli) {
   std::string file = paths.session_json(session);
   nlohmann::json json = read_json(file);
   SessionPlan plan;
@@ -108,7 +118,8 @@ SessionPlan plan_resumed_session(const ParticipantPaths& paths, const RatingsFil
       p.stimulus_id = row.at(2).get<std::string>();
       p.trial.repetition = row.at(3).get<int>();
       if (!known.count(p.stimulus_id))
-        throw Error(file + ": the session's stimulus '" + p.stimulus_id + "' is not in this stimulus set; resume with the set it started with");
+        throw Error(file + ": the session's stimulus '" + p.stimulus_id +
+                    "' is not in this stimulus set; resume with the set it started with");
       for (std::size_t k = 0; k < stimuli.size(); ++k)
         if (stimuli[k].id == p.stimulus_id) p.trial.stimulus = static_cast<int>(k);
       plan.trials.push_back(p);
@@ -120,10 +131,12 @@ SessionPlan plan_resumed_session(const ParticipantPaths& paths, const RatingsFil
   for (const auto& p : plan.trials) scheduled.insert(p.trial.number);
   for (int t : ratings.rated_trials(session)) {
     if (!scheduled.count(t))
-      throw Error(paths.ratings + ": session " + std::to_string(session) + " has a row for trial " + std::to_string(t) +
+      throw Error(paths.ratings + ": session " + std::to_string(session) + " has a row for trial " +
+                  std::to_string(t) +
                   ", which its schedule does not have; the file was edited by hand?");
     if (!plan.rated.insert(t).second)
-      throw Error(paths.ratings + ": session " + std::to_string(session) + " has two rows for trial " + std::to_string(t) +
+      throw Error(paths.ratings + ": session " + std::to_string(session) +
+                  " has two rows for trial " + std::to_string(t) +
                   "; the file was edited by hand, or two runs wrote into it");
   }
   plan.completed = static_cast<int>(plan.rated.size());

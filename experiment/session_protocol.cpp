@@ -4,7 +4,8 @@
 
 namespace natlab::experiment {
 void SessionProtocol::validate(const std::string& file) const {
-  if (scale.low_label.empty() || scale.high_label.empty()) throw Error(file + ": session.scale labels must not be empty");
+  if (scale.low_label.empty() || scale.high_label.empty())
+    throw Error(file + ": session.scale labels must not be empty");
 }
 
 namespace {

@@ -24,10 +24,14 @@ class SimulatedParticipant {
   void on_text_page(double now) { schedule(now + delay(0.3, 0.8), key_event(SDLK_SPACE)); }
   void on_confirm_escape(double now) { schedule(now + delay(0.2, 0.5), key_event(SDLK_y)); }
   void on_stimulus(double now, double duration) {
-    if (uniform() < 0.1) schedule(now + duration * uniform(), key_event(SDLK_3));  // too early: ignored
+    if (uniform() < 0.1)
+      schedule(now + duration * uniform(), key_event(SDLK_3));  // too early: ignored
   }
   void on_scale(double now, const std::string& category, const ScaleLayout& layout, bool confirm) {
-    double mean = category == "Gen" ? 2.4 : category == "Bln" ? 3.3 : category == "Orig" ? 3.7 : 3.0;
+    double mean = category == "Gen"    ? 2.4
+                  : category == "Bln"  ? 3.3
+                  : category == "Orig" ? 3.7
+                                       : 3.0;
     std::normal_distribution<double> noise(0.0, 0.9);
     int rating = std::clamp(static_cast<int>(std::lround(mean + noise(rng_))), 1, layout.points);
     double t = now + delay(0.4, 1.6);
@@ -39,7 +43,8 @@ class SimulatedParticipant {
       e.button.y = static_cast<int>(layout.top + layout.box / 2);
       schedule(t, e);
     } else {
-      schedule(t, key_event(uniform() < 0.5 ? static_cast<SDL_Keycode>(SDLK_0 + rating) : static_cast<SDL_Keycode>(SDLK_KP_1 + rating - 1)));
+      schedule(t, key_event(uniform() < 0.5 ? static_cast<SDL_Keycode>(SDLK_0 + rating)
+                                            : static_cast<SDL_Keycode>(SDLK_KP_1 + rating - 1)));
     }
     if (confirm) schedule(t + delay(0.2, 0.4), key_event(SDLK_RETURN));
   }
@@ -65,7 +70,9 @@ class SimulatedParticipant {
     e.key.repeat = 0;
     return e;
   }
-  void schedule(double t, const SDL_Event& e) { queue_.emplace(t + 1e-9 * static_cast<double>(queue_.size()), e); }
+  void schedule(double t, const SDL_Event& e) {
+    queue_.emplace(t + 1e-9 * static_cast<double>(queue_.size()), e);
+  }
 
   SimulationOptions options_;
   std::mt19937_64 rng_;

@@ -13,7 +13,8 @@
 
 namespace natlab::experiment {
 
-inline constexpr int kStimulusSetVersion = 1;  // the manifest version `run` reads (generator/stimulus_set.hpp)
+inline constexpr int kStimulusSetVersion =
+    1;  // the manifest version `run` reads (generator/stimulus_set.hpp)
 
 // What the protocol's [stimuli] part asks of the set.
 struct SetExpectations {

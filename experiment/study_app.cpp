@@ -49,7 +49,8 @@ std::string wall_time_now() {
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
-  std::size_t k = static_cast<std::size_t>(std::clamp(p * static_cast<double>(v.size() - 1) + 0.5, 0.0, static_cast<double>(v.size() - 1)));
+  std::size_t k = static_cast<std::size_t>(std::clamp(p * static_cast<double>(v.size() - 1) + 0.5,
+                                                      0.0, static_cast<double>(v.size() - 1)));
   return v[k];
 }
 
@@ -104,7 +105,8 @@ class Session {
     float top = 0, width = 0;
     bool fits = false;
   };
-  PageLayout layout_page(const std::string& text, int width, int height, float top_fraction, int divisor) const;
+  PageLayout layout_page(const std::string& text, int width, int height, float top_fraction,
+                         int divisor) const;
   void draw_page(const std::string& text, float top_fraction, int divisor);
   bool ask(const std::string& question);  // on screen, before a session is chosen: Y or N
   void restart_clock();
@@ -139,14 +141,16 @@ class Session {
   Choice decide_session(const ParticipantPaths& paths, const RatingsFile& ratings) const;
   void open_window();
   // The plan of the session to run; nullopt when the participant declined on screen.
-  std::optional<SessionPlan> plan_session(Choice choice, const ParticipantPaths& paths, const RatingsFile& ratings,
-                                          std::string& answer);
-  nlohmann::json start_record(const ParticipantPaths& paths, const SessionPlan& plan, const RatingsFile& ratings,
-                              const std::string& answer);
+  std::optional<SessionPlan> plan_session(Choice choice, const ParticipantPaths& paths,
+                                          const RatingsFile& ratings, std::string& answer);
+  nlohmann::json start_record(const ParticipantPaths& paths, const SessionPlan& plan,
+                              const RatingsFile& ratings, const std::string& answer);
   void run_practice(const SessionPlan& plan);
   // One trial: fixation, stimulus, rating, the row on disk. False when the row could not be saved.
-  bool run_trial(const PlannedTrial& pt, const SessionPlan& plan, RatingsFile& ratings, StudyResult& result);
-  void mark_complete(nlohmann::json& record, const ParticipantPaths& paths, const SessionPlan& plan, const StudyResult& result);
+  bool run_trial(const PlannedTrial& pt, const SessionPlan& plan, RatingsFile& ratings,
+                 StudyResult& result);
+  void mark_complete(nlohmann::json& record, const ParticipantPaths& paths, const SessionPlan& plan,
+                     const StudyResult& result);
   void finish_record(nlohmann::json& record, const ParticipantPaths& paths, const SessionPlan& plan,
                      const RatingsFile& ratings, DiskReserve& reserve, StudyResult& result);
   // The stimuli in the order they will be shown; each one's video is decoded while the one
@@ -174,13 +178,13 @@ class Session {
   std::set<std::string> screenshots_taken_;
   bool in_stimulus_ = false;
   Playback* playback_ = nullptr;
-  int current_trial_ = 0;   // for the event log
-  int early_keys_ = 0;      // number keys since the trial started, before its scale appeared
-  std::string page_key_;     // the page page_ was laid out for
+  int current_trial_ = 0;  // for the event log
+  int early_keys_ = 0;     // number keys since the trial started, before its scale appeared
+  std::string page_key_;   // the page page_ was laid out for
   PageLayout page_;
   std::string prefetch_id_;  // whose video prefetch_ decodes
   std::future<DecodedVideo> prefetch_;
-  DecodedVideo spare_;       // the last video shown, its memory reused by the next decode
+  DecodedVideo spare_;  // the last video shown, its memory reused by the next decode
   std::map<std::string, const StudyStimulus*> by_id_;
   std::vector<StimulusEntry> entries_;
   std::vector<const StudyStimulus*> order_;  // what prefetch_next decodes, in turn
@@ -193,7 +197,8 @@ double Session::now() const {
 }
 
 double Session::flip(const char* screen, int trial) {
-  if (screenshots_taken_.insert(screen).second && !setup_.screenshots_dir.empty()) screenshot(screen);
+  if (screenshots_taken_.insert(screen).second && !setup_.screenshots_dir.empty())
+    screenshot(screen);
   SDL_GL_SwapWindow(window_->window);
   // Wait for the swap to complete, so the time stamp is when the frame is on screen
   // (and render times include the GPU's work), as Psychtoolbox does.
@@ -223,7 +228,8 @@ double Session::flip(const char* screen, int trial) {
     }
   }
   char detail[96];
-  std::snprintf(detail, sizeof detail, "screen=%s interval_ms=%.3f render_ms=%.3f", screen, interval_ms, render);
+  std::snprintf(detail, sizeof detail, "screen=%s interval_ms=%.3f render_ms=%.3f", screen,
+                interval_ms, render);
   if (events_) events_->write(t, "flip", trial, detail);
   last_flip_ = t;
   frame_start_ = Clock::now();
@@ -233,8 +239,11 @@ double Session::flip(const char* screen, int trial) {
 void Session::screenshot(const std::string& kind) {
   std::error_code ec;
   std::filesystem::create_directories(setup_.screenshots_dir, ec);
-  if (ec) throw Error("--screenshots " + setup_.screenshots_dir + ": cannot create the folder: " + ec.message());
-  write_png(setup_.screenshots_dir + "/" + kind + ".png", overlay_->read_screen(window_->width, window_->height));
+  if (ec)
+    throw Error("--screenshots " + setup_.screenshots_dir +
+                ": cannot create the folder: " + ec.message());
+  write_png(setup_.screenshots_dir + "/" + kind + ".png",
+            overlay_->read_screen(window_->width, window_->height));
 }
 
 Input Session::poll() {
@@ -266,8 +275,13 @@ Input Session::poll() {
       continue;
     }
     if (events_)
-      events_->write(now(), in.kind == Input::click ? "mouse" : in.kind == Input::quit ? "quit" : "key", current_trial_,
-                     in.kind == Input::click ? std::to_string(in.x) + "," + std::to_string(in.y) : in.name);
+      events_->write(
+          now(),
+          in.kind == Input::click  ? "mouse"
+          : in.kind == Input::quit ? "quit"
+                                   : "key",
+          current_trial_,
+          in.kind == Input::click ? std::to_string(in.x) + "," + std::to_string(in.y) : in.name);
     return in;
   }
   return {};
@@ -282,7 +296,10 @@ void Session::handle_quit_request(int trial) {
   while (true) {
     overlay_->begin(window_->width, window_->height);
     overlay_->clear(style_.background);
-    draw_page("End the session now?\nEvery rating so far is saved.\n\nY = end the session        N = continue", 0.35f, 26);
+    draw_page(
+        "End the session now?\nEvery rating so far is saved.\n\nY = end the session        N = "
+        "continue",
+        0.35f, 26);
     flip("confirm-quit", trial);
     Input in = poll();
     if (in.kind == Input::key && in.keycode == SDLK_y) throw SessionEnded{"aborted"};
@@ -295,7 +312,8 @@ void Session::handle_quit_request(int trial) {
 // of the height at 1/`divisor` of the height if it fits below; else it is centred between the top
 // and bottom margins, at a smaller size where needed (down to half, not below 12 px). `fits`
 // false: not even then (instruction pages are checked before the window opens).
-Session::PageLayout Session::layout_page(const std::string& text, int width, int height, float top_fraction, int divisor) const {
+Session::PageLayout Session::layout_page(const std::string& text, int width, int height,
+                                         float top_fraction, int divisor) const {
   const float h = static_cast<float>(height);
   PageLayout l;
   l.width = static_cast<float>(width) - 2 * text_margin(width);
@@ -303,7 +321,8 @@ Session::PageLayout Session::layout_page(const std::string& text, int width, int
   const int preferred = std::max(1, height / divisor);
   const int smallest = std::min(preferred, std::max(12, preferred / 2));
   auto fit = [&](int from, int to, float room) {
-    return overlay_ ? overlay_->fit(text, from, to, l.width, room) : fit_text(default_font_path(), text, from, to, l.width, room);
+    return overlay_ ? overlay_->fit(text, from, to, l.width, room)
+                    : fit_text(default_font_path(), text, from, to, l.width, room);
   };
   if (fit(preferred, preferred, h * (1 - top_fraction) - margin).fits) {
     l.px = preferred;
@@ -320,13 +339,14 @@ Session::PageLayout Session::layout_page(const std::string& text, int width, int
 
 void Session::draw_page(const std::string& text, float top_fraction, int divisor) {
   // Laid out once per page, not per frame.
-  std::string key = std::to_string(window_->width) + "x" + std::to_string(window_->height) + "/" + std::to_string(top_fraction) + "/" +
-                    std::to_string(divisor) + "/" + text;
+  std::string key = std::to_string(window_->width) + "x" + std::to_string(window_->height) + "/" +
+                    std::to_string(top_fraction) + "/" + std::to_string(divisor) + "/" + text;
   if (key != page_key_) {
     page_ = layout_page(text, window_->width, window_->height, top_fraction, divisor);
     page_key_ = std::move(key);
   }
-  overlay_->text(text, static_cast<float>(window_->width) / 2, page_.top, page_.px, text_colour_, page_.width);
+  overlay_->text(text, static_cast<float>(window_->width) / 2, page_.top, page_.px, text_colour_,
+                 page_.width);
 }
 
 void Session::text_page(const std::string& text, const char* screen, int trial) {
@@ -339,7 +359,9 @@ void Session::text_page(const std::string& text, const char* screen, int trial) 
     flip(screen, trial);
     Input in = poll();
     if (in.kind == Input::quit) handle_quit_request(trial);
-    if (in.kind == Input::key && (in.keycode == SDLK_SPACE || in.keycode == SDLK_RETURN || in.keycode == SDLK_KP_ENTER)) return;
+    if (in.kind == Input::key &&
+        (in.keycode == SDLK_SPACE || in.keycode == SDLK_RETURN || in.keycode == SDLK_KP_ENTER))
+      return;
   }
 }
 
@@ -372,14 +394,16 @@ void Session::blank(double seconds, bool fixation, int trial) {
     overlay_->clear(style_.background);
     if (fixation) {
       float s = static_cast<float>(window_->height) / 24, t = std::max(2.0f, s / 8);
-      float cx = static_cast<float>(window_->width) / 2, cy = static_cast<float>(window_->height) / 2;
+      float cx = static_cast<float>(window_->width) / 2,
+            cy = static_cast<float>(window_->height) / 2;
       overlay_->rect(cx - s / 2, cy - t / 2, s, t, text_colour_);
       overlay_->rect(cx - t / 2, cy - s / 2, t, s, text_colour_);
     }
     flip(screen, trial);
     Input in = poll();
     if (in.kind == Input::quit) handle_quit_request(trial);
-    if (in.kind == Input::key && in.digit >= 0) ++early_keys_;  // before the scale: ignored, counted
+    if (in.kind == Input::key && in.digit >= 0)
+      ++early_keys_;  // before the scale: ignored, counted
   }
 }
 
@@ -389,8 +413,10 @@ void Session::prefetch_video(const StudyStimulus* stimulus) {
   if (prefetch_.valid()) prefetch_.wait();  // another one: let it finish, then drop it
   prefetch_id_ = stimulus->id;
   // Into the memory of the video shown last (spare_), so no fresh pages are touched.
-  prefetch_ = std::async(std::launch::async,
-                         [path = stimulus->video, reuse = std::move(spare_)]() mutable { return decode_video(path, -1, std::move(reuse)); });
+  prefetch_ =
+      std::async(std::launch::async, [path = stimulus->video, reuse = std::move(spare_)]() mutable {
+        return decode_video(path, -1, std::move(reuse));
+      });
   spare_ = {};
 }
 
@@ -404,14 +430,18 @@ std::optional<DecodedVideo> Session::load_video(const StudyStimulus& stimulus, i
     blank(period_, setup_.protocol.fixation_ms > 0, trial);
     waited = true;
   }
-  if (waited) events_->write(now(), "video", trial, "waited " + std::to_string(std::lround((now() - since) * 1000)) + " ms for " + stimulus.id);
+  if (waited)
+    events_->write(
+        now(), "video", trial,
+        "waited " + std::to_string(std::lround((now() - since) * 1000)) + " ms for " + stimulus.id);
   prefetch_id_.clear();
   DecodedVideo v = prefetch_.get();  // all of it, before the stimulus starts
   if (v.fps <= 0) v.fps = stimulus.motion.fps;
   return v;
 }
 
-Session::Playback Session::play(const StudyStimulus& stimulus, int trial, const DecodedVideo* video) {
+Session::Playback Session::play(const StudyStimulus& stimulus, int trial,
+                                const DecodedVideo* video) {
   Playback p;
   playback_ = &p;
   in_stimulus_ = true;
@@ -432,7 +462,8 @@ Session::Playback Session::play(const StudyStimulus& stimulus, int trial, const 
         float s = std::min(sx, sy), w = video->width * s, h = video->height * s;
         overlay_->begin(window_->width, window_->height);
         overlay_->clear(style_.background);
-        overlay_->video_frame(*video, static_cast<std::size_t>(frame), (static_cast<float>(window_->width) - w) / 2,
+        overlay_->video_frame(*video, static_cast<std::size_t>(frame),
+                              (static_cast<float>(window_->width) - w) / 2,
                               (static_cast<float>(window_->height) - h) / 2, w, h);
       } else {
         renderer_->draw(m, frame, setup_.camera, style_, window_->width, window_->height);
@@ -470,17 +501,22 @@ void Session::draw_scale(const std::optional<int>& selected, bool confirm) {
   for (int k = 1; k <= sc.points; ++k) {
     float x = l.box_x(k);
     bool on = selected && *selected == k;
-    if (on) overlay_->rect(x, l.top, l.box, l.box, text_colour_);
-    else overlay_->outline(x, l.top, l.box, l.box, line, text_colour_);
-    overlay_->text(std::to_string(k), x + l.box / 2, l.top + l.box * 0.2f, static_cast<int>(l.box * 0.5f),
-                   on ? Rgba{bg.r, bg.g, bg.b, 1} : text_colour_);
+    if (on)
+      overlay_->rect(x, l.top, l.box, l.box, text_colour_);
+    else
+      overlay_->outline(x, l.top, l.box, l.box, line, text_colour_);
+    overlay_->text(std::to_string(k), x + l.box / 2, l.top + l.box * 0.2f,
+                   static_cast<int>(l.box * 0.5f), on ? Rgba{bg.r, bg.g, bg.b, 1} : text_colour_);
   }
   int label_px = static_cast<int>(h / 36);
-  overlay_->text(sc.low_label, l.box_x(1) + l.box / 2, l.top + l.box * 1.25f, label_px, text_colour_);
-  overlay_->text(sc.high_label, l.box_x(sc.points) + l.box / 2, l.top + l.box * 1.25f, label_px, text_colour_);
+  overlay_->text(sc.low_label, l.box_x(1) + l.box / 2, l.top + l.box * 1.25f, label_px,
+                 text_colour_);
+  overlay_->text(sc.high_label, l.box_x(sc.points) + l.box / 2, l.top + l.box * 1.25f, label_px,
+                 text_colour_);
   Rgba dim{text_colour_.r, text_colour_.g, text_colour_.b, 0.6f};
   std::string hint = confirm && selected ? "Press Enter to confirm, or choose again"
-                                         : "Press a number key (1–" + std::to_string(sc.points) + ") or click a box";
+                                         : "Press a number key (1–" + std::to_string(sc.points) +
+                                               ") or click a box";
   overlay_->text(hint, w / 2, h * 0.78f, static_cast<int>(h / 40), dim);
 }
 
@@ -506,10 +542,12 @@ Session::Response Session::rate(const StudyStimulus& stimulus, int trial) {
       r.key = in.name;
       r.time = now();
       if (!confirm) return r;
-      if (selected && *selected == choice && in.kind == Input::click) return r;  // second click confirms
+      if (selected && *selected == choice && in.kind == Input::click)
+        return r;  // second click confirms
       selected = choice;
     }
-    if (confirm && selected && in.kind == Input::key && (in.keycode == SDLK_RETURN || in.keycode == SDLK_KP_ENTER)) {
+    if (confirm && selected && in.kind == Input::key &&
+        (in.keycode == SDLK_RETURN || in.keycode == SDLK_KP_ENTER)) {
       r.time = now();
       return r;
     }
@@ -521,7 +559,8 @@ Session::Response Session::rate(const StudyStimulus& stimulus, int trial) {
 void Session::show_error(const std::string& message) {
   if (participant_) participant_->on_text_page(now());
   text_page("The session has stopped: natlab could not save the data.\n\n" + message +
-                "\n\nEvery rating before this trial is saved.\nPlease call the experimenter. (SPACE closes this window.)",
+                "\n\nEvery rating before this trial is saved.\nPlease call the experimenter. "
+                "(SPACE closes this window.)",
             "error", 0);
 }
 
@@ -532,30 +571,37 @@ void Session::write_sidecar(const ParticipantPaths& paths) const {
   sidecar["rating"]["Levels"] = nlohmann::json::object();
   const RatingScale& scale = setup_.protocol.scale;
   for (int k = 1; k <= scale.points; ++k)
-    sidecar["rating"]["Levels"][std::to_string(k)] =
-        k == 1 ? scale.low_label : k == scale.points ? scale.high_label : std::to_string(k);
+    sidecar["rating"]["Levels"][std::to_string(k)] = k == 1              ? scale.low_label
+                                                     : k == scale.points ? scale.high_label
+                                                                         : std::to_string(k);
   sidecar["response_time_ms"]["Units"] = "ms";
   write_json_atomically(paths.sidecar, sidecar);
 }
 
-Session::Choice Session::decide_session(const ParticipantPaths& paths, const RatingsFile& ratings) const {
+Session::Choice Session::decide_session(const ParticipantPaths& paths,
+                                        const RatingsFile& ratings) const {
   Choice c;
   c.unfinished = find_unfinished_session(paths, ratings);
   const std::vector<int> completed = completed_sessions(paths, ratings);
-  const bool interactive = !setup_.simulate.enabled;  // a simulated run cannot answer: refused instead
+  const bool interactive =
+      !setup_.simulate.enabled;  // a simulated run cannot answer: refused instead
   const std::string who = "participant " + setup_.participant;
   if (setup_.resume) {
     if (!c.unfinished) throw Error(who + " has no unfinished session to resume");
     c.kind = Choice::resume;
   } else if (c.unfinished && !setup_.new_session) {
-    c.situation = who + " has an unfinished session " + std::to_string(c.unfinished->session) + " (" +
-                  std::to_string(c.unfinished->rated) + " of " + std::to_string(c.unfinished->total) + " trials rated)";
-    if (!interactive) throw Error(c.situation + ": run again with --resume to continue it, or --new-session to start another");
+    c.situation = who + " has an unfinished session " + std::to_string(c.unfinished->session) +
+                  " (" + std::to_string(c.unfinished->rated) + " of " +
+                  std::to_string(c.unfinished->total) + " trials rated)";
+    if (!interactive)
+      throw Error(c.situation +
+                  ": run again with --resume to continue it, or --new-session to start another");
     c.kind = Choice::ask_resume;
   } else if (!c.unfinished && !completed.empty() && !setup_.new_session) {
     c.situation = who + " has already completed session " + std::to_string(completed.back());
     if (!interactive)
-      throw Error(c.situation + ": run with --new-session to start session " + std::to_string(next_session_number(paths, ratings)) +
+      throw Error(c.situation + ": run with --new-session to start session " +
+                  std::to_string(next_session_number(paths, ratings)) +
                   ", or use another participant label");
     c.kind = Choice::ask_another;
   }
@@ -564,12 +610,16 @@ Session::Choice Session::decide_session(const ParticipantPaths& paths, const Rat
     // while its JSON kept the old text.
     const std::string file = paths.session_json(c.unfinished->session);
     const nlohmann::json old = read_json(file);
-    const std::string stored = old.is_object() && old.contains("protocol") && old["protocol"].is_string() ? old["protocol"].get<std::string>() : "";
+    const std::string stored =
+        old.is_object() && old.contains("protocol") && old["protocol"].is_string()
+            ? old["protocol"].get<std::string>()
+            : "";
     const std::string diff = protocol_difference(stored, setup_.protocol_text);
     if (!diff.empty())
-      throw Error("cannot resume session " + std::to_string(c.unfinished->session) + " of " + who + ": " + setup_.protocol_path +
-                  " differs from the protocol it started with:" + diff +
-                  "\nresume with the protocol it started with (its text is in " + file + "), or start another session with --new-session");
+      throw Error("cannot resume session " + std::to_string(c.unfinished->session) + " of " + who +
+                  ": " + setup_.protocol_path + " differs from the protocol it started with:" +
+                  diff + "\nresume with the protocol it started with (its text is in " + file +
+                  "), or start another session with --new-session");
   }
   return c;
 }
@@ -578,26 +628,33 @@ void Session::open_window() {
   // A driver that shows no window (SDL's offscreen or dummy driver): nobody could see the
   // session or answer it, and it would wait for keys forever.
   const char* driver = SDL_GetCurrentVideoDriver();
-  if (!setup_.simulate.enabled && driver && (std::strcmp(driver, "offscreen") == 0 || std::strcmp(driver, "dummy") == 0))
+  if (!setup_.simulate.enabled && driver &&
+      (std::strcmp(driver, "offscreen") == 0 || std::strcmp(driver, "dummy") == 0))
     throw Error(std::string("the SDL video driver '") + driver +
-                "' shows no window: no participant could see the session or answer it; run natlab run on a display "
-                "(without SDL_VIDEODRIVER=" + driver + "), or use --simulate SEED for an unattended session");
+                "' shows no window: no participant could see the session or answer it; run natlab "
+                "run on a display "
+                "(without SDL_VIDEODRIVER=" +
+                driver + "), or use --simulate SEED for an unattended session");
   // Every instruction page fits the screen it will be shown on (wrapped, smaller if need be).
   auto check_pages = [&](int width, int height) {
     for (std::size_t i = 0; i < setup_.protocol.instructions.size(); ++i) {
       const std::string& page = setup_.protocol.instructions[i];
       PageLayout l = layout_page(page, width, height, 0.25f, 28);
       if (!l.fits)
-        throw Error(setup_.protocol_path + ": instruction page " + std::to_string(i + 1) + " (" + std::to_string(page.size()) +
-                    " characters) does not fit on a " + std::to_string(width) + "x" + std::to_string(height) + " screen even at " +
-                    std::to_string(l.px) + " px: shorten it or split it into more pages ([session] instructions)");
+        throw Error(setup_.protocol_path + ": instruction page " + std::to_string(i + 1) + " (" +
+                    std::to_string(page.size()) + " characters) does not fit on a " +
+                    std::to_string(width) + "x" + std::to_string(height) + " screen even at " +
+                    std::to_string(l.px) +
+                    " px: shorten it or split it into more pages ([session] instructions)");
     }
   };
   {
     int width = setup_.display.width, height = setup_.display.height;
     SDL_DisplayMode desktop;
     int displays = SDL_GetNumVideoDisplays();
-    if (!setup_.display.windowed && SDL_GetDesktopDisplayMode(std::clamp(setup_.display.display, 0, std::max(0, displays - 1)), &desktop) == 0) {
+    if (!setup_.display.windowed &&
+        SDL_GetDesktopDisplayMode(std::clamp(setup_.display.display, 0, std::max(0, displays - 1)),
+                                  &desktop) == 0) {
       width = desktop.w;
       height = desktop.h;
     }
@@ -608,7 +665,8 @@ void Session::open_window() {
   if (!finish_) throw Error("OpenGL entry point glFinish is missing");
   renderer_ = std::make_unique<StickFigureRenderer>(gl_loader);
   overlay_ = std::make_unique<Overlay>(gl_loader, default_font_path());
-  check_pages(window_->width, window_->height);  // the screen it got (full screen: the desktop's, as a rule)
+  check_pages(window_->width,
+              window_->height);  // the screen it got (full screen: the desktop's, as a rule)
   // On screen the figure is the video's image scaled to the window's height.
   style_ = setup_.style;
   double scale = static_cast<double>(window_->height) / setup_.style.height;
@@ -620,31 +678,37 @@ void Session::open_window() {
   timing_.refresh_hz = window_->refresh_hz;
   period_ = timing_.vsync ? 1.0 / window_->refresh_hz : 1.0 / 60.0;
   timing_.frame_period_ms = period_ * 1000;
-  if (setup_.simulate.enabled) participant_ = std::make_unique<SimulatedParticipant>(setup_.simulate);
+  if (setup_.simulate.enabled)
+    participant_ = std::make_unique<SimulatedParticipant>(setup_.simulate);
 }
 
-std::optional<SessionPlan> Session::plan_session(Choice choice, const ParticipantPaths& paths, const RatingsFile& ratings,
-                                                 std::string& answer) {
+std::optional<SessionPlan> Session::plan_session(Choice choice, const ParticipantPaths& paths,
+                                                 const RatingsFile& ratings, std::string& answer) {
   try {
     restart_clock();
     if (choice.kind == Choice::ask_resume) {
-      const bool resume = ask(choice.situation + ".\n\nResume it?\n(N starts a new session; the unfinished one stays as it is.)");
+      const bool resume =
+          ask(choice.situation +
+              ".\n\nResume it?\n(N starts a new session; the unfinished one stays as it is.)");
       choice.kind = resume ? Choice::resume : Choice::fresh;
       answer = resume ? "resume" : "new session";
     } else if (choice.kind == Choice::ask_another) {
-      if (!ask(choice.situation + ".\n\nStart session " + std::to_string(next_session_number(paths, ratings)) + "?"))
+      if (!ask(choice.situation + ".\n\nStart session " +
+               std::to_string(next_session_number(paths, ratings)) + "?"))
         return std::nullopt;
       answer = "another session";
     }
   } catch (const SessionEnded&) {
     return std::nullopt;
   }
-  if (choice.kind == Choice::resume) return plan_resumed_session(paths, ratings, choice.unfinished->session, entries_);
-  return plan_new_session(setup_.protocol, entries_, setup_.participant, next_session_number(paths, ratings));
+  if (choice.kind == Choice::resume)
+    return plan_resumed_session(paths, ratings, choice.unfinished->session, entries_);
+  return plan_new_session(setup_.protocol, entries_, setup_.participant,
+                          next_session_number(paths, ratings));
 }
 
-nlohmann::json Session::start_record(const ParticipantPaths& paths, const SessionPlan& plan, const RatingsFile& ratings,
-                                     const std::string& answer) {
+nlohmann::json Session::start_record(const ParticipantPaths& paths, const SessionPlan& plan,
+                                     const RatingsFile& ratings, const std::string& answer) {
   events_ = std::make_unique<EventLog>(paths.events(plan.session));
   nlohmann::json record = {
       {"format", "natlab-session"},
@@ -660,12 +724,18 @@ nlohmann::json Session::start_record(const ParticipantPaths& paths, const Sessio
       {"stimuli", nlohmann::json::array()},
       {"schedule", schedule_json(plan)},
       {"display",
-       {{"width", window_->width}, {"height", window_->height}, {"refresh_hz", window_->refresh_hz},
-        {"vsync", timing_.vsync}, {"paced_by", timing_.vsync ? "vsync" : setup_.simulate.fast ? "none (--fast)" : "clock"},
+       {{"width", window_->width},
+        {"height", window_->height},
+        {"refresh_hz", window_->refresh_hz},
+        {"vsync", timing_.vsync},
+        {"paced_by", timing_.vsync          ? "vsync"
+                     : setup_.simulate.fast ? "none (--fast)"
+                                            : "clock"},
         {"video_driver", SDL_GetCurrentVideoDriver() ? SDL_GetCurrentVideoDriver() : ""}}},
       {"simulated", setup_.simulate.enabled},
       {"resumes", nlohmann::json::array()}};
-  for (const auto& s : setup_.stimuli) record["stimuli"].push_back({{"id", s.id}, {"category", s.category}});
+  for (const auto& s : setup_.stimuli)
+    record["stimuli"].push_back({{"id", s.id}, {"category", s.category}});
   if (plan.resumed) {
     nlohmann::json old = read_json(paths.session_json(plan.session));
     record["started"] = old.value("started", "");
@@ -674,10 +744,14 @@ nlohmann::json Session::start_record(const ParticipantPaths& paths, const Sessio
     record["protocol"] = old.value("protocol", setup_.protocol_text);
   }
   write_json_atomically(paths.session_json(plan.session), record);
-  events_->write(0, "session", 0, plan.resumed ? "resumed with " + std::to_string(plan.completed) + " trials rated" : "started");
+  events_->write(0, "session", 0,
+                 plan.resumed ? "resumed with " + std::to_string(plan.completed) + " trials rated"
+                              : "started");
   if (!answer.empty()) events_->write(0, "question", 0, "answered: " + answer);
-  if (ratings.repaired_torn_line()) events_->write(0, "repair", 0, "cut an unfinished last row off the ratings table");
-  if (events_->repaired_torn_line()) events_->write(0, "repair", 0, "cut an unfinished last line off this event log");
+  if (ratings.repaired_torn_line())
+    events_->write(0, "repair", 0, "cut an unfinished last row off the ratings table");
+  if (events_->repaired_torn_line())
+    events_->write(0, "repair", 0, "cut an unfinished last line off this event log");
   for (const auto& bad : ratings.bad_rows()) events_->write(0, "repair", 0, bad);
   return record;
 }
@@ -712,11 +786,14 @@ void Session::run_practice(const SessionPlan& plan) {
     Response r = rate(s, 0);
     events_->write(now(), "practice-rating", 0, s.id + " " + std::to_string(r.rating));
   }
-  if (!plan.practice.empty()) text_page("The practice is over; the study begins now.\n\nPress SPACE to start.", "instructions", 0);
+  if (!plan.practice.empty())
+    text_page("The practice is over; the study begins now.\n\nPress SPACE to start.",
+              "instructions", 0);
   events_->flush();
 }
 
-bool Session::run_trial(const PlannedTrial& pt, const SessionPlan& plan, RatingsFile& ratings, StudyResult& result) {
+bool Session::run_trial(const PlannedTrial& pt, const SessionPlan& plan, RatingsFile& ratings,
+                        StudyResult& result) {
   const int number = pt.trial.number;
   const StudyStimulus& s = *by_id_.at(pt.stimulus_id);
   current_trial_ = number;
@@ -767,8 +844,8 @@ bool Session::run_trial(const PlannedTrial& pt, const SessionPlan& plan, Ratings
 }
 
 // Every trial is rated: the session is complete now, whatever happens on the end screen.
-void Session::mark_complete(nlohmann::json& record, const ParticipantPaths& paths, const SessionPlan& plan,
-                            const StudyResult& result) {
+void Session::mark_complete(nlohmann::json& record, const ParticipantPaths& paths,
+                            const SessionPlan& plan, const StudyResult& result) {
   record["status"] = "complete";
   record["rated"] = plan.completed + result.rated_now;
   record["ended"] = wall_time_now();
@@ -779,15 +856,18 @@ void Session::mark_complete(nlohmann::json& record, const ParticipantPaths& path
   }
 }
 
-void Session::finish_record(nlohmann::json& record, const ParticipantPaths& paths, const SessionPlan& plan,
-                            const RatingsFile& ratings, DiskReserve& reserve, StudyResult& result) {
+void Session::finish_record(nlohmann::json& record, const ParticipantPaths& paths,
+                            const SessionPlan& plan, const RatingsFile& ratings,
+                            DiskReserve& reserve, StudyResult& result) {
   timing_.stimulus_flips = static_cast<long>(render_ms_.size());
   timing_.median_render_ms = percentile(render_ms_, 0.5);
   timing_.p99_render_ms = percentile(render_ms_, 0.99);
   result.timing = timing_;
   result.rated_total = ratings.rows_for_session(plan.session);
-  if (result.rated_total >= result.trials) result.status = "complete";  // every trial rated, whatever came after
-  else if (result.status == "complete") result.status = "aborted";
+  if (result.rated_total >= result.trials)
+    result.status = "complete";  // every trial rated, whatever came after
+  else if (result.status == "complete")
+    result.status = "aborted";
 
   record["status"] = result.status;
   record["ended"] = wall_time_now();
@@ -840,7 +920,8 @@ StudyResult Session::run() {
   // A resume the flags asked for is planned now, so a table it cannot continue stops it before
   // the window opens.
   std::optional<SessionPlan> planned;
-  if (choice.kind == Choice::resume) planned = plan_resumed_session(paths, ratings, choice.unfinished->session, entries_);
+  if (choice.kind == Choice::resume)
+    planned = plan_resumed_session(paths, ratings, choice.unfinished->session, entries_);
   // Every video opens, has its motion's frames and rate, and decodes (a corrupt file is found
   // now, not when its trial comes).
   if (setup_.protocol.present == "video") check_stimulus_videos(setup_.stimuli);
@@ -867,8 +948,9 @@ StudyResult Session::run() {
   result.status = "complete";
   try {
     if (plan.resumed)
-      text_page("Welcome back.\n\nThe session continues where it stopped (" + std::to_string(plan.completed) + " of " +
-                    std::to_string(plan.trials.size()) + " done).\n\nPress SPACE to continue.",
+      text_page("Welcome back.\n\nThe session continues where it stopped (" +
+                    std::to_string(plan.completed) + " of " + std::to_string(plan.trials.size()) +
+                    " done).\n\nPress SPACE to continue.",
                 "instructions", 0);
     else
       run_practice(plan);
@@ -878,13 +960,15 @@ StudyResult Session::run() {
       if (plan.rated.count(number)) continue;  // on disk already (a resumed session)
       if (!run_trial(pt, plan, ratings, result)) break;
       if (plan.completed + result.rated_now == total) mark_complete(record, paths, plan, result);
-      if (setup_.simulate.stop_after >= 0 && result.rated_now >= setup_.simulate.stop_after) throw SessionEnded{"aborted"};
+      if (setup_.simulate.stop_after >= 0 && result.rated_now >= setup_.simulate.stop_after)
+        throw SessionEnded{"aborted"};
       if (break_after(number, total, plan.break_every))
-        text_page("Time for a short break.\n\n" + std::to_string(number) + " of " + std::to_string(total) +
-                      " done.\n\nPress SPACE when you are ready to go on.",
+        text_page("Time for a short break.\n\n" + std::to_string(number) + " of " +
+                      std::to_string(total) + " done.\n\nPress SPACE when you are ready to go on.",
                   "break", number);
     }
-    if (result.status == "complete") text_page("Thank you!\n\nThe session is complete.\n\nPress SPACE to close.", "end", 0);
+    if (result.status == "complete")
+      text_page("Thank you!\n\nThe session is complete.\n\nPress SPACE to close.", "end", 0);
   } catch (const SessionEnded& e) {
     result.status = e.status;
     if (stop_signal) result.message = std::string("ended by ") + signal_name(stop_signal);

@@ -28,7 +28,8 @@ namespace {
 
 const char* const kCategories[] = {"Gen", "Orig", "Bln"};
 // natlab's own files of the site, from experiment/web.
-const char* const kSiteFiles[] = {"natlab-study.js", "plugin-natlab-rating.js", "natlab-schedule.js", "natlab.css"};
+const char* const kSiteFiles[] = {"natlab-study.js", "plugin-natlab-rating.js",
+                                  "natlab-schedule.js", "natlab.css"};
 
 std::string read_text(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -66,13 +67,16 @@ SetNeeds read_set_needs(const std::string& text, const std::string& path) {
     if (!node) return;
     auto v = node->value_exact<std::int64_t>();
     if (!v || *v < lo || *v > hi)
-      throw error_at(path, line(*node), key + ": expected a whole number " + std::to_string(lo) + ".." + std::to_string(hi));
+      throw error_at(
+          path, line(*node),
+          key + ": expected a whole number " + std::to_string(lo) + ".." + std::to_string(hi));
     out = static_cast<int>(*v);
   };
   auto colour = [&](const toml::node* node, const std::string& key, std::string& out) {
     if (!node) return;
     auto v = node->value_exact<std::string>();
-    const bool ok = v && v->size() == 7 && (*v)[0] == '#' && v->find_first_not_of("0123456789abcdefABCDEF", 1) == std::string::npos;
+    const bool ok = v && v->size() == 7 && (*v)[0] == '#' &&
+                    v->find_first_not_of("0123456789abcdefABCDEF", 1) == std::string::npos;
     if (!ok) throw error_at(path, line(*node), key + ": expected a colour \"#rrggbb\"");
     out = *v;
   };
@@ -84,7 +88,8 @@ SetNeeds read_set_needs(const std::string& text, const std::string& path) {
   integer(doc.at_path("stimuli.frames").node(), "stimuli.frames", n.frames, 1, 100000);
   integer(doc.at_path("stimuli.fps").node(), "stimuli.fps", n.fps, 1, 1000);
   integer(doc.at_path("stimuli.gen.count").node(), "stimuli.gen.count", n.counts["Gen"], 0, 100000);
-  integer(doc.at_path("stimuli.orig.count").node(), "stimuli.orig.count", n.counts["Orig"], 0, 100000);
+  integer(doc.at_path("stimuli.orig.count").node(), "stimuli.orig.count", n.counts["Orig"], 0,
+          100000);
   integer(doc.at_path("stimuli.bln.count").node(), "stimuli.bln.count", n.counts["Bln"], 0, 100000);
   colour(doc.at_path("render.background").node(), "render.background", n.background);
   colour(doc.at_path("render.figure").node(), "render.figure", n.figure);
@@ -102,7 +107,8 @@ std::string counts_text(const std::map<std::string, int>& counts) {
 
 bool safe_id(const std::string& id) {
   return !id.empty() && id.size() <= 64 &&
-         id.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") == std::string::npos;
+         id.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") ==
+             std::string::npos;
 }
 
 struct SetStimulus {
@@ -118,13 +124,19 @@ struct CheckedSet {
 
 // The stimulus set as `natlab run` checks it (experiment/stimulus_list.cpp), from the manifest
 // alone: format, version, frame rate, counts per category, frames per stimulus; then every video
-// exists, is an MP4 with the stimulus's frames at the set's frame rate, and all have one size and codec.
+// exists, is an MP4 with the stimulus's frames at the set's frame rate, and all have one size and
+// codec.
 CheckedSet check_set(const std::string& dir, const SetNeeds& needs, const std::string& protocol) {
   const std::string manifest_path = (fs::path(dir) / "manifest.json").string();
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw Error("--stimuli " + dir + ": no such folder (make a stimulus set with `natlab stimuli build " + protocol + " --out " + dir + "`)");
+  if (!fs::is_directory(dir, ec))
+    throw Error("--stimuli " + dir +
+                ": no such folder (make a stimulus set with `natlab stimuli build " + protocol +
+                " --out " + dir + "`)");
   if (!fs::exists(manifest_path, ec))
-    throw Error(dir + ": not a stimulus set (no manifest.json; make one with `natlab stimuli build " + protocol + " --out " + dir + "`)");
+    throw Error(dir +
+                ": not a stimulus set (no manifest.json; make one with `natlab stimuli build " +
+                protocol + " --out " + dir + "`)");
   output::check_input_file(manifest_path, manifest_path, "a file");
   nlohmann::json m;
   try {
@@ -133,7 +145,8 @@ CheckedSet check_set(const std::string& dir, const SetNeeds& needs, const std::s
     throw Error(manifest_path + ": not JSON: " + e.what());
   }
   if (!m.is_object() || m.value("format", "") != "natlab-stimulus-set")
-    throw Error(manifest_path + ": not a natlab stimulus set manifest (format is not 'natlab-stimulus-set')");
+    throw Error(manifest_path +
+                ": not a natlab stimulus set manifest (format is not 'natlab-stimulus-set')");
   const std::string rebuild = " (build the set again with `natlab stimuli build " + protocol + "`)";
   CheckedSet set;
   std::map<std::string, int> counts;
@@ -141,26 +154,37 @@ CheckedSet check_set(const std::string& dir, const SetNeeds& needs, const std::s
   double fps = 0;
   try {
     if (!m.contains("version") || !m["version"].is_number_integer() || m["version"].get<int>() != 1)
-      throw Error(manifest_path + ": not a version 1 stimulus set, the version this natlab reads" + rebuild);
-    if (!m.contains("fps") || !m["fps"].is_number()) throw Error(manifest_path + ": the manifest does not say the set's frame rate (fps)" + rebuild);
+      throw Error(manifest_path + ": not a version 1 stimulus set, the version this natlab reads" +
+                  rebuild);
+    if (!m.contains("fps") || !m["fps"].is_number())
+      throw Error(manifest_path + ": the manifest does not say the set's frame rate (fps)" +
+                  rebuild);
     fps = m["fps"].get<double>();
     if (std::abs(fps - needs.fps) > 1e-9)
-      throw Error(manifest_path + ": the set is at " + number(fps) + " fps, but " + protocol + " asks for " + std::to_string(needs.fps) + " ([stimuli] fps)");
+      throw Error(manifest_path + ": the set is at " + number(fps) + " fps, but " + protocol +
+                  " asks for " + std::to_string(needs.fps) + " ([stimuli] fps)");
     for (const auto& e : m.at("stimuli")) {
       SetStimulus s;
       s.id = e.at("id").get<std::string>();
       s.category = e.at("category").get<std::string>();
-      if (!safe_id(s.id)) throw Error(manifest_path + ": stimulus id '" + s.id + "' is not letters, digits, - and _");
-      if (!ids.insert(s.id).second) throw Error(manifest_path + ": stimulus id '" + s.id + "' appears twice");
-      if (std::find(std::begin(kCategories), std::end(kCategories), s.category) == std::end(kCategories))
-        throw Error(manifest_path + ": stimulus '" + s.id + "': unknown category '" + s.category + "' (Gen, Orig or Bln)");
-      const std::string video = e.contains("video") ? e.at("video").get<std::string>() : s.id + ".mp4";
-      if (!output::is_inside(dir, video)) throw Error(manifest_path + ": stimulus '" + s.id + "': video '" + video + "' is not inside the set's folder");
+      if (!safe_id(s.id))
+        throw Error(manifest_path + ": stimulus id '" + s.id + "' is not letters, digits, - and _");
+      if (!ids.insert(s.id).second)
+        throw Error(manifest_path + ": stimulus id '" + s.id + "' appears twice");
+      if (std::find(std::begin(kCategories), std::end(kCategories), s.category) ==
+          std::end(kCategories))
+        throw Error(manifest_path + ": stimulus '" + s.id + "': unknown category '" + s.category +
+                    "' (Gen, Orig or Bln)");
+      const std::string video =
+          e.contains("video") ? e.at("video").get<std::string>() : s.id + ".mp4";
+      if (!output::is_inside(dir, video))
+        throw Error(manifest_path + ": stimulus '" + s.id + "': video '" + video +
+                    "' is not inside the set's folder");
       s.video = (fs::path(dir) / video).string();
       s.frames = e.at("frames").get<int>();
       if (s.frames != needs.frames)
-        throw Error("stimulus '" + s.id + "' has " + std::to_string(s.frames) + " frames, but " + protocol + " asks for " +
-                    std::to_string(needs.frames) + " ([stimuli] frames)");
+        throw Error("stimulus '" + s.id + "' has " + std::to_string(s.frames) + " frames, but " +
+                    protocol + " asks for " + std::to_string(needs.frames) + " ([stimuli] frames)");
       ++counts[s.category];
       set.stimuli.push_back(std::move(s));
     }
@@ -171,17 +195,21 @@ CheckedSet check_set(const std::string& dir, const SetNeeds& needs, const std::s
   bool same = true;
   for (const char* c : kCategories) same = same && counts[c] == needs.counts.at(c);
   if (!same)
-    throw Error(dir + ": the set has " + counts_text(counts) + " stimuli, but " + protocol + " asks for " + counts_text(needs.counts) +
-                " ([stimuli.gen], [stimuli.orig], [stimuli.bln] count); build the set from this protocol, or export it with the "
+    throw Error(dir + ": the set has " + counts_text(counts) + " stimuli, but " + protocol +
+                " asks for " + counts_text(needs.counts) +
+                " ([stimuli.gen], [stimuli.orig], [stimuli.bln] count); build the set from this "
+                "protocol, or export it with the "
                 "protocol it was built from");
 
   std::string missing;
   int n_missing = 0;
   for (const auto& s : set.stimuli)
-    if (!fs::is_regular_file(s.video, ec)) missing += (n_missing++ < 5 ? (missing.empty() ? "" : ", ") + s.video : "");
+    if (!fs::is_regular_file(s.video, ec))
+      missing += (n_missing++ < 5 ? (missing.empty() ? "" : ", ") + s.video : "");
   if (n_missing)
-    throw Error("the online study shows the set's rendered videos, but " + std::to_string(n_missing) + " of " +
-                std::to_string(set.stimuli.size()) + " are missing (" + missing + (n_missing > 5 ? ", ..." : "") +
+    throw Error("the online study shows the set's rendered videos, but " +
+                std::to_string(n_missing) + " of " + std::to_string(set.stimuli.size()) +
+                " are missing (" + missing + (n_missing > 5 ? ", ..." : "") +
                 "); make them with `natlab render " + dir + "`");
   for (std::size_t i = 0; i < set.stimuli.size(); ++i) {
     const auto& s = set.stimuli[i];
@@ -190,23 +218,29 @@ CheckedSet check_set(const std::string& dir, const SetNeeds& needs, const std::s
     try {
       info = probe_mp4(s.video);
     } catch (const Error& e) {
-      throw Error(bad + " cannot be used: " + e.what() + " (make it again with `natlab render " + dir + "`)");
+      throw Error(bad + " cannot be used: " + e.what() + " (make it again with `natlab render " +
+                  dir + "`)");
     }
     if (info.frames != s.frames)
-      throw Error(bad + " has " + std::to_string(info.frames) + " frames, but its motion has " + std::to_string(s.frames) +
-                  " (make it again with `natlab render " + dir + "`)");
-    if (std::abs(info.fps - fps) > 0.01 * fps) throw Error(bad + " is at " + number(info.fps) + " fps, but the set at " + number(fps));
+      throw Error(bad + " has " + std::to_string(info.frames) + " frames, but its motion has " +
+                  std::to_string(s.frames) + " (make it again with `natlab render " + dir + "`)");
+    if (std::abs(info.fps - fps) > 0.01 * fps)
+      throw Error(bad + " is at " + number(info.fps) + " fps, but the set at " + number(fps));
     if (info.width <= 0 || info.height <= 0) throw Error(bad + " has no picture size");
     if (i == 0) {
       set.video = info;
-    } else if (info.width != set.video.width || info.height != set.video.height || info.codec != set.video.codec) {
-      throw Error(bad + " is " + std::to_string(info.width) + "x" + std::to_string(info.height) + " " + info.codec + ", but " +
-                  set.stimuli[0].video + " is " + std::to_string(set.video.width) + "x" + std::to_string(set.video.height) + " " +
-                  set.video.codec + ": the set's videos must be alike (render them again with `natlab render " + dir + "`)");
+    } else if (info.width != set.video.width || info.height != set.video.height ||
+               info.codec != set.video.codec) {
+      throw Error(
+          bad + " is " + std::to_string(info.width) + "x" + std::to_string(info.height) + " " +
+          info.codec + ", but " + set.stimuli[0].video + " is " + std::to_string(set.video.width) +
+          "x" + std::to_string(set.video.height) + " " + set.video.codec +
+          ": the set's videos must be alike (render them again with `natlab render " + dir + "`)");
     }
   }
   if (set.video.codec.rfind("avc1.", 0) != 0 && set.video.codec.rfind("avc3.", 0) != 0)
-    throw Error(set.stimuli[0].video + ": its codec is '" + set.video.codec + "', not H.264: browsers play H.264 MP4 (`natlab render` writes them)");
+    throw Error(set.stimuli[0].video + ": its codec is '" + set.video.codec +
+                "', not H.264: browsers play H.264 MP4 (`natlab render` writes them)");
   set.header = m;
   set.header.erase("stimuli");
   return set;
@@ -227,7 +261,8 @@ std::string html_escape(const std::string& s) {
 }
 
 void replace_all(std::string& s, const std::string& from, const std::string& to) {
-  for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size())) s.replace(at, from.size(), to);
+  for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
+    s.replace(at, from.size(), to);
 }
 
 void write_file(const fs::path& path, const std::string& text) {
@@ -254,15 +289,18 @@ std::string uuid_of(const std::string& text) {
   a = (a & 0xffffffffffff0fffULL) | 0x4000ULL;
   b = (b & 0x3fffffffffffffffULL) | 0x8000000000000000ULL;
   char buf[40];
-  std::snprintf(buf, sizeof buf, "%08llx-%04llx-%04llx-%04llx-%012llx", static_cast<unsigned long long>(a >> 32),
-                static_cast<unsigned long long>((a >> 16) & 0xffff), static_cast<unsigned long long>(a & 0xffff),
-                static_cast<unsigned long long>(b >> 48), static_cast<unsigned long long>(b & 0xffffffffffffULL));
+  std::snprintf(
+      buf, sizeof buf, "%08llx-%04llx-%04llx-%04llx-%012llx",
+      static_cast<unsigned long long>(a >> 32), static_cast<unsigned long long>((a >> 16) & 0xffff),
+      static_cast<unsigned long long>(a & 0xffff), static_cast<unsigned long long>(b >> 48),
+      static_cast<unsigned long long>(b & 0xffffffffffffULL));
   return buf;
 }
 
 // The JATOS study archive: STUDY.jas (the study's properties, format version 3) and the study's
 // folder, as JATOS's "Import study" reads it.
-void write_jzip(const std::string& path, const fs::path& site, const std::string& dir_name, const nlohmann::json& jas) {
+void write_jzip(const std::string& path, const fs::path& site, const std::string& dir_name,
+                const nlohmann::json& jas) {
   int err = 0;
   zip_t* z = zip_open(path.c_str(), ZIP_CREATE | ZIP_EXCL, &err);
   if (!z) throw Error("cannot write " + path + " (libzip error " + std::to_string(err) + ")");
@@ -293,7 +331,9 @@ void write_jzip(const std::string& path, const fs::path& site, const std::string
       if (f) zip_source_free(f);
       fail(name);
     }
-    if (p.extension() == ".mp4") zip_set_file_compression(z, static_cast<zip_uint64_t>(index), ZIP_CM_STORE, 0);  // compressed already
+    if (p.extension() == ".mp4")
+      zip_set_file_compression(z, static_cast<zip_uint64_t>(index), ZIP_CM_STORE,
+                               0);  // compressed already
   }
   if (zip_close(z) < 0) fail("closing");
 }
@@ -312,18 +352,24 @@ struct TempFolder {
 std::string web_assets_dir() { return paths::home() + "/experiment/web"; }
 
 nlohmann::json web_study_config(const WebExportOptions& o) {
-  if (o.target != "static" && o.target != "jatos") throw Error("--target must be static or jatos, not '" + o.target + "'");
+  if (o.target != "static" && o.target != "jatos")
+    throw Error("--target must be static or jatos, not '" + o.target + "'");
   output::check_input_file(o.protocol, "protocol " + o.protocol, "a protocol file");
   const std::string text = read_text(o.protocol);
-  const SessionProtocol session = parse_session_protocol(text, o.protocol);  // the [session] table, strictly
+  const SessionProtocol session =
+      parse_session_protocol(text, o.protocol);  // the [session] table, strictly
   const SetNeeds needs = read_set_needs(text, o.protocol);
   const CheckedSet set = check_set(o.stimuli, needs, o.protocol);
   const int n = static_cast<int>(set.stimuli.size());
-  if (session.repetitions > 1 && n < 2) throw Error("a stimulus shown more than once needs at least 2 stimuli to avoid repeats");
+  if (session.repetitions > 1 && n < 2)
+    throw Error("a stimulus shown more than once needs at least 2 stimuli to avoid repeats");
 
   nlohmann::json stimuli = nlohmann::json::array();
   for (const auto& s : set.stimuli)
-    stimuli.push_back({{"id", s.id}, {"category", s.category}, {"video", "stimuli/" + s.id + ".mp4"}, {"frames", s.frames}});
+    stimuli.push_back({{"id", s.id},
+                       {"category", s.category},
+                       {"video", "stimuli/" + s.id + ".mp4"},
+                       {"frames", s.frames}});
   const RatingScale& sc = session.scale;
   return {
       {"format", "natlab-web-study"},
@@ -335,7 +381,11 @@ nlohmann::json web_study_config(const WebExportOptions& o) {
       {"save_url", o.target == "jatos" ? "" : session.online.save_url},
       {"completion_url", session.online.completion_url},
       {"video_codec", set.video.codec},
-      {"video", {{"width", set.video.width}, {"height", set.video.height}, {"fps", set.video.fps}, {"frames", needs.frames}}},
+      {"video",
+       {{"width", set.video.width},
+        {"height", set.video.height},
+        {"fps", set.video.fps},
+        {"frames", needs.frames}}},
       {"session",
        {{"repetitions", session.repetitions},
         {"plays_per_trial", session.plays_per_trial},
@@ -346,9 +396,15 @@ nlohmann::json web_study_config(const WebExportOptions& o) {
         {"confirm_response", session.confirm_response},
         {"seed", session.seed},
         {"instructions", session.instructions},
-        {"scale", {{"points", sc.points}, {"low_label", sc.low_label}, {"high_label", sc.high_label}, {"question", sc.question}}}}},
+        {"scale",
+         {{"points", sc.points},
+          {"low_label", sc.low_label},
+          {"high_label", sc.high_label},
+          {"question", sc.question}}}}},
       {"render", {{"background", needs.background}, {"figure", needs.figure}}},
-      {"stimulus_set", {{"seed", set.header.value("seed", nlohmann::json())}, {"counts", set.header.value("counts", nlohmann::json())}}},
+      {"stimulus_set",
+       {{"seed", set.header.value("seed", nlohmann::json())},
+        {"counts", set.header.value("counts", nlohmann::json())}}},
       {"stimuli", stimuli},
   };
 }
@@ -359,16 +415,21 @@ WebExportResult export_web_study(const WebExportOptions& o) {
   const fs::path site = fs::path(o.out).lexically_normal();
   std::error_code ec;
   if (fs::exists(fs::symlink_status(site, ec)))
-    throw Error("--out " + o.out + " exists; natlab export writes a new folder (remove it, or choose another --out)");
+    throw Error("--out " + o.out +
+                " exists; natlab export writes a new folder (remove it, or choose another --out)");
   const std::string jzip = o.target == "jatos" ? site.string() + ".jzip" : "";
   if (!jzip.empty() && fs::exists(fs::symlink_status(jzip, ec)))
-    throw Error(jzip + " exists; natlab export writes a new JATOS archive beside --out (remove it, or choose another --out)");
+    throw Error(jzip +
+                " exists; natlab export writes a new JATOS archive beside --out (remove it, or "
+                "choose another --out)");
   const fs::path assets = o.assets.empty() ? fs::path(web_assets_dir()) : fs::path(o.assets);
   for (const char* f : kSiteFiles)
     if (!fs::is_regular_file(assets / f, ec))
-      throw Error("cannot find natlab's web files (" + (assets / f).string() + "); set NATLAB_HOME to the natlab source folder");
+      throw Error("cannot find natlab's web files (" + (assets / f).string() +
+                  "); set NATLAB_HOME to the natlab source folder");
   const fs::path vendor = assets / "vendor" / kJsPsychFolder;
-  if (!fs::is_regular_file(vendor / "jspsych.js", ec)) throw Error("cannot find the vendored jsPsych (" + (vendor / "jspsych.js").string() + ")");
+  if (!fs::is_regular_file(vendor / "jspsych.js", ec))
+    throw Error("cannot find the vendored jsPsych (" + (vendor / "jspsych.js").string() + ")");
 
   nlohmann::json config = web_study_config(o);
   const std::string protocol_text = read_text(o.protocol);
@@ -380,13 +441,15 @@ WebExportResult export_web_study(const WebExportOptions& o) {
   if (ec) throw Error("cannot create " + parent.string() + ": " + ec.message());
   TempFolder tmp{fs::path(output::temp_path(site.string()))};
   fs::remove_all(tmp.path, ec);
-  if (!fs::create_directory(tmp.path, ec)) throw Error("cannot create " + tmp.path.string() + ": " + ec.message());
+  if (!fs::create_directory(tmp.path, ec))
+    throw Error("cannot create " + tmp.path.string() + ": " + ec.message());
 
   std::string index = read_text((assets / "index.html").string());
   replace_all(index, "{{TITLE}}", html_escape(config["protocol"].get<std::string>()));
   replace_all(index, "{{JSPSYCH}}", kJsPsychFolder);
   replace_all(index, "{{BACKGROUND}}", config["render"]["background"].get<std::string>());
-  replace_all(index, "{{JATOS_SCRIPT}}", o.target == "jatos" ? "<script src=\"jatos.js\"></script>\n" : "");
+  replace_all(index, "{{JATOS_SCRIPT}}",
+              o.target == "jatos" ? "<script src=\"jatos.js\"></script>\n" : "");
   write_file(tmp.path / "index.html", index);
   for (const char* f : kSiteFiles) copy_new(assets / f, tmp.path / f);
   fs::create_directory(tmp.path / kJsPsychFolder);
@@ -396,15 +459,18 @@ WebExportResult export_web_study(const WebExportOptions& o) {
   std::string config_text = config.dump(1);
   replace_all(config_text, "</", "<\\/");
   write_file(tmp.path / "study-config.js",
-             "// The session design of " + fs::path(o.protocol).filename().string() + " and its stimulus set, written by natlab " +
-                 build_info::version + " export web.\n"
-             "window.NATLAB_STUDY = " + config_text + ";\n");
+             "// The session design of " + fs::path(o.protocol).filename().string() +
+                 " and its stimulus set, written by natlab " + build_info::version +
+                 " export web.\n"
+                 "window.NATLAB_STUDY = " +
+                 config_text + ";\n");
   write_file(tmp.path / "protocol.toml", protocol_text);
   fs::create_directory(tmp.path / "stimuli");
   const std::string manifest = (fs::path(o.stimuli) / "manifest.json").string();
   nlohmann::json m = nlohmann::json::parse(read_text(manifest));
   for (const auto& e : m["stimuli"]) {
-    const std::string id = e["id"], video = e.contains("video") ? e["video"].get<std::string>() : id + ".mp4";
+    const std::string id = e["id"],
+                      video = e.contains("video") ? e["video"].get<std::string>() : id + ".mp4";
     copy_new(fs::path(o.stimuli) / video, tmp.path / "stimuli" / (id + ".mp4"));
   }
 
@@ -415,20 +481,23 @@ WebExportResult export_web_study(const WebExportOptions& o) {
   if (!jzip.empty()) {
     const std::string dir_name = "natlab_" + config["protocol"].get<std::string>();
     std::string safe_dir;
-    for (char c : dir_name) safe_dir += std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' ? c : '_';
+    for (char c : dir_name)
+      safe_dir += std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' ? c : '_';
     const std::string seed = protocol_text + read_text(manifest);
     nlohmann::json jas = {
         {"version", "3"},
         {"data",
          {{"uuid", uuid_of("study" + seed)},
           {"title", config["protocol"].get<std::string>() + " (natlab)"},
-          {"description", "natlab export web --target jatos: " + fs::path(o.protocol).filename().string() + ", " +
-                              std::to_string(config["stimuli"].size()) + " stimuli"},
+          {"description",
+           "natlab export web --target jatos: " + fs::path(o.protocol).filename().string() + ", " +
+               std::to_string(config["stimuli"].size()) + " stimuli"},
           {"groupStudy", false},
           {"linearStudy", false},
           {"allowPreview", false},
           {"dirName", safe_dir},
-          {"comments", "Written by natlab " + std::string(build_info::version) + " (docs/online-study.md)."},
+          {"comments",
+           "Written by natlab " + std::string(build_info::version) + " (docs/online-study.md)."},
           {"jsonData", nullptr},
           {"endRedirectUrl", session.online.completion_url},
           {"studyEntryMsg", nullptr},
@@ -447,7 +516,8 @@ WebExportResult export_web_study(const WebExportOptions& o) {
              {"maxActiveMembers", nullptr},
              {"maxTotalMembers", nullptr},
              {"maxTotalWorkers", nullptr},
-             {"allowedWorkerTypes", {"Jatos", "PersonalSingle", "PersonalMultiple", "GeneralSingle", "GeneralMultiple"}},
+             {"allowedWorkerTypes",
+              {"Jatos", "PersonalSingle", "PersonalMultiple", "GeneralSingle", "GeneralMultiple"}},
              {"comments", nullptr},
              {"jsonData", nullptr}}}}}}};
     jzip_tmp = output::temp_path(jzip, true);
@@ -481,15 +551,22 @@ WebExportResult export_web_study(const WebExportOptions& o) {
   r.stimuli = static_cast<int>(config["stimuli"].size());
   r.trials = r.stimuli * session.repetitions;
   r.practice = session.practice_trials;
-  const double play_s = static_cast<double>(config["video"]["frames"].get<int>()) / config["video"]["fps"].get<double>();
-  const double trial_s = (session.inter_trial_interval_ms + session.fixation_ms) / 1000.0 + session.plays_per_trial * play_s + 2.0;
+  const double play_s = static_cast<double>(config["video"]["frames"].get<int>()) /
+                        config["video"]["fps"].get<double>();
+  const double trial_s = (session.inter_trial_interval_ms + session.fixation_ms) / 1000.0 +
+                         session.plays_per_trial * play_s + 2.0;
   r.minutes = (r.trials + r.practice) * trial_s / 60.0;
   if (session.present == "live")
-    r.notes.push_back("the protocol draws stimuli live in the lab (present = \"live\"); online, its rendered videos are shown");
+    r.notes.push_back(
+        "the protocol draws stimuli live in the lab (present = \"live\"); online, its rendered "
+        "videos are shown");
   if (o.target == "static" && session.online.save_url.empty())
-    r.notes.push_back("the protocol names no [session.online] save_url: each participant is offered their data file for download at the end");
+    r.notes.push_back(
+        "the protocol names no [session.online] save_url: each participant is offered their data "
+        "file for download at the end");
   if (o.target == "jatos" && !session.online.save_url.empty())
-    r.notes.push_back("--target jatos saves through jatos.js; [session.online] save_url is not used");
+    r.notes.push_back(
+        "--target jatos saves through jatos.js; [session.online] save_url is not used");
   return r;
 }
 

@@ -19,18 +19,18 @@ namespace natlab::experiment {
 inline constexpr const char* kJsPsychFolder = "jspsych-8.2.3";  // experiment/web/vendor/<this>
 
 struct WebExportOptions {
-  std::string protocol;           // the protocol file
-  std::string stimuli;            // the stimulus set folder (`natlab stimuli build` + `natlab render`)
-  std::string out;                // the site folder to write; must not exist
+  std::string protocol;  // the protocol file
+  std::string stimuli;   // the stimulus set folder (`natlab stimuli build` + `natlab render`)
+  std::string out;       // the site folder to write; must not exist
   std::string target = "static";  // "static" (save_url or download) or "jatos" (also OUT.jzip)
   std::string assets;             // natlab's web files; "" = NATLAB_HOME/experiment/web
 };
 
 struct WebExportResult {
-  std::string site;                // the folder written
-  std::string jzip;                // the JATOS study archive ("" for the static target)
+  std::string site;  // the folder written
+  std::string jzip;  // the JATOS study archive ("" for the static target)
   int stimuli = 0;
-  int trials = 0;                  // rated trials per participant (stimuli × repetitions)
+  int trials = 0;  // rated trials per participant (stimuli × repetitions)
   int practice = 0;
   double minutes = 0;              // a rough length of one session
   std::uintmax_t bytes = 0;        // size of the site

@@ -14,11 +14,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     natlab::BvhClip clip = natlab::parse_bvh(text, "fuzz.bvh");
     // Invariants of a successful parse.
-    if (clip.values.size() != static_cast<std::size_t>(clip.frames) * static_cast<std::size_t>(clip.channels_per_frame)) std::abort();
+    if (clip.values.size() !=
+        static_cast<std::size_t>(clip.frames) * static_cast<std::size_t>(clip.channels_per_frame))
+      std::abort();
     for (std::size_t j = 0; j < clip.joints.size(); ++j)
       if (clip.joints[j].parent >= static_cast<int>(j)) std::abort();
     if (clip.frames * clip.joints.size() < 200000) natlab::forward_kinematics(clip);
-  } catch (const natlab::Error&) {
-  }
+  } catch (const natlab::Error&) {}
   return 0;
 }

@@ -15,33 +15,40 @@ namespace natlab {
 
 // ---------------------------------------------------------------- loss and evaluation
 
-LossTerms vae_loss(const std::vector<float>& x, const std::vector<float>& recon, const std::vector<float>& mu,
-                   const std::vector<float>& logvar, int n, double alpha, int window, double velocity_weight) {
-  if (n <= 0 || window <= 0 || x.size() != recon.size() || x.size() % (static_cast<std::size_t>(n) * window) != 0 ||
-      mu.size() != logvar.size() || mu.size() % static_cast<std::size_t>(n) != 0)
+LossTerms vae_loss(const std::vector<float>& x, const std::vector<float>& recon,
+                   const std::vector<float>& mu, const std::vector<float>& logvar, int n,
+                   double alpha, int window, double velocity_weight) {
+  if (n <= 0 || window <= 0 || x.size() != recon.size() ||
+      x.size() % (static_cast<std::size_t>(n) * window) != 0 || mu.size() != logvar.size() ||
+      mu.size() % static_cast<std::size_t>(n) != 0)
     throw Error("vae_loss: inconsistent shapes");
   auto l = static_cast<std::int64_t>(mu.size()) / n;
   auto k = static_cast<std::int64_t>(x.size()) / n / window;
   torch::NoGradGuard no_grad;
-  auto t = detail::loss_terms(to_tensor(x, {n, window, k}).to(torch::kFloat64),
-                              to_tensor(recon, {n, window, k}).to(torch::kFloat64),
-                              to_tensor(mu, {n, l}).to(torch::kFloat64), to_tensor(logvar, {n, l}).to(torch::kFloat64),
-                              alpha, velocity_weight);
-  return {t.total.item<double>(), t.recon.item<double>(), t.kl.item<double>(), t.velocity.item<double>()};
+  auto t =
+      detail::loss_terms(to_tensor(x, {n, window, k}).to(torch::kFloat64),
+                         to_tensor(recon, {n, window, k}).to(torch::kFloat64),
+                         to_tensor(mu, {n, l}).to(torch::kFloat64),
+                         to_tensor(logvar, {n, l}).to(torch::kFloat64), alpha, velocity_weight);
+  return {t.total.item<double>(), t.recon.item<double>(), t.kl.item<double>(),
+          t.velocity.item<double>()};
 }
 
-double joint_error_mm(const std::vector<float>& a, const std::vector<float>& b, int n, int window, int dims) {
+double joint_error_mm(const std::vector<float>& a, const std::vector<float>& b, int n, int window,
+                      int dims) {
   const int joints = std::min(21, dims / 3);
   double sum = 0;
   long count = 0;
   for (int i = 0; i < n; ++i)
     for (int t = 0; t < window; ++t) {
-      std::size_t base = (static_cast<std::size_t>(i) * static_cast<std::size_t>(window) + static_cast<std::size_t>(t)) *
+      std::size_t base = (static_cast<std::size_t>(i) * static_cast<std::size_t>(window) +
+                          static_cast<std::size_t>(t)) *
                          static_cast<std::size_t>(dims);
       for (int j = 0; j < joints; ++j) {
         double d2 = 0;
         for (int k = 0; k < 3; ++k) {
-          double d = a[base + static_cast<std::size_t>(3 * j + k)] - b[base + static_cast<std::size_t>(3 * j + k)];
+          double d = a[base + static_cast<std::size_t>(3 * j + k)] -
+                     b[base + static_cast<std::size_t>(3 * j + k)];
           d2 += d * d;
         }
         sum += std::sqrt(d2);
@@ -66,7 +73,9 @@ nlohmann::json LatentGaussian::to_json() const {
   double mean_norm = 0, variance = 0;
   for (double m : mean) mean_norm += m * m;
   for (int i = 0; i < dims; ++i)
-    for (int k = 0; k <= i; ++k) variance += cholesky[static_cast<std::size_t>(i * dims + k)] * cholesky[static_cast<std::size_t>(i * dims + k)];
+    for (int k = 0; k <= i; ++k)
+      variance += cholesky[static_cast<std::size_t>(i * dims + k)] *
+                  cholesky[static_cast<std::size_t>(i * dims + k)];
   return {{"dims", dims}, {"mean_norm", std::sqrt(mean_norm)}, {"total_variance", variance}};
 }
 
@@ -79,22 +88,30 @@ LatentGaussian fit_latent_gaussian(const std::vector<float>& mu, int n, int L) {
   g.dims = L;
   g.mean.assign(static_cast<std::size_t>(L), 0.0);
   for (int i = 0; i < n; ++i)
-    for (int k = 0; k < L; ++k) g.mean[static_cast<std::size_t>(k)] += mu[static_cast<std::size_t>(i * L + k)] / n;
+    for (int k = 0; k < L; ++k)
+      g.mean[static_cast<std::size_t>(k)] += mu[static_cast<std::size_t>(i * L + k)] / n;
   std::vector<double> cov(static_cast<std::size_t>(L * L), 0.0);
   for (int i = 0; i < n; ++i)
     for (int a = 0; a < L; ++a) {
       double da = mu[static_cast<std::size_t>(i * L + a)] - g.mean[static_cast<std::size_t>(a)];
       for (int b = 0; b <= a; ++b)
-        cov[static_cast<std::size_t>(a * L + b)] += da * (mu[static_cast<std::size_t>(i * L + b)] - g.mean[static_cast<std::size_t>(b)]) / (n - 1);
+        cov[static_cast<std::size_t>(a * L + b)] +=
+            da * (mu[static_cast<std::size_t>(i * L + b)] - g.mean[static_cast<std::size_t>(b)]) /
+            (n - 1);
     }
   // Cholesky (lower), with a small ridge so a latent dimension the encoder never uses stays valid.
   g.cholesky.assign(static_cast<std::size_t>(L * L), 0.0);
   for (int a = 0; a < L; ++a)
     for (int b = 0; b <= a; ++b) {
       double sum = cov[static_cast<std::size_t>(a * L + b)] + (a == b ? 1e-6 : 0.0);
-      for (int k = 0; k < b; ++k) sum -= g.cholesky[static_cast<std::size_t>(a * L + k)] * g.cholesky[static_cast<std::size_t>(b * L + k)];
-      if (a == b) g.cholesky[static_cast<std::size_t>(a * L + a)] = std::sqrt(std::max(sum, 1e-12));
-      else g.cholesky[static_cast<std::size_t>(a * L + b)] = sum / g.cholesky[static_cast<std::size_t>(b * L + b)];
+      for (int k = 0; k < b; ++k)
+        sum -= g.cholesky[static_cast<std::size_t>(a * L + k)] *
+               g.cholesky[static_cast<std::size_t>(b * L + k)];
+      if (a == b)
+        g.cholesky[static_cast<std::size_t>(a * L + a)] = std::sqrt(std::max(sum, 1e-12));
+      else
+        g.cholesky[static_cast<std::size_t>(a * L + b)] =
+            sum / g.cholesky[static_cast<std::size_t>(b * L + b)];
     }
   return g;
 }
@@ -106,7 +123,9 @@ std::vector<float> draw_from(const LatentGaussian& g, const std::vector<float>& 
   for (int i = 0; i < n; ++i)
     for (int a = 0; a < L; ++a) {
       double v = g.mean[static_cast<std::size_t>(a)];
-      for (int k = 0; k <= a; ++k) v += g.cholesky[static_cast<std::size_t>(a * L + k)] * eps[static_cast<std::size_t>(i * L + k)];
+      for (int k = 0; k <= a; ++k)
+        v += g.cholesky[static_cast<std::size_t>(a * L + k)] *
+             eps[static_cast<std::size_t>(i * L + k)];
       z[static_cast<std::size_t>(i * L + a)] = static_cast<float>(v);
     }
   return z;
@@ -124,10 +143,12 @@ LatentGaussian fit_aggregate_posterior(const Model& model, const Dataset& ds) {
   return fit_latent_gaussian(mu, n, model.config().latent);
 }
 
-std::vector<float> draw_latents(const Model& model, const std::string& rule, int n, std::uint64_t seed, const Dataset* ds) {
+std::vector<float> draw_latents(const Model& model, const std::string& rule, int n,
+                                std::uint64_t seed, const Dataset* ds) {
   std::vector<float> eps = model.sample_latents(n, seed);
   if (rule == "prior") return eps;
-  if (rule != "aggregate") throw Error("unknown sampling rule '" + rule + "' (expected prior or aggregate)");
+  if (rule != "aggregate")
+    throw Error("unknown sampling rule '" + rule + "' (expected prior or aggregate)");
   if (!ds) throw Error("sampling from the aggregate posterior needs the training dataset");
   return draw_from(fit_aggregate_posterior(model, *ds), eps, n);
 }
@@ -136,10 +157,12 @@ namespace {
 
 // Median cues and the spread of a set of clips (un-normalised, N × T × D), each decoded from the
 // origin as a stimulus is.
-nlohmann::json motion_summary(const std::vector<float>& clips, int n, const ModelConfig& c, double fps) {
+nlohmann::json motion_summary(const std::vector<float>& clips, int n, const ModelConfig& c,
+                              double fps) {
   std::vector<Motion> motions;
   for (int i = 0; i < n; ++i)
-    motions.push_back(decode_motion(clips.data() + static_cast<std::size_t>(i) * c.window * c.dims, c.window, fps));
+    motions.push_back(decode_motion(clips.data() + static_cast<std::size_t>(i) * c.window * c.dims,
+                                    c.window, fps));
   std::vector<double> planted, high, jitter, bones, frozen;
   std::vector<const Motion*> pointers;
   for (const auto& m : motions) {
@@ -164,8 +187,10 @@ nlohmann::json motion_summary(const std::vector<float>& clips, int n, const Mode
 
 }  // namespace
 
-static nlohmann::json evaluate_motion(const Model& model, const Dataset& ds, const std::vector<int>& test_idx,
-                                      const std::vector<float>& test_raw, const std::vector<float>& test_recon,
+static nlohmann::json evaluate_motion(const Model& model, const Dataset& ds,
+                                      const std::vector<int>& test_idx,
+                                      const std::vector<float>& test_raw,
+                                      const std::vector<float>& test_recon,
                                       const LatentGaussian& aggregate) {
   const auto& c = model.config();
   const std::size_t clip = static_cast<std::size_t>(c.window) * static_cast<std::size_t>(c.dims);
@@ -175,13 +200,16 @@ static nlohmann::json evaluate_motion(const Model& model, const Dataset& ds, con
   int n_orig = 0;
   for (std::size_t i = 0; i < test_idx.size() && n_orig < 60; ++i) {
     if (ds.provenance[static_cast<std::size_t>(test_idx[i])].padded) continue;
-    orig.insert(orig.end(), test_raw.begin() + static_cast<std::ptrdiff_t>(i * clip), test_raw.begin() + static_cast<std::ptrdiff_t>((i + 1) * clip));
-    recon_clean.insert(recon_clean.end(), recon_raw.begin() + static_cast<std::ptrdiff_t>(i * clip), recon_raw.begin() + static_cast<std::ptrdiff_t>((i + 1) * clip));
+    orig.insert(orig.end(), test_raw.begin() + static_cast<std::ptrdiff_t>(i * clip),
+                test_raw.begin() + static_cast<std::ptrdiff_t>((i + 1) * clip));
+    recon_clean.insert(recon_clean.end(), recon_raw.begin() + static_cast<std::ptrdiff_t>(i * clip),
+                       recon_raw.begin() + static_cast<std::ptrdiff_t>((i + 1) * clip));
     ++n_orig;
   }
   const int n_gen = 60;
   auto gen = model.unnormalise(model.decode(draw_latents(model, "prior", n_gen, 1), n_gen));
-  auto gen_aggregate = model.unnormalise(model.decode(draw_from(aggregate, model.sample_latents(n_gen, 1), n_gen), n_gen));
+  auto gen_aggregate = model.unnormalise(
+      model.decode(draw_from(aggregate, model.sample_latents(n_gen, 1), n_gen), n_gen));
   nlohmann::json j;
   j["orig"] = motion_summary(orig, n_orig, c, ds.fps);
   j["recon"] = motion_summary(recon_clean, n_orig, c, ds.fps);
@@ -226,20 +254,25 @@ Evaluation evaluate(const Model& model, const Dataset& ds, int knn_k) {
     const std::size_t clip = ds.clip_floats();
     for (int i = 0; i < nt; ++i) {
       const auto at = static_cast<std::ptrdiff_t>(static_cast<std::size_t>(i) * clip);
-      const std::vector<float> a(raw.begin() + at, raw.begin() + at + static_cast<std::ptrdiff_t>(clip));
-      const std::vector<float> b(recon_raw.begin() + at, recon_raw.begin() + at + static_cast<std::ptrdiff_t>(clip));
+      const std::vector<float> a(raw.begin() + at,
+                                 raw.begin() + at + static_cast<std::ptrdiff_t>(clip));
+      const std::vector<float> b(recon_raw.begin() + at,
+                                 recon_raw.begin() + at + static_cast<std::ptrdiff_t>(clip));
       const int label = ds.labels[static_cast<std::size_t>(test_idx[static_cast<std::size_t>(i)])];
       const std::string name = label >= 0 && static_cast<std::size_t>(label) < ds.label_names.size()
                                    ? ds.label_names[static_cast<std::size_t>(label)]
                                    : std::to_string(label);
       auto& e = ev.recon_mm_by_class[name];
-      e.recon_mm += (joint_error_mm(a, b, 1, c.window, c.dims) - e.recon_mm) / ++e.clips;  // running mean
+      e.recon_mm +=
+          (joint_error_mm(a, b, 1, c.window, c.dims) - e.recon_mm) / ++e.clips;  // running mean
     }
   }
   double kl = 0;
-  for (std::size_t i = 0; i < mu.size(); ++i) kl += -0.5 * (1 + lv[i] - mu[i] * mu[i] - std::exp(lv[i]));
+  for (std::size_t i = 0; i < mu.size(); ++i)
+    kl += -0.5 * (1 + lv[i] - mu[i] * mu[i] - std::exp(lv[i]));
   ev.kl = kl / nt;
-  if (train_idx.empty()) {  // e.g. a take from another rig, all of it evaluated: reconstruction only
+  if (train_idx
+          .empty()) {  // e.g. a take from another rig, all of it evaluated: reconstruction only
     ev.knn_accuracy = ev.knn_accuracy_other_takes = std::nan("");
     return ev;
   }
@@ -251,8 +284,9 @@ Evaluation evaluate(const Model& model, const Dataset& ds, int knn_k) {
   const std::size_t L = static_cast<std::size_t>(c.latent);
   std::map<int, int> train_counts;
   for (int i : train_idx) ++train_counts[ds.labels[static_cast<std::size_t>(i)]];
-  int majority = std::max_element(train_counts.begin(), train_counts.end(),
-                                  [](auto& a, auto& b) { return a.second < b.second; })->first;
+  int majority = std::max_element(train_counts.begin(), train_counts.end(), [](auto& a, auto& b) {
+                   return a.second < b.second;
+                 })->first;
   int correct = 0, correct_other = 0, majority_hits = 0;
   std::vector<std::pair<double, int>> all, other;
   // The majority label of the k nearest (ties: the label met first).
@@ -277,7 +311,8 @@ Evaluation evaluate(const Model& model, const Dataset& ds, int knn_k) {
   for (int i = 0; i < nt; ++i) {
     all.clear();
     other.clear();
-    const int take = ds.provenance[static_cast<std::size_t>(test_idx[static_cast<std::size_t>(i)])].source;
+    const int take =
+        ds.provenance[static_cast<std::size_t>(test_idx[static_cast<std::size_t>(i)])].source;
     for (std::size_t j = 0; j < train_idx.size(); ++j) {
       double d = 0;
       for (std::size_t k = 0; k < L; ++k) {
@@ -286,7 +321,8 @@ Evaluation evaluate(const Model& model, const Dataset& ds, int knn_k) {
       }
       std::pair<double, int> entry{d, ds.labels[static_cast<std::size_t>(train_idx[j])]};
       all.push_back(entry);
-      if (ds.provenance[static_cast<std::size_t>(train_idx[j])].source != take) other.push_back(entry);
+      if (ds.provenance[static_cast<std::size_t>(train_idx[j])].source != take)
+        other.push_back(entry);
     }
     int truth = ds.labels[static_cast<std::size_t>(test_idx[static_cast<std::size_t>(i)])];
     correct += vote(all, knn_k) == truth;
@@ -297,19 +333,24 @@ Evaluation evaluate(const Model& model, const Dataset& ds, int knn_k) {
   ev.knn_accuracy_other_takes = static_cast<double>(correct_other) / nt;
   ev.chance_majority = static_cast<double>(majority_hits) / nt;
   ev.chance_uniform = ev.classes ? 1.0 / ev.classes : 0.0;
-  ev.motion = evaluate_motion(model, ds, test_idx, raw, recon, fit_latent_gaussian(tmu, ev.train_clips, c.latent));
+  ev.motion = evaluate_motion(model, ds, test_idx, raw, recon,
+                              fit_latent_gaussian(tmu, ev.train_clips, c.latent));
   // The goals of issue 9, on the raw model output (no foot lock).
   const auto& gen = ev.motion["gen"];
   auto goal = [](double value, const char* op, double target) {
     bool met = std::string(op) == "<=" ? value <= target : value >= target;
-    return nlohmann::json{{"value", value}, {"target", std::string(op) + " " + std::to_string(target).substr(0, 4)}, {"met", met}};
+    return nlohmann::json{{"value", value},
+                          {"target", std::string(op) + " " + std::to_string(target).substr(0, 4)},
+                          {"met", met}};
   };
   ev.motion["goals"] = {
       {"gen_high_frequency_share", goal(gen["high_frequency_share"].get<double>(), "<=", 0.05)},
-      {"gen_planted_foot_speed_m_per_s", goal(gen["planted_foot_speed_m_per_s"].get<double>(), "<=", 0.05)},
+      {"gen_planted_foot_speed_m_per_s",
+       goal(gen["planted_foot_speed_m_per_s"].get<double>(), "<=", 0.05)},
       {"test_recon_mm_unseen_takes", goal(ev.recon_mm, "<=", 20)},
       {"gen_spread_ratio", goal(gen["spread_ratio"].get<double>(), ">=", 0.6)},
-      {"orig_motions_with_frozen_frames", goal(ev.motion["orig"]["motions_with_frozen_frames"].get<double>(), "<=", 0)},
+      {"orig_motions_with_frozen_frames",
+       goal(ev.motion["orig"]["motions_with_frozen_frames"].get<double>(), "<=", 0)},
       {"knn_accuracy_other_takes", goal(ev.knn_accuracy_other_takes, ">=", 0.61)}};
   return ev;
 }

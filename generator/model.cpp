@@ -20,17 +20,21 @@ using detail::json_get_or;
 // ---------------------------------------------------------------- config
 
 nlohmann::json ModelConfig::to_json() const {
-  return {{"window", window},          {"dims", dims},
-          {"latent", latent},          {"channels", channels},
-          {"final_channels", final_channels}, {"final_kernel", final_kernel},
-          {"input_noise", input_noise}, {"upsample", upsample},
+  return {{"window", window},
+          {"dims", dims},
+          {"latent", latent},
+          {"channels", channels},
+          {"final_channels", final_channels},
+          {"final_kernel", final_kernel},
+          {"input_noise", input_noise},
+          {"upsample", upsample},
           {"velocity_weight", velocity_weight}};
 }
 
-
 ModelConfig ModelConfig::from_json(const nlohmann::json& j) {
   const std::string context = "bad model config";
-  if (!j.is_object()) throw Error(context + ": expected an object, got " + std::string(j.type_name()));
+  if (!j.is_object())
+    throw Error(context + ": expected an object, got " + std::string(j.type_name()));
   ModelConfig c;
   c.window = json_get<int>(j, "window", "an integer", context);
   c.dims = json_get<int>(j, "dims", "an integer", context);
@@ -48,22 +52,31 @@ ModelConfig ModelConfig::from_json(const nlohmann::json& j) {
 
 void ModelConfig::validate() const {
   if (window <= 0 || window % 8 != 0 || window > 100'000)
-    throw Error("model window must be a positive multiple of 8 (at most 100000), got " + std::to_string(window));
-  if (dims <= 0 || dims > 10'000) throw Error("model dims must be 1 to 10000, got " + std::to_string(dims));
-  if (latent <= 0 || latent > 10'000) throw Error("model latent size must be 1 to 10000, got " + std::to_string(latent));
+    throw Error("model window must be a positive multiple of 8 (at most 100000), got " +
+                std::to_string(window));
+  if (dims <= 0 || dims > 10'000)
+    throw Error("model dims must be 1 to 10000, got " + std::to_string(dims));
+  if (latent <= 0 || latent > 10'000)
+    throw Error("model latent size must be 1 to 10000, got " + std::to_string(latent));
   if (channels.size() != 3) throw Error("model needs 3 encoder channel widths");
   for (int c : channels)
-    if (c <= 0 || c > 10'000) throw Error("model channel widths must be 1 to 10000, got " + std::to_string(c));
-  if (final_channels <= 0 || final_channels > 10'000) throw Error("model final channel width must be 1 to 10000");
-  if (final_kernel <= 0 || final_kernel % 2 == 0 || final_kernel > 999) throw Error("model final kernel must be odd (1 to 999)");
+    if (c <= 0 || c > 10'000)
+      throw Error("model channel widths must be 1 to 10000, got " + std::to_string(c));
+  if (final_channels <= 0 || final_channels > 10'000)
+    throw Error("model final channel width must be 1 to 10000");
+  if (final_kernel <= 0 || final_kernel % 2 == 0 || final_kernel > 999)
+    throw Error("model final kernel must be odd (1 to 999)");
   // The dense layers hold (T/8 · channels[2]) × latent weights each: keep them within memory.
   if (static_cast<double>(window / 8) * channels[2] * latent > 2e8)
     throw Error("model is too large: (window/8 × channels[2]) × latent = " +
-                std::to_string(static_cast<long long>(window / 8) * channels[2] * latent) + " weights per dense layer (at most 2e8)");
-  if (!(input_noise >= 0) || !std::isfinite(input_noise)) throw Error("model input noise must be >= 0");
+                std::to_string(static_cast<long long>(window / 8) * channels[2] * latent) +
+                " weights per dense layer (at most 2e8)");
+  if (!(input_noise >= 0) || !std::isfinite(input_noise))
+    throw Error("model input noise must be >= 0");
   if (upsample != "transposed" && upsample != "linear")
     throw Error("model upsample must be \"transposed\" or \"linear\", got \"" + upsample + "\"");
-  if (!(velocity_weight >= 0) || !std::isfinite(velocity_weight)) throw Error("model velocity weight must be >= 0");
+  if (!(velocity_weight >= 0) || !std::isfinite(velocity_weight))
+    throw Error("model velocity weight must be >= 0");
 }
 
 double AlphaSchedule::at(double epoch) const {
@@ -74,7 +87,8 @@ double AlphaSchedule::at(double epoch) const {
 
 nlohmann::json Evaluation::to_json() const {
   nlohmann::json by_class = nlohmann::json::object();
-  for (const auto& [name, e] : recon_mm_by_class) by_class[name] = {{"clips", e.clips}, {"recon_mm", e.recon_mm}};
+  for (const auto& [name, e] : recon_mm_by_class)
+    by_class[name] = {{"clips", e.clips}, {"recon_mm", e.recon_mm}};
   return {{"test_clips", test_clips},
           {"train_clips", train_clips},
           {"classes", classes},
@@ -114,7 +128,8 @@ std::vector<float> to_vector(const torch::Tensor& t) {
 }
 
 void Model::Impl::make_optimizer(double learning_rate) {
-  optimizer = std::make_unique<torch::optim::Adam>(net->parameters(), torch::optim::AdamOptions(learning_rate));
+  optimizer = std::make_unique<torch::optim::Adam>(net->parameters(),
+                                                   torch::optim::AdamOptions(learning_rate));
 }
 
 // ---------------------------------------------------------------- Model
@@ -171,8 +186,8 @@ void Model::check_compatible(const Dataset& ds) const {
   if (dsk.names != ms.names || dsk.parents != ms.parents) {
     const std::string prefix = "model skeleton differs from the dataset's: ";
     if (ms.names.size() != dsk.names.size())
-      throw Error(prefix + "the model has " + std::to_string(ms.names.size()) + " joints, the dataset " +
-                  std::to_string(dsk.names.size()));
+      throw Error(prefix + "the model has " + std::to_string(ms.names.size()) +
+                  " joints, the dataset " + std::to_string(dsk.names.size()));
     auto sorted = [](std::vector<std::string> v) {
       std::sort(v.begin(), v.end());
       return v;
@@ -180,27 +195,35 @@ void Model::check_compatible(const Dataset& ds) const {
     for (std::size_t j = 0; j < ms.names.size(); ++j) {
       if (ms.names[j] == dsk.names[j]) continue;
       if (sorted(ms.names) == sorted(dsk.names))
-        throw Error(prefix + "the same joints in another order (joint " + std::to_string(j) + " is '" + ms.names[j] +
-                    "' in the model, '" + dsk.names[j] + "' in the dataset)");
-      throw Error(prefix + "joint " + std::to_string(j) + " is '" + ms.names[j] + "' in the model, '" + dsk.names[j] +
-                  "' in the dataset");
+        throw Error(prefix + "the same joints in another order (joint " + std::to_string(j) +
+                    " is '" + ms.names[j] + "' in the model, '" + dsk.names[j] +
+                    "' in the dataset)");
+      throw Error(prefix + "joint " + std::to_string(j) + " is '" + ms.names[j] +
+                  "' in the model, '" + dsk.names[j] + "' in the dataset");
     }
     for (std::size_t j = 0; j < ms.parents.size() && j < dsk.parents.size(); ++j)
       if (ms.parents[j] != dsk.parents[j]) {
-        auto name = [](const Skeleton& s, int i) { return i < 0 ? std::string("(none)") : i < s.size() ? s.names[static_cast<std::size_t>(i)] : std::to_string(i); };
-        throw Error(prefix + "the parent of '" + ms.names[j] + "' is '" + name(ms, ms.parents[j]) + "' in the model, '" +
-                    name(dsk, dsk.parents[j]) + "' in the dataset");
+        auto name = [](const Skeleton& s, int i) {
+          return i < 0          ? std::string("(none)")
+                 : i < s.size() ? s.names[static_cast<std::size_t>(i)]
+                                : std::to_string(i);
+        };
+        throw Error(prefix + "the parent of '" + ms.names[j] + "' is '" + name(ms, ms.parents[j]) +
+                    "' in the model, '" + name(dsk, dsk.parents[j]) + "' in the dataset");
       }
-    throw Error(prefix + "the model has " + std::to_string(ms.parents.size()) + " parents, the dataset " +
-                std::to_string(dsk.parents.size()));
+    throw Error(prefix + "the model has " + std::to_string(ms.parents.size()) +
+                " parents, the dataset " + std::to_string(dsk.parents.size()));
   }
-  if (ds.mean.size() != static_cast<std::size_t>(c.dims) || ds.std.size() != static_cast<std::size_t>(c.dims))
-    throw Error("dataset has no normalisation statistics for " + std::to_string(c.dims) + " channels");
+  if (ds.mean.size() != static_cast<std::size_t>(c.dims) ||
+      ds.std.size() != static_cast<std::size_t>(c.dims))
+    throw Error("dataset has no normalisation statistics for " + std::to_string(c.dims) +
+                " channels");
 }
 
 std::vector<float> Model::normalise(const float* clips, int n) const {
   const std::size_t d = impl_->mean.size();
-  const std::size_t total = static_cast<std::size_t>(n) * static_cast<std::size_t>(impl_->config.window) * d;
+  const std::size_t total =
+      static_cast<std::size_t>(n) * static_cast<std::size_t>(impl_->config.window) * d;
   std::vector<float> out(total);
   for (std::size_t i = 0; i < total; ++i) {
     const float sd = impl_->std[i % d];
@@ -212,11 +235,13 @@ std::vector<float> Model::normalise(const float* clips, int n) const {
 std::vector<float> Model::unnormalise(const std::vector<float>& clips) const {
   const std::size_t d = impl_->mean.size();
   std::vector<float> out(clips.size());
-  for (std::size_t i = 0; i < clips.size(); ++i) out[i] = clips[i] * impl_->std[i % d] + impl_->mean[i % d];
+  for (std::size_t i = 0; i < clips.size(); ++i)
+    out[i] = clips[i] * impl_->std[i % d] + impl_->mean[i % d];
   return out;
 }
 
-void Model::encode(const std::vector<float>& clips, int n, std::vector<float>& mu, std::vector<float>& logvar) const {
+void Model::encode(const std::vector<float>& clips, int n, std::vector<float>& mu,
+                   std::vector<float>& logvar) const {
   const auto& c = impl_->config;
   if (clips.size() != static_cast<std::size_t>(n) * static_cast<std::size_t>(c.window * c.dims))
     throw Error("encode: expected " + std::to_string(n) + " × " + std::to_string(c.window) + " × " +
@@ -237,14 +262,15 @@ void Model::encode(const std::vector<float>& clips, int n, std::vector<float>& m
 std::vector<float> Model::decode(const std::vector<float>& latents, int n) const {
   const auto& c = impl_->config;
   if (latents.size() != static_cast<std::size_t>(n) * static_cast<std::size_t>(c.latent))
-    throw Error("decode: expected " + std::to_string(n) + " × " + std::to_string(c.latent) + " latent values, got " +
-                std::to_string(latents.size()));
+    throw Error("decode: expected " + std::to_string(n) + " × " + std::to_string(c.latent) +
+                " latent values, got " + std::to_string(latents.size()));
   if (n == 0) return {};
   torch::NoGradGuard no_grad;
   impl_->net->eval();
   auto z = to_tensor(latents, {n, c.latent});
   std::vector<torch::Tensor> out;
-  for (int i = 0; i < n; i += kChunk) out.push_back(impl_->net->decode(z.slice(0, i, std::min(n, i + kChunk))));
+  for (int i = 0; i < n; i += kChunk)
+    out.push_back(impl_->net->decode(z.slice(0, i, std::min(n, i + kChunk))));
   return to_vector(torch::cat(out));
 }
 

@@ -35,7 +35,8 @@ struct ModelConfig {
   std::vector<int> channels{32, 48, 64};
   int final_channels = 32;
   int final_kernel = 25;
-  double input_noise = 0.1;  // std of the additive Gaussian input noise (normalised units), training only
+  double input_noise =
+      0.1;  // std of the additive Gaussian input noise (normalised units), training only
   // How the decoder doubles the time axis: "transposed" (the thesis: ConvTranspose1d k4 s2 p1)
   // or "linear" (linear interpolation ×2, then Conv1d k3 p1: no checkerboard pattern, so no
   // frame-to-frame jitter from the up-sampling; issue 9).
@@ -87,18 +88,19 @@ struct TrainConfig {
 struct EpochStats {
   int epoch = 0;  // 1-based number of the epoch just finished
   double alpha = 0;
-  double train_loss = 0, train_recon = 0, train_kl = 0;  // per clip, normalised units (sum over T×D)
-  double test_recon_mse = 0;                             // mean squared error per element, normalised
-  double test_recon_mm = 0;                              // mean joint-position error, millimetres
-  double test_kl = 0;                                    // per clip, nats
-  double seconds = 0;                                    // wall time of the epoch
-  bool best = false;                                     // this epoch's snapshot became the model
+  double train_loss = 0, train_recon = 0,
+         train_kl = 0;        // per clip, normalised units (sum over T×D)
+  double test_recon_mse = 0;  // mean squared error per element, normalised
+  double test_recon_mm = 0;   // mean joint-position error, millimetres
+  double test_kl = 0;         // per clip, nats
+  double seconds = 0;         // wall time of the epoch
+  bool best = false;          // this epoch's snapshot became the model
 };
 
 struct Evaluation {
   int test_clips = 0, train_clips = 0, classes = 0;
-  double recon_mse = 0;      // per element, normalised units
-  double recon_mm = 0;       // mean Euclidean joint error in the body-local frame, millimetres
+  double recon_mse = 0;          // per element, normalised units
+  double recon_mm = 0;           // mean Euclidean joint error in the body-local frame, millimetres
   double root_velocity_mse = 0;  // per element on the 3 root-velocity channels, normalised
   // recon_mm per content class of the evaluated clips: error depends on the motion (a dash
   // reconstructs at about 3x the error of a wave), so a take from another rig is judged
@@ -108,9 +110,9 @@ struct Evaluation {
     double recon_mm = 0;
   };
   std::map<std::string, ClassError> recon_mm_by_class;
-  double kl = 0;             // mean KL(q(z|x) ‖ N(0, I)) per clip, nats
+  double kl = 0;  // mean KL(q(z|x) ‖ N(0, I)) per clip, nats
   int knn_k = 1;
-  double knn_accuracy = 0;   // of test latent means against training latent means
+  double knn_accuracy = 0;     // of test latent means against training latent means
   double chance_majority = 0;  // test accuracy of always answering the most frequent training class
   double chance_uniform = 0;   // 1 / classes
   // k-NN accuracy with neighbours from other takes only (equal to knn_accuracy when the split
@@ -123,8 +125,6 @@ struct Evaluation {
   nlohmann::json motion;
   nlohmann::json to_json() const;
 };
-
-
 
 class Model {
  public:
@@ -149,7 +149,8 @@ class Model {
 
   // All in evaluation mode (batch-norm running statistics, no noise).
   // clips: N × T × D normalised. Returns N × latent each.
-  void encode(const std::vector<float>& clips, int n, std::vector<float>& mu, std::vector<float>& logvar) const;
+  void encode(const std::vector<float>& clips, int n, std::vector<float>& mu,
+              std::vector<float>& logvar) const;
   // latents N × latent → N × T × D normalised.
   std::vector<float> decode(const std::vector<float>& latents, int n) const;
   // z ~ N(0, I) from a generator seeded with `seed`; bit-reproducible on one machine.
@@ -178,9 +179,9 @@ class Model {
 struct LossTerms {
   double total = 0, recon = 0, kl = 0, velocity = 0;
 };
-LossTerms vae_loss(const std::vector<float>& x, const std::vector<float>& recon, const std::vector<float>& mu,
-                   const std::vector<float>& logvar, int n, double alpha, int window = 1,
-                   double velocity_weight = 0.0);
+LossTerms vae_loss(const std::vector<float>& x, const std::vector<float>& recon,
+                   const std::vector<float>& mu, const std::vector<float>& logvar, int n,
+                   double alpha, int window = 1, double velocity_weight = 0.0);
 
 Evaluation evaluate(const Model& model, const Dataset& dataset, int knn_k = 1);
 
@@ -199,8 +200,8 @@ LatentGaussian fit_aggregate_posterior(const Model& model, const Dataset& datase
 // Latents for `n` motions by a sampling rule: "prior" (z ~ N(0, I), the thesis) or
 // "aggregate" (z ~ the training set's aggregate posterior; needs `dataset`). Same seed, same
 // latents. Throws natlab::Error for another rule.
-std::vector<float> draw_latents(const Model& model, const std::string& rule, int n, std::uint64_t seed,
-                                const Dataset* dataset = nullptr);
+std::vector<float> draw_latents(const Model& model, const std::string& rule, int n,
+                                std::uint64_t seed, const Dataset* dataset = nullptr);
 
 struct TrainCallbacks {
   std::function<void(int epoch, int batch, int batches, double loss, double alpha)> on_batch;
@@ -221,14 +222,16 @@ struct TrainResult {
 //   last_path(out)    the latest state (weights, optimiser, RNG, epoch, batch) for --resume
 //   log_path(out)     the per-epoch CSV log
 // With resume non-empty, continues the run saved there exactly (config from the file).
-TrainResult train(const Dataset& dataset, const ModelConfig& model_config, const TrainConfig& config,
-                  const std::string& out, const std::string& resume = {}, const TrainCallbacks& callbacks = {});
+TrainResult train(const Dataset& dataset, const ModelConfig& model_config,
+                  const TrainConfig& config, const std::string& out, const std::string& resume = {},
+                  const TrainCallbacks& callbacks = {});
 
 std::string last_path(const std::string& model_path);  // models/x.pt → models/x.last.pt
 std::string log_path(const std::string& model_path);   // models/x.pt → models/x.log.csv
 
 // Per-joint mean Euclidean error (mm) between two un-normalised clip sets in the body-local
 // frame (channels 0..62).
-double joint_error_mm(const std::vector<float>& a, const std::vector<float>& b, int n, int window, int dims);
+double joint_error_mm(const std::vector<float>& a, const std::vector<float>& b, int n, int window,
+                      int dims);
 
 }  // namespace natlab

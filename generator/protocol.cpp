@@ -14,7 +14,8 @@ void read_foot_lock(TomlSection& sec, StimulusProtocol& s) {
   switch (sec.kind("foot_lock")) {
     case TomlSection::Kind::absent: return;
     case TomlSection::Kind::boolean: sec.boolean("foot_lock", s.foot_lock); return;
-    case TomlSection::Kind::other: throw sec.error("foot_lock", "expected true, false or a table [stimuli.foot_lock]");
+    case TomlSection::Kind::other:
+      throw sec.error("foot_lock", "expected true, false or a table [stimuli.foot_lock]");
     case TomlSection::Kind::table: break;
   }
   TomlSection fs = *sec.table("foot_lock");
@@ -68,8 +69,10 @@ void read_render(TomlSection& top, RenderProtocol& r) {
   sec->integer("width", s.width);
   sec->integer("height", s.height);
   sec->integer("samples", s.samples);
-  for (auto [key, colour] : {std::pair{"background", &s.background}, {"figure", &s.figure},
-                             {"floor_colour", &s.floor_colour}, {"shadow_colour", &s.shadow_colour}}) {
+  for (auto [key, colour] : {std::pair{"background", &s.background},
+                             {"figure", &s.figure},
+                             {"floor_colour", &s.floor_colour},
+                             {"shadow_colour", &s.shadow_colour}}) {
     std::string text;
     if (!sec->string(key, text)) continue;
     try {
@@ -94,9 +97,11 @@ void read_render(TomlSection& top, RenderProtocol& r) {
     CameraOptions& cam = r.camera;
     cs->number("azimuth", cam.azimuth_deg);
     cs->number("elevation", cam.elevation_deg);
-    std::string projection = cam.projection == Projection::perspective ? "perspective" : "orthographic";
+    std::string projection =
+        cam.projection == Projection::perspective ? "perspective" : "orthographic";
     cs->choice("projection", projection, {"perspective", "orthographic"});
-    cam.projection = projection == "perspective" ? Projection::perspective : Projection::orthographic;
+    cam.projection =
+        projection == "perspective" ? Projection::perspective : Projection::orthographic;
     cs->number("distance", cam.distance);
     cs->number("fov", cam.fov_deg);
     cs->number("ortho_height", cam.ortho_height);
@@ -114,11 +119,13 @@ void read_render(TomlSection& top, RenderProtocol& r) {
 
 std::string Protocol::where(const std::string& key) const {
   auto it = lines.find(key);
-  return it == lines.end() ? std::string() : path + ":" + std::to_string(it->second) + ": " + key + ": ";
+  return it == lines.end() ? std::string()
+                           : path + ":" + std::to_string(it->second) + ": " + key + ": ";
 }
 
 std::string Protocol::resolve(const std::string& relative) const {
-  if (relative.empty() || std::filesystem::path(relative).is_absolute() || path.empty()) return relative;
+  if (relative.empty() || std::filesystem::path(relative).is_absolute() || path.empty())
+    return relative;
   return (std::filesystem::path(path).parent_path() / relative).lexically_normal().string();
 }
 
@@ -138,8 +145,12 @@ Protocol parse_protocol(const TomlFile& file) {
   return p;
 }
 
-Protocol parse_protocol(const std::string& text, const std::string& path) { return parse_protocol(TomlFile(text, path)); }
+Protocol parse_protocol(const std::string& text, const std::string& path) {
+  return parse_protocol(TomlFile(text, path));
+}
 
-Protocol load_protocol(const std::string& path) { return parse_protocol(TomlFile::read(path, "protocol")); }
+Protocol load_protocol(const std::string& path) {
+  return parse_protocol(TomlFile::read(path, "protocol"));
+}
 
 }  // namespace natlab

@@ -19,19 +19,20 @@ namespace natlab {
 inline constexpr int kProtocolVersion = 1;
 
 struct StimulusProtocol {
-  std::string dataset;  // "" → the default dataset; relative paths are relative to the protocol file
-  std::string model;    // "" → the default model
-  int frames = 240;     // frames per stimulus (must equal the dataset's and the model's window)
+  std::string
+      dataset;  // "" → the default dataset; relative paths are relative to the protocol file
+  std::string model;  // "" → the default model
+  int frames = 240;   // frames per stimulus (must equal the dataset's and the model's window)
   int fps = 60;
   std::uint64_t seed = 1;
-  int gen = 15;         // [stimuli.gen] count
+  int gen = 15;  // [stimuli.gen] count
   // [stimuli.gen] sampling: "prior" (z ~ N(0, I), the thesis) or "aggregate" (z from a Gaussian
   // fitted to the training clips' latent means; see draw_latents in generator/model.hpp).
   std::string gen_sampling = "prior";
-  int orig = 15;        // [stimuli.orig] count
+  int orig = 15;                          // [stimuli.orig] count
   std::vector<std::string> orig_classes;  // [stimuli.orig] classes; empty: any class
-  int bln = 15;         // [stimuli.bln] count
-  double bln_weight = 0.5;  // [stimuli.bln] weight of the first clip of each pair
+  int bln = 15;                           // [stimuli.bln] count
+  double bln_weight = 0.5;                // [stimuli.bln] weight of the first clip of each pair
   // foot_lock = true, or a [stimuli.foot_lock] table (enabled + the options): lock_feet on
   // every stimulus of every category, with the same options (motion/foot_lock.hpp).
   bool foot_lock = false;

@@ -37,7 +37,8 @@ void shuffle(std::vector<T>& v, Rng& rng) {
   for (std::size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[rng.below(i)]);
 }
 
-Stimulus make_stimulus(std::string category, std::vector<float> rep, int frames, double fps, nlohmann::json provenance) {
+Stimulus make_stimulus(std::string category, std::vector<float> rep, int frames, double fps,
+                       nlohmann::json provenance) {
   Stimulus s;
   s.category = std::move(category);
   s.representation = std::move(rep);
@@ -75,16 +76,20 @@ std::map<std::string, double> category_spread(const StimulusSet& set) {
   return spread;
 }
 
-StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& src, std::uint64_t seed) {
+StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& src,
+                               std::uint64_t seed) {
   const StimulusProtocol& p = protocol.stimuli;
   if (!src.dataset) throw Error("no dataset given for the stimulus set");
   const Dataset& ds = *src.dataset;
   const int T = ds.window, D = ds.dims;
-  if (D != kRepresentationDims) throw Error("dataset has " + std::to_string(D) + " channels per frame, expected 66");
+  if (D != kRepresentationDims)
+    throw Error("dataset has " + std::to_string(D) + " channels per frame, expected 66");
   if (p.frames != T)
-    throw Error(protocol.path + ": stimuli.frames is " + std::to_string(p.frames) + " but the dataset's clips are " +
-                std::to_string(T) + " frames");
-  if (std::abs(ds.fps - p.fps) > 1e-9) throw Error("dataset is at " + std::to_string(ds.fps) + " fps, the protocol at " + std::to_string(p.fps));
+    throw Error(protocol.path + ": stimuli.frames is " + std::to_string(p.frames) +
+                " but the dataset's clips are " + std::to_string(T) + " frames");
+  if (std::abs(ds.fps - p.fps) > 1e-9)
+    throw Error("dataset is at " + std::to_string(ds.fps) + " fps, the protocol at " +
+                std::to_string(p.fps));
   Rng rng(seed);
   const std::uint64_t gen_seed = rng.next() >> 1;  // what the model's sampler gets
   StimulusSet set;
@@ -99,7 +104,8 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
       std::string known;
       for (const auto& n : ds.label_names) known += (known.empty() ? "" : ", ") + n;
       const std::string at = protocol.where("stimuli.orig.classes");
-      throw Error((at.empty() ? "stimuli.orig.classes: " : at) + "the dataset has no class '" + name + "' (it has " + known + ")");
+      throw Error((at.empty() ? "stimuli.orig.classes: " : at) + "the dataset has no class '" +
+                  name + "' (it has " + known + ")");
     }
     wanted.insert(static_cast<int>(it - ds.label_names.begin()));
   }
@@ -111,10 +117,13 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
     if (is_clean_orig(ds, i)) pool.push_back(i);
   }
   if (p.orig > static_cast<int>(pool.size()))
-    throw Error(protocol.where("stimuli.orig.count") + "asked for " + std::to_string(p.orig) + " Orig clips but the dataset's test split has only " +
-                std::to_string(pool.size()) + " clean clips (not padded, no frozen frames)" +
-                (wanted.empty() ? "" : " of the requested classes") + ", of " + std::to_string(in_classes) + " test clips");
-  for (std::size_t k = 0; k < static_cast<std::size_t>(p.orig); ++k) std::swap(pool[k], pool[k + rng.below(pool.size() - k)]);
+    throw Error(protocol.where("stimuli.orig.count") + "asked for " + std::to_string(p.orig) +
+                " Orig clips but the dataset's test split has only " + std::to_string(pool.size()) +
+                " clean clips (not padded, no frozen frames)" +
+                (wanted.empty() ? "" : " of the requested classes") + ", of " +
+                std::to_string(in_classes) + " test clips");
+  for (std::size_t k = 0; k < static_cast<std::size_t>(p.orig); ++k)
+    std::swap(pool[k], pool[k + rng.below(pool.size() - k)]);
   std::vector<int> orig(pool.begin(), pool.begin() + p.orig);
 
   // Ids: random, distinct, assigned in creation order from the seeded generator.
@@ -122,7 +131,8 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
   auto new_id = [&] {
     for (;;) {
       char buf[8];
-      std::snprintf(buf, sizeof buf, "%06llx", static_cast<unsigned long long>(rng.next() & 0xFFFFFF));
+      std::snprintf(buf, sizeof buf, "%06llx",
+                    static_cast<unsigned long long>(rng.next() & 0xFFFFFF));
       if (used.insert(buf).second) return std::string(buf);
     }
   };
@@ -131,16 +141,18 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
   for (int i : orig) {
     const ClipProvenance& pr = ds.provenance[static_cast<std::size_t>(i)];
     RootState o = ds.origin(i);
-    nlohmann::json prov = {{"dataset", src.dataset_path},
-                           {"dataset_fingerprint", ds.fingerprint()},
-                           {"clip", i},
-                           {"class", ds.label_names[static_cast<std::size_t>(ds.labels[static_cast<std::size_t>(i)])]},
-                           {"source", ds.sources[static_cast<std::size_t>(pr.source)]},
-                           {"frames_60fps", {pr.start, pr.end}},
-                           {"padded", pr.padded},
-                           {"source_origin", {o.x, o.z, o.heading}}};
+    nlohmann::json prov = {
+        {"dataset", src.dataset_path},
+        {"dataset_fingerprint", ds.fingerprint()},
+        {"clip", i},
+        {"class", ds.label_names[static_cast<std::size_t>(ds.labels[static_cast<std::size_t>(i)])]},
+        {"source", ds.sources[static_cast<std::size_t>(pr.source)]},
+        {"frames_60fps", {pr.start, pr.end}},
+        {"padded", pr.padded},
+        {"source_origin", {o.x, o.z, o.heading}}};
     const float* c = ds.clip(i);
-    out.push_back(make_stimulus("Orig", std::vector<float>(c, c + ds.clip_floats()), T, ds.fps, std::move(prov)));
+    out.push_back(make_stimulus("Orig", std::vector<float>(c, c + ds.clip_floats()), T, ds.fps,
+                                std::move(prov)));
     out.back().id = new_id();
     orig_ids.push_back(out.back().id);
   }
@@ -148,7 +160,9 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
   // Bln: distinct unordered pairs of Orig clips while there are enough of them.
   if (p.bln > 0) {
     std::size_t n = orig.size();
-    if (n < 2) throw Error("stimuli.bln needs at least 2 Orig clips to blend, the protocol asks for " + std::to_string(n));
+    if (n < 2)
+      throw Error("stimuli.bln needs at least 2 Orig clips to blend, the protocol asks for " +
+                  std::to_string(n));
     std::set<std::pair<std::size_t, std::size_t>> pairs;
     std::size_t max_pairs = n * (n - 1) / 2;
     const float w = static_cast<float>(p.bln_weight);
@@ -164,7 +178,9 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
       const float* cb = ds.clip(orig[b]);
       std::vector<float> rep(ds.clip_floats());
       for (std::size_t i = 0; i < rep.size(); ++i) rep[i] = w * ca[i] + (1.0f - w) * cb[i];
-      nlohmann::json prov = {{"a", orig_ids[a]}, {"b", orig_ids[b]}, {"weight_a", p.bln_weight},
+      nlohmann::json prov = {{"a", orig_ids[a]},
+                             {"b", orig_ids[b]},
+                             {"weight_a", p.bln_weight},
                              {"clips", {orig[a], orig[b]}},
                              {"sources", {shown_frames(ds, orig[a]), shown_frames(ds, orig[b])}}};
       out.push_back(make_stimulus("Bln", std::move(rep), T, ds.fps, std::move(prov)));
@@ -174,29 +190,41 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
 
   // Gen: z from the sampling rule (the thesis: N(0, I)) through the model's decoder.
   if (p.gen > 0) {
-    if (!src.model) throw Error("the protocol asks for " + std::to_string(p.gen) + " Gen stimuli but no model was given");
+    if (!src.model)
+      throw Error("the protocol asks for " + std::to_string(p.gen) +
+                  " Gen stimuli but no model was given");
     const Model& model = *src.model;
     model.check_compatible(ds);
     const int latent = model.config().latent;
     std::vector<float> z = draw_latents(model, p.gen_sampling, p.gen, gen_seed, &ds);
     std::vector<float> clips = model.unnormalise(model.decode(z, p.gen));
     const std::size_t per = static_cast<std::size_t>(T) * D;
-    if (clips.size() != per * static_cast<std::size_t>(p.gen)) throw Error("the model decoded clips of an unexpected size");
+    if (clips.size() != per * static_cast<std::size_t>(p.gen))
+      throw Error("the model decoded clips of an unexpected size");
     for (int k = 0; k < p.gen; ++k) {
-      std::vector<float> zk(z.begin() + static_cast<std::ptrdiff_t>(k) * latent, z.begin() + static_cast<std::ptrdiff_t>(k + 1) * latent);
-      nlohmann::json prov = {{"model", src.model_path}, {"seed", gen_seed}, {"sampling", p.gen_sampling}, {"index", k}, {"latent", zk}};
+      std::vector<float> zk(z.begin() + static_cast<std::ptrdiff_t>(k) * latent,
+                            z.begin() + static_cast<std::ptrdiff_t>(k + 1) * latent);
+      nlohmann::json prov = {{"model", src.model_path},
+                             {"seed", gen_seed},
+                             {"sampling", p.gen_sampling},
+                             {"index", k},
+                             {"latent", zk}};
       if (model.info().is_object()) prov["model_info"] = model.info();
-      std::vector<float> rep(clips.begin() + static_cast<std::ptrdiff_t>(per * k), clips.begin() + static_cast<std::ptrdiff_t>(per * (k + 1)));
+      std::vector<float> rep(clips.begin() + static_cast<std::ptrdiff_t>(per * k),
+                             clips.begin() + static_cast<std::ptrdiff_t>(per * (k + 1)));
       out.push_back(make_stimulus("Gen", std::move(rep), T, ds.fps, std::move(prov)));
       out.back().id = new_id();
     }
   }
 
-  // Foot lock (issue 9, stimuli.foot_lock): the same step on every category; cues are measured after it.
+  // Foot lock (issue 9, stimuli.foot_lock): the same step on every category; cues are measured
+  // after it.
   if (p.foot_lock)
     for (Stimulus& s : out) {
       FootLockResult locked = lock_feet(s.motion, p.foot_lock_options);
-      s.foot_lock = {{"options", p.foot_lock_options.to_json()}, {"report", locked.report.to_json()}, {"cues_unlocked", s.cues.to_json()}};
+      s.foot_lock = {{"options", p.foot_lock_options.to_json()},
+                     {"report", locked.report.to_json()},
+                     {"cues_unlocked", s.cues.to_json()}};
       s.motion = std::move(locked.motion);
       s.cues = measure_cues(s.motion);
     }
@@ -216,11 +244,14 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
                 {"dataset_fingerprint", ds.fingerprint()},
                 {"model", p.gen > 0 ? src.model_path : ""},
                 {"counts", {{"Gen", p.gen}, {"Orig", p.orig}, {"Bln", p.bln}}}};
-  nlohmann::json spread = nlohmann::json::object();  // null where a category has fewer than 2 stimuli
-  for (const auto& [category, mm] : category_spread(set)) spread[category] = std::isfinite(mm) ? nlohmann::json(mm) : nlohmann::json(nullptr);
+  nlohmann::json spread =
+      nlohmann::json::object();  // null where a category has fewer than 2 stimuli
+  for (const auto& [category, mm] : category_spread(set))
+    spread[category] = std::isfinite(mm) ? nlohmann::json(mm) : nlohmann::json(nullptr);
   set.header["spread_mm"] = spread;
-  set.header["foot_lock"] = p.foot_lock ? nlohmann::json{{"enabled", true}, {"options", p.foot_lock_options.to_json()}}
-                                        : nlohmann::json{{"enabled", false}};
+  set.header["foot_lock"] =
+      p.foot_lock ? nlohmann::json{{"enabled", true}, {"options", p.foot_lock_options.to_json()}}
+                  : nlohmann::json{{"enabled", false}};
   return set;
 }
 
@@ -235,7 +266,8 @@ nlohmann::json StimulusSet::manifest() const {
                             {"frames", s.motion.frames},
                             {"provenance", s.provenance},
                             {"cues", s.cues.to_json()}});
-  for (std::size_t i = 0; i < stimuli.size(); ++i)  // issue 9: options and report where foot lock was applied
+  for (std::size_t i = 0; i < stimuli.size();
+       ++i)  // issue 9: options and report where foot lock was applied
     if (!stimuli[i].foot_lock.is_null()) m["stimuli"][i]["foot_lock"] = stimuli[i].foot_lock;
   return m;
 }
@@ -246,10 +278,11 @@ const Stimulus* StimulusSet::find(const std::string& id) const {
   return nullptr;
 }
 
-void write_stimulus_set(const StimulusSet& set, const std::string& dir, bool force, const std::vector<output::Input>& inputs) {
+void write_stimulus_set(const StimulusSet& set, const std::string& dir, bool force,
+                        const std::vector<output::Input>& inputs) {
   namespace fs = std::filesystem;
-  const output::OutputFolder folder =
-      output::prepare_output_folder(dir, force, "stimuli build", output::StimulusSetFolder::replace_with_force, inputs);
+  const output::OutputFolder folder = output::prepare_output_folder(
+      dir, force, "stimuli build", output::StimulusSetFolder::replace_with_force, inputs);
   const std::string path = (fs::path(dir) / "manifest.json").string();
   // The earlier set's files, as its manifest names them (only plain names inside dir are used).
   std::vector<std::string> old_files, old_videos;
@@ -267,7 +300,8 @@ void write_stimulus_set(const StimulusSet& set, const std::string& dir, bool for
   }
   std::set<std::string> written;
   for (const auto& s : set.stimuli) written.insert(s.id + ".npy");
-  for (const auto& name : written) output::check_output_file((fs::path(dir) / name).string(), inputs, "stimulus file");
+  for (const auto& name : written)
+    output::check_output_file((fs::path(dir) / name).string(), inputs, "stimulus file");
   output::check_output_file(path, inputs, "the manifest");
   // Videos of the earlier set no longer match (render makes the new ones); its motion files go
   // once the new manifest names the new ones.
@@ -294,8 +328,9 @@ std::string describe_cues(const StimulusSet& set) {
   const std::map<std::string, double> spread = category_spread(set);
   std::ostringstream os;
   char line[200];
-  std::snprintf(line, sizeof line, "%-6s %4s %16s %12s %16s %14s %13s %10s\n", "median", "n", "planted foot m/s", ">8 Hz share",
-                "root jitter m/s2", "bone length CV", "frozen frames", "spread mm");
+  std::snprintf(line, sizeof line, "%-6s %4s %16s %12s %16s %14s %13s %10s\n", "median", "n",
+                "planted foot m/s", ">8 Hz share", "root jitter m/s2", "bone length CV",
+                "frozen frames", "spread mm");
   os << line;
   for (const char* cat : {"Orig", "Bln", "Gen"}) {
     auto it = by.find(cat);
@@ -311,11 +346,13 @@ std::string describe_cues(const StimulusSet& set) {
     }
     const double mm = spread.at(cat);
     const std::string spread_text = std::isfinite(mm) ? std::to_string(std::lround(mm)) : "-";
-    std::snprintf(line, sizeof line, "%-6s %4zu %16.3f %12.3f %16.2f %14.4f %13ld %10s\n", cat, it->second.size(), median(planted),
-                  median(high), median(jitter), median(cv), frozen, spread_text.c_str());
+    std::snprintf(line, sizeof line, "%-6s %4zu %16.3f %12.3f %16.2f %14.4f %13ld %10s\n", cat,
+                  it->second.size(), median(planted), median(high), median(jitter), median(cv),
+                  frozen, spread_text.c_str());
     os << line;
   }
-  os << "(frozen frames: the sum over the category; spread: mean distance between its stimuli, body-local)\n";
+  os << "(frozen frames: the sum over the category; spread: mean distance between its stimuli, "
+        "body-local)\n";
   return os.str();
 }
 

@@ -33,7 +33,8 @@ struct Stimulus {
   std::vector<float> representation;  // frames × 66, what was decoded
   nlohmann::json provenance;
   NaturalnessCues cues;
-  nlohmann::json foot_lock;  // null, or the options, report and unlocked cues of the foot lock (issue 9)
+  nlohmann::json
+      foot_lock;  // null, or the options, report and unlocked cues of the foot lock (issue 9)
 };
 
 struct StimulusSet {
@@ -55,7 +56,8 @@ struct StimulusSources {
 // records the take and source frames it shows (provenance "source", "frames_60fps" [start, end),
 // "padded"). Throws natlab::Error (e.g. when more Orig clips are asked for than the test split
 // holds clean clips).
-StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& sources, std::uint64_t seed);
+StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& sources,
+                               std::uint64_t seed);
 
 // Writes the motion files and manifest.json into `dir`, created if needed, each under a temporary
 // name renamed at the end, the manifest last. `dir` must be new or empty; with `force` it may

@@ -36,7 +36,8 @@ nlohmann::json train_json(const TrainConfig& c) {
   return {{"batch", c.batch},
           {"learning_rate", c.learning_rate},
           {"weight_decay", c.weight_decay},
-          {"alpha", {{"warmup", c.alpha.warmup}, {"ramp", c.alpha.ramp}, {"alpha_max", c.alpha.alpha_max}}},
+          {"alpha",
+           {{"warmup", c.alpha.warmup}, {"ramp", c.alpha.ramp}, {"alpha_max", c.alpha.alpha_max}}},
           {"seed", c.seed},
           {"augment", c.augment},
           {"mirror", c.mirror},
@@ -60,13 +61,15 @@ TrainConfig train_from_json(const nlohmann::json& j, TrainConfig base) {
   return base;
 }
 
-const char* kLogHeader = "epoch,alpha,train_loss,train_recon,train_kl,test_recon_mse,test_recon_mm,test_kl,seconds,best";
+const char* kLogHeader =
+    "epoch,alpha,train_loss,train_recon,train_kl,test_recon_mse,test_recon_mm,test_kl,seconds,best";
 
 std::string log_row(const EpochStats& s) {
   std::ostringstream o;
   o.precision(8);
-  o << s.epoch << ',' << s.alpha << ',' << s.train_loss << ',' << s.train_recon << ',' << s.train_kl << ','
-    << s.test_recon_mse << ',' << s.test_recon_mm << ',' << s.test_kl << ',' << s.seconds << ',' << (s.best ? 1 : 0);
+  o << s.epoch << ',' << s.alpha << ',' << s.train_loss << ',' << s.train_recon << ',' << s.train_kl
+    << ',' << s.test_recon_mse << ',' << s.test_recon_mm << ',' << s.test_kl << ',' << s.seconds
+    << ',' << (s.best ? 1 : 0);
   return o.str();
 }
 
@@ -82,7 +85,8 @@ std::vector<std::string> kept_log(const std::string& path, int epochs) {
     const std::string first = line.substr(0, line.find(','));
     auto [ptr, ec] = std::from_chars(first.data(), first.data() + first.size(), epoch);
     if (ec != std::errc() || ptr != first.data() + first.size())
-      throw error_at(path, line_no, "expected an epoch number, found '" + first.substr(0, 40) + "'");
+      throw error_at(path, line_no,
+                     "expected an epoch number, found '" + first.substr(0, 40) + "'");
     if (epoch <= epochs) rows.push_back(line);
   }
   return rows;
@@ -101,9 +105,11 @@ void write_log(const std::string& path, const std::vector<std::string>& rows) {
 
 // The clips, then (augment) their time-reversed copies, then (mirror) mirrored copies of all
 // of those: 1, 2 or 4 clips per dataset clip.
-std::vector<float> gather(const Dataset& ds, const std::vector<int>& idx, bool reversed_copies, bool mirrored_copies = false) {
+std::vector<float> gather(const Dataset& ds, const std::vector<int>& idx, bool reversed_copies,
+                          bool mirrored_copies = false) {
   std::vector<float> out;
-  out.reserve(idx.size() * ds.clip_floats() * (reversed_copies ? 2 : 1) * (mirrored_copies ? 2 : 1));
+  out.reserve(idx.size() * ds.clip_floats() * (reversed_copies ? 2 : 1) *
+              (mirrored_copies ? 2 : 1));
   for (int i : idx) out.insert(out.end(), ds.clip(i), ds.clip(i) + ds.clip_floats());
   if (reversed_copies)
     for (int i : idx) {
@@ -134,15 +140,23 @@ void TrainConfig::validate() const {
   if (epochs < 0) throw Error("train: epochs must be >= 0, got " + std::to_string(epochs));
   if (batch < 2) throw Error("train: batch size must be >= 2, got " + std::to_string(batch));
   if (!positive(learning_rate) || learning_rate > 10)
-    throw Error("train: learning rate must be a positive number (at most 10), got " + number_text(learning_rate));
+    throw Error("train: learning rate must be a positive number (at most 10), got " +
+                number_text(learning_rate));
   if (lr_schedule != "constant" && lr_schedule != "cosine")
-    throw Error("train: learning-rate schedule must be constant or cosine, got '" + lr_schedule + "'");
-  if (!non_negative(weight_decay)) throw Error("train: weight decay must be >= 0, got " + number_text(weight_decay));
-  if (!non_negative(clip_grad)) throw Error("train: gradient clipping norm must be >= 0, got " + number_text(clip_grad));
-  if (alpha.warmup < 0) throw Error("train: warm-up epochs must be >= 0, got " + std::to_string(alpha.warmup));
-  if (alpha.ramp < 0) throw Error("train: ramp epochs must be >= 0, got " + std::to_string(alpha.ramp));
-  if (!non_negative(alpha.alpha_max)) throw Error("train: alpha max must be >= 0, got " + number_text(alpha.alpha_max));
-  if (threads < 0 || threads > 4096) throw Error("train: threads must be 0 (all cores) to 4096, got " + std::to_string(threads));
+    throw Error("train: learning-rate schedule must be constant or cosine, got '" + lr_schedule +
+                "'");
+  if (!non_negative(weight_decay))
+    throw Error("train: weight decay must be >= 0, got " + number_text(weight_decay));
+  if (!non_negative(clip_grad))
+    throw Error("train: gradient clipping norm must be >= 0, got " + number_text(clip_grad));
+  if (alpha.warmup < 0)
+    throw Error("train: warm-up epochs must be >= 0, got " + std::to_string(alpha.warmup));
+  if (alpha.ramp < 0)
+    throw Error("train: ramp epochs must be >= 0, got " + std::to_string(alpha.ramp));
+  if (!non_negative(alpha.alpha_max))
+    throw Error("train: alpha max must be >= 0, got " + number_text(alpha.alpha_max));
+  if (threads < 0 || threads > 4096)
+    throw Error("train: threads must be 0 (all cores) to 4096, got " + std::to_string(threads));
 }
 
 namespace {
@@ -162,12 +176,19 @@ struct EpochSums {
 // split train() and test().
 class TrainingRun {
  public:
-  TrainingRun(const Dataset& ds, const ModelConfig& model_config, const TrainConfig& config, const std::string& out,
-              const std::string& resume)
-      : config_(config), out_(out), resume_(resume), last_(last_path(out)), log_(log_path(out)),
-        model_(resume.empty() ? Model(model_config, config.seed) : Model::load(resume)), impl_(model_.impl()) {
-    if (resume.empty()) model_.set_normalisation(ds);
-    else restore(ds);
+  TrainingRun(const Dataset& ds, const ModelConfig& model_config, const TrainConfig& config,
+              const std::string& out, const std::string& resume)
+      : config_(config),
+        out_(out),
+        resume_(resume),
+        last_(last_path(out)),
+        log_(log_path(out)),
+        model_(resume.empty() ? Model(model_config, config.seed) : Model::load(resume)),
+        impl_(model_.impl()) {
+    if (resume.empty())
+      model_.set_normalisation(ds);
+    else
+      restore(ds);
     config_.validate();  // a resumed run's stored settings too
     if (config_.threads > 0) torch::set_num_threads(config_.threads);
     if (!impl_.optimizer) impl_.make_optimizer(config_.learning_rate);
@@ -216,7 +237,8 @@ class TrainingRun {
     s.train_recon = sums_.recon / sums_.count;
     s.train_kl = sums_.kl / sums_.count;
     // Wall time of the epoch, test included; a resumed epoch adds its batches before the stop.
-    s.seconds = std::chrono::duration<double>(Clock::now() - t_epoch_).count() + (first_batch_ > 0 ? sums_.seconds : 0);
+    s.seconds = std::chrono::duration<double>(Clock::now() - t_epoch_).count() +
+                (first_batch_ > 0 ? sums_.seconds : 0);
     if (!n_test_) return s;
     torch::NoGradGuard no_grad;
     auto& net = impl_.net;
@@ -225,12 +247,14 @@ class TrainingRun {
     auto recon = net->decode(mu);
     s.test_recon_mse = (recon - test_x_).pow(2).mean().item<double>();
     if (!std::isfinite(s.test_recon_mse))
-      throw Error("train: the test reconstruction error became " + number_text(s.test_recon_mse) + " after epoch " +
-                  std::to_string(s.epoch) + "; training stopped, the files hold epoch " + std::to_string(epoch) +
+      throw Error("train: the test reconstruction error became " + number_text(s.test_recon_mse) +
+                  " after epoch " + std::to_string(s.epoch) +
+                  "; training stopped, the files hold epoch " + std::to_string(epoch) +
                   ". Check the dataset for outliers, or try a lower --lr or --clip-grad");
     s.test_kl = (-0.5 * (1 + logvar - mu.pow(2) - logvar.exp())).sum(1).mean().item<double>();
     const auto& mc = impl_.config;
-    s.test_recon_mm = joint_error_mm(test_raw_, model_.unnormalise(to_vector(recon)), n_test_, mc.window, mc.dims);
+    s.test_recon_mm = joint_error_mm(test_raw_, model_.unnormalise(to_vector(recon)), n_test_,
+                                     mc.window, mc.dims);
     net->train();
     return s;
   }
@@ -261,7 +285,8 @@ class TrainingRun {
 
   // A run resumed after its last epoch still leaves a model file.
   void finish(int epochs_done) {
-    if (start_epoch_ >= config_.epochs && !std::filesystem::exists(out_)) save_state(out_, epochs_done, 0, false, false);
+    if (start_epoch_ >= config_.epochs && !std::filesystem::exists(out_))
+      save_state(out_, epochs_done, 0, false, false);
   }
 
   TrainResult result(int epochs_done, bool interrupted) const {
@@ -280,8 +305,10 @@ class TrainingRun {
     model_.check_compatible(ds);
     const auto& info = impl_.info;
     if (info.value("dataset_fingerprint", std::string()) != ds.fingerprint())
-      throw Error("cannot resume from '" + resume_ + "': it was trained on a different dataset (fingerprint " +
-                  info.value("dataset_fingerprint", std::string("?")) + ", this dataset " + ds.fingerprint() + ")");
+      throw Error("cannot resume from '" + resume_ +
+                  "': it was trained on a different dataset (fingerprint " +
+                  info.value("dataset_fingerprint", std::string("?")) + ", this dataset " +
+                  ds.fingerprint() + ")");
     if (!info.contains("train") || !impl_.optimizer)
       throw Error("cannot resume from '" + resume_ + "': it holds no training state");
     try {
@@ -307,18 +334,24 @@ class TrainingRun {
     auto train_idx = ds.indices(false), test_idx = ds.indices(true);
     if (train_idx.size() < 2) throw Error("train: the dataset has fewer than 2 training clips");
     const auto& mc = impl_.config;
-    n_train_ = static_cast<int>(train_idx.size()) * (config_.augment ? 2 : 1) * (config_.mirror ? 2 : 1);
+    n_train_ =
+        static_cast<int>(train_idx.size()) * (config_.augment ? 2 : 1) * (config_.mirror ? 2 : 1);
     n_test_ = static_cast<int>(test_idx.size());
     auto train_raw = gather(ds, train_idx, config_.augment, config_.mirror);
-    train_x_ = to_tensor(model_.normalise(train_raw.data(), n_train_), {n_train_, mc.window, mc.dims});
+    train_x_ =
+        to_tensor(model_.normalise(train_raw.data(), n_train_), {n_train_, mc.window, mc.dims});
     test_raw_ = gather(ds, test_idx, false);
-    if (n_test_) test_x_ = to_tensor(model_.normalise(test_raw_.data(), n_test_), {n_test_, mc.window, mc.dims});
+    if (n_test_)
+      test_x_ =
+          to_tensor(model_.normalise(test_raw_.data(), n_test_), {n_test_, mc.window, mc.dims});
     batches_ = (n_train_ + config_.batch - 1) / config_.batch;
-    if (n_train_ % config_.batch == 1) --batches_;  // batch norm needs 2 clips; drop a final single clip
+    if (n_train_ % config_.batch == 1)
+      --batches_;  // batch norm needs 2 clips; drop a final single clip
     if (start_epoch_ < 0 || start_batch_ < 0 || (start_batch_ > 0 && start_batch_ >= batches_))
-      throw Error("cannot resume from '" + resume_ + "': it stopped at epoch " + std::to_string(start_epoch_) +
-                  ", batch " + std::to_string(start_batch_) + ", which is not a point of this run (" +
-                  std::to_string(batches_) + " batches per epoch)");
+      throw Error("cannot resume from '" + resume_ + "': it stopped at epoch " +
+                  std::to_string(start_epoch_) + ", batch " + std::to_string(start_batch_) +
+                  ", which is not a point of this run (" + std::to_string(batches_) +
+                  " batches per epoch)");
   }
 
   torch::Tensor shuffled_order(int epoch) const {
@@ -338,7 +371,8 @@ class TrainingRun {
     if (config_.lr_schedule == "cosine") {
       const double fraction = std::min(1.0, progress / std::max(1, config_.epochs));
       const double lr = config_.learning_rate * 0.5 * (1 + std::cos(M_PI * fraction));
-      for (auto& group : impl_.optimizer->param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+      for (auto& group : impl_.optimizer->param_groups())
+        static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
     }
     auto& net = impl_.net;
     const auto& mc = impl_.config;
@@ -350,15 +384,18 @@ class TrainingRun {
     // A non-finite loss would make every weight NaN: stop before the step, with the files as
     // they were after the last finished epoch.
     if (const double value = loss.item<double>(); !std::isfinite(value))
-      throw Error("train: the loss became " + number_text(value) + " in epoch " + std::to_string(epoch + 1) + ", batch " +
-                  std::to_string(b + 1) + " of " + std::to_string(batches_) + " (reconstruction " +
-                  number_text(terms.recon.item<double>()) + ", KL " + number_text(terms.kl.item<double>()) +
-                  "); training stopped, " +
-                  (epoch > 0 ? "the files hold epoch " + std::to_string(epoch) : std::string("nothing was written")) +
+      throw Error("train: the loss became " + number_text(value) + " in epoch " +
+                  std::to_string(epoch + 1) + ", batch " + std::to_string(b + 1) + " of " +
+                  std::to_string(batches_) + " (reconstruction " +
+                  number_text(terms.recon.item<double>()) + ", KL " +
+                  number_text(terms.kl.item<double>()) + "); training stopped, " +
+                  (epoch > 0 ? "the files hold epoch " + std::to_string(epoch)
+                             : std::string("nothing was written")) +
                   ". Check the dataset for outliers, or try a lower --lr or --clip-grad");
     impl_.optimizer->zero_grad();
     loss.backward();
-    if (config_.clip_grad > 0) torch::nn::utils::clip_grad_norm_(net->parameters(), config_.clip_grad);
+    if (config_.clip_grad > 0)
+      torch::nn::utils::clip_grad_norm_(net->parameters(), config_.clip_grad);
     impl_.optimizer->step();
     const double m = hi - lo;
     last_loss_ = loss.item<double>();
@@ -376,11 +413,15 @@ class TrainingRun {
     auto& info = impl_.info;
     info["epoch"] = epoch_done;
     info["batch"] = next_batch;
-    info["best_test_recon_mse"] = std::isfinite(best_mse_) ? nlohmann::json(best_mse_) : nlohmann::json();
+    info["best_test_recon_mse"] =
+        std::isfinite(best_mse_) ? nlohmann::json(best_mse_) : nlohmann::json();
     info["best_epoch"] = best_epoch_;
-    info["wall_seconds"] = prior_seconds_ + std::chrono::duration<double>(Clock::now() - t_start_).count();
-    if (with_partial) info["partial"] = sums_.to_json();
-    else info.erase("partial");
+    info["wall_seconds"] =
+        prior_seconds_ + std::chrono::duration<double>(Clock::now() - t_start_).count();
+    if (with_partial)
+      info["partial"] = sums_.to_json();
+    else
+      info.erase("partial");
     impl_.generator_state = generator_.get_state();
     save_model_file(impl_, path, with_training_state);
   }
@@ -390,7 +431,8 @@ class TrainingRun {
   const std::string out_, resume_, last_, log_;
   Model model_;
   Model::Impl& impl_;
-  at::Generator generator_ = at::detail::getDefaultCPUGenerator();  // shares torch's default generator
+  at::Generator generator_ =
+      at::detail::getDefaultCPUGenerator();  // shares torch's default generator
   int start_epoch_ = 0, start_batch_ = 0, first_batch_ = 0;
   double best_mse_ = INFINITY, prior_seconds_ = 0;
   int best_epoch_ = 0;
@@ -414,7 +456,8 @@ void check_output_place(const std::string& out) {
 }  // namespace
 
 TrainResult train(const Dataset& ds, const ModelConfig& model_config, const TrainConfig& config,
-                  const std::string& out, const std::string& resume, const TrainCallbacks& callbacks) {
+                  const std::string& out, const std::string& resume,
+                  const TrainCallbacks& callbacks) {
   check_output_place(out);
   config.validate();
   TrainingRun run(ds, model_config, config, out, resume);
@@ -425,7 +468,8 @@ TrainResult train(const Dataset& ds, const ModelConfig& model_config, const Trai
     run.keep(stats, epoch);
     epochs_done = stats.epoch;
     if (callbacks.on_epoch) callbacks.on_epoch(stats);
-    if (callbacks.stop && callbacks.stop->load()) return run.result(epochs_done, epoch + 1 < run.epochs());
+    if (callbacks.stop && callbacks.stop->load())
+      return run.result(epochs_done, epoch + 1 < run.epochs());
   }
   run.finish(epochs_done);
   return run.result(epochs_done, false);

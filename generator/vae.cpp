@@ -10,11 +10,15 @@ VaeImpl::VaeImpl(const ModelConfig& config) : config_(config) {
   const auto& c = config_.channels;
   const int d = config_.dims;
   t8_ = config_.window / 8;
-  auto down = [](int in, int out) { return nn::Conv1d(nn::Conv1dOptions(in, out, 4).stride(2).padding(1)); };
+  auto down = [](int in, int out) {
+    return nn::Conv1d(nn::Conv1dOptions(in, out, 4).stride(2).padding(1));
+  };
   auto up = [](int in, int out) {
     return nn::ConvTranspose1d(nn::ConvTranspose1dOptions(in, out, 4).stride(2).padding(1));
   };
-  auto smooth_up = [](int in, int out) { return nn::Conv1d(nn::Conv1dOptions(in, out, 3).padding(1)); };
+  auto smooth_up = [](int in, int out) {
+    return nn::Conv1d(nn::Conv1dOptions(in, out, 3).padding(1));
+  };
   const bool linear = config_.upsample == "linear";
   enc1_ = register_module("enc1", down(d, c[0]));
   enc_bn1_ = register_module("enc_bn1", nn::BatchNorm1d(c[0]));
@@ -28,17 +32,24 @@ VaeImpl::VaeImpl(const ModelConfig& config) : config_(config) {
 
   dec_fc_ = register_module("dec_fc", nn::Linear(config_.latent, flat));
   dec_bn0_ = register_module("dec_bn0", nn::BatchNorm1d(c[2]));
-  if (linear) dec1c_ = register_module("dec1", smooth_up(c[2], c[1]));
-  else dec1_ = register_module("dec1", up(c[2], c[1]));
+  if (linear)
+    dec1c_ = register_module("dec1", smooth_up(c[2], c[1]));
+  else
+    dec1_ = register_module("dec1", up(c[2], c[1]));
   dec_bn1_ = register_module("dec_bn1", nn::BatchNorm1d(c[1]));
-  if (linear) dec2c_ = register_module("dec2", smooth_up(c[1], c[0]));
-  else dec2_ = register_module("dec2", up(c[1], c[0]));
+  if (linear)
+    dec2c_ = register_module("dec2", smooth_up(c[1], c[0]));
+  else
+    dec2_ = register_module("dec2", up(c[1], c[0]));
   dec_bn2_ = register_module("dec_bn2", nn::BatchNorm1d(c[0]));
-  if (linear) dec3c_ = register_module("dec3", smooth_up(c[0], config_.final_channels));
-  else dec3_ = register_module("dec3", up(c[0], config_.final_channels));
+  if (linear)
+    dec3c_ = register_module("dec3", smooth_up(c[0], config_.final_channels));
+  else
+    dec3_ = register_module("dec3", up(c[0], config_.final_channels));
   dec_bn3_ = register_module("dec_bn3", nn::BatchNorm1d(config_.final_channels));
   const int k = config_.final_kernel;
-  out_ = register_module("out", nn::Conv1d(nn::Conv1dOptions(config_.final_channels, d, k).padding(k / 2)));
+  out_ = register_module(
+      "out", nn::Conv1d(nn::Conv1dOptions(config_.final_channels, d, k).padding(k / 2)));
 }
 
 std::pair<torch::Tensor, torch::Tensor> VaeImpl::encode(const torch::Tensor& x) {
@@ -81,9 +92,10 @@ VaeOutput VaeImpl::forward(const torch::Tensor& x, double noise_std, bool sample
 std::vector<torch::Tensor> VaeImpl::penalised_weights() const {
   std::vector<torch::Tensor> out;
   const bool linear = config_.upsample == "linear";
-  for (const auto& m : {enc1_->weight, enc2_->weight, enc3_->weight, mu_->weight, logvar_->weight, dec_fc_->weight,
-                        linear ? dec1c_->weight : dec1_->weight, linear ? dec2c_->weight : dec2_->weight,
-                        linear ? dec3c_->weight : dec3_->weight, out_->weight})
+  for (const auto& m :
+       {enc1_->weight, enc2_->weight, enc3_->weight, mu_->weight, logvar_->weight, dec_fc_->weight,
+        linear ? dec1c_->weight : dec1_->weight, linear ? dec2c_->weight : dec2_->weight,
+        linear ? dec3c_->weight : dec3_->weight, out_->weight})
     out.push_back(m);
   return out;
 }

@@ -12,17 +12,20 @@ void init_threads();  // torch's thread count, once per process
 
 // The value of `key` in a JSON object, as a T, or a natlab::Error naming the key.
 template <class T>
-T json_get(const nlohmann::json& j, const std::string& key, const char* type, const std::string& context) {
+T json_get(const nlohmann::json& j, const std::string& key, const char* type,
+           const std::string& context) {
   if (!j.contains(key)) throw Error(context + ": '" + key + "' is missing");
   try {
     return j.at(key).get<T>();
   } catch (const nlohmann::json::exception&) {
-    throw Error(context + ": '" + key + "' must be " + type + ", got " + j.at(key).dump().substr(0, 60));
+    throw Error(context + ": '" + key + "' must be " + type + ", got " +
+                j.at(key).dump().substr(0, 60));
   }
 }
 
 template <class T>
-T json_get_or(const nlohmann::json& j, const std::string& key, T fallback, const char* type, const std::string& context) {
+T json_get_or(const nlohmann::json& j, const std::string& key, T fallback, const char* type,
+              const std::string& context) {
   return j.contains(key) ? json_get<T>(j, key, type, context) : fallback;
 }
 
@@ -92,6 +95,7 @@ struct Model::Impl {
 torch::Tensor to_tensor(const std::vector<float>& v, std::vector<std::int64_t> shape);
 std::vector<float> to_vector(const torch::Tensor& t);
 // Writes `impl` to `path` atomically.
-void save_model_file(const Model::Impl& impl, const std::string& path, bool with_training_state = true);
+void save_model_file(const Model::Impl& impl, const std::string& path,
+                     bool with_training_state = true);
 
 }  // namespace natlab

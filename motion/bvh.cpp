@@ -54,7 +54,9 @@ class Lexer {
   }
   Token next(const char* expected_what) {
     skip_space();
-    if (pos_ >= text_.size()) throw error_at(source_, line_, std::string("unexpected end of file, expected ") + expected_what);
+    if (pos_ >= text_.size())
+      throw error_at(source_, line_,
+                     std::string("unexpected end of file, expected ") + expected_what);
     std::size_t start = pos_;
     while (pos_ < text_.size() && !is_space(text_[pos_])) ++pos_;
     return {text_.substr(start, pos_ - start), line_};
@@ -62,7 +64,8 @@ class Lexer {
   Token expect(std::string_view word) {
     Token t = next(std::string(word).c_str());
     if (t.text != word)
-      throw error_at(source_, t.line, "expected '" + std::string(word) + "', found '" + std::string(t.text) + "'");
+      throw error_at(source_, t.line,
+                     "expected '" + std::string(word) + "', found '" + std::string(t.text) + "'");
     return t;
   }
   double number(const char* what) {
@@ -74,8 +77,9 @@ class Lexer {
     Token t = next(what);
     double v = parse_number(t, what);
     if (std::fabs(v) > kMaxMagnitude)
-      throw error_at(source_, t.line, std::string(what) + " of joint '" + owner + "' is " + format_value(v) +
-                                          ", out of range (|value| > 1e6)");
+      throw error_at(source_, t.line,
+                     std::string(what) + " of joint '" + owner + "' is " + format_value(v) +
+                         ", out of range (|value| > 1e6)");
     return v;
   }
   double parse_number(const Token& t, const char* what) const;
@@ -92,7 +96,9 @@ class Lexer {
   const std::string& source() const { return source_; }
 
  private:
-  static bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
+  static bool is_space(char c) {
+    return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v';
+  }
   void skip_space() {
     while (pos_ < text_.size() && is_space(text_[pos_])) {
       if (text_[pos_] == '\n') ++line_;
@@ -116,7 +122,8 @@ bool to_double(std::string_view s, double& out) {
 double Lexer::parse_number(const Token& t, const char* what) const {
   double v;
   if (!to_double(t.text, v))
-    throw error_at(source_, t.line, std::string("expected ") + what + ", found '" + std::string(t.text) + "'");
+    throw error_at(source_, t.line,
+                   std::string("expected ") + what + ", found '" + std::string(t.text) + "'");
   return v;
 }
 
@@ -142,16 +149,19 @@ class HierarchyParser {
   void parse() {
     Token first = lex_.next("HIERARCHY");
     if (first.text != "HIERARCHY")
-      throw error_at(lex_.source(), first.line, "not a BVH file: expected 'HIERARCHY', found '" +
-                                                    std::string(first.text.substr(0, 40)) + "'");
+      throw error_at(lex_.source(), first.line,
+                     "not a BVH file: expected 'HIERARCHY', found '" +
+                         std::string(first.text.substr(0, 40)) + "'");
     Token t = lex_.next("ROOT");
-    if (t.text != "ROOT") throw error_at(lex_.source(), t.line, "expected 'ROOT', found '" + std::string(t.text) + "'");
+    if (t.text != "ROOT")
+      throw error_at(lex_.source(), t.line, "expected 'ROOT', found '" + std::string(t.text) + "'");
     while (true) {
       joint(-1, false);
       t = lex_.next("MOTION");
       if (t.text == "MOTION") break;
       if (t.text != "ROOT")
-        throw error_at(lex_.source(), t.line, "expected 'MOTION' or 'ROOT', found '" + std::string(t.text) + "'");
+        throw error_at(lex_.source(), t.line,
+                       "expected 'MOTION' or 'ROOT', found '" + std::string(t.text) + "'");
     }
   }
 
@@ -177,19 +187,25 @@ class HierarchyParser {
     t = lex_.next(end_site ? "'}'" : "CHANNELS");
     if (!end_site) {
       if (t.text != "CHANNELS")
-        throw error_at(lex_.source(), t.line, "expected 'CHANNELS' for joint '" + j.name + "', found '" + std::string(t.text) + "'");
+        throw error_at(
+            lex_.source(), t.line,
+            "expected 'CHANNELS' for joint '" + j.name + "', found '" + std::string(t.text) + "'");
       Token count_tok = lex_.next("channel count");
       double count;
       if (!to_double(count_tok.text, count) || count != std::floor(count) || count < 0 || count > 6)
-        throw error_at(lex_.source(), count_tok.line, "channel count must be 0 to 6, found '" + std::string(count_tok.text) + "'");
+        throw error_at(lex_.source(), count_tok.line,
+                       "channel count must be 0 to 6, found '" + std::string(count_tok.text) + "'");
       for (int c = 0; c < static_cast<int>(count); ++c) {
         Token name = lex_.next("channel name");
         BvhChannel ch;
         if (!parse_channel(name.text, ch))
-          throw error_at(lex_.source(), name.line, "unknown channel '" + std::string(name.text) + "' for joint '" + j.name +
-                                                       "' (expected X/Y/Z position or rotation)");
+          throw error_at(lex_.source(), name.line,
+                         "unknown channel '" + std::string(name.text) + "' for joint '" + j.name +
+                             "' (expected X/Y/Z position or rotation)");
         for (auto existing : j.channels)
-          if (existing == ch) throw error_at(lex_.source(), name.line, "channel '" + std::string(name.text) + "' listed twice");
+          if (existing == ch)
+            throw error_at(lex_.source(), name.line,
+                           "channel '" + std::string(name.text) + "' listed twice");
         j.channels.push_back(ch);
       }
       j.first_channel = clip_.channels_per_frame;
@@ -197,14 +213,21 @@ class HierarchyParser {
       clip_.joints.push_back(std::move(j));
       t = lex_.next("'}'");
       while (t.text != "}") {
-        if (t.text == "JOINT") joint(index, false);
-        else if (t.text == "End") joint(index, true);
-        else throw error_at(lex_.source(), t.line, "expected 'JOINT', 'End Site' or '}', found '" + std::string(t.text) + "'");
+        if (t.text == "JOINT")
+          joint(index, false);
+        else if (t.text == "End")
+          joint(index, true);
+        else
+          throw error_at(
+              lex_.source(), t.line,
+              "expected 'JOINT', 'End Site' or '}', found '" + std::string(t.text) + "'");
         t = lex_.next("'}'");
       }
     } else {
       clip_.joints.push_back(std::move(j));
-      if (t.text != "}") throw error_at(lex_.source(), t.line, "expected '}' after End Site OFFSET, found '" + std::string(t.text) + "'");
+      if (t.text != "}")
+        throw error_at(lex_.source(), t.line,
+                       "expected '}' after End Site OFFSET, found '" + std::string(t.text) + "'");
     }
   }
 
@@ -223,7 +246,9 @@ bool next_line(std::string_view text, std::size_t& pos, std::string_view& line) 
   return true;
 }
 
-bool blank(std::string_view s) { return s.find_first_not_of(" \t\r\f\v") == std::string_view::npos; }
+bool blank(std::string_view s) {
+  return s.find_first_not_of(" \t\r\f\v") == std::string_view::npos;
+}
 
 }  // namespace
 
@@ -243,14 +268,15 @@ BvhClip parse_bvh(std::string_view text, const std::string& source) {
     if (text[i] == '\r' && (i + 1 == text.size() || text[i + 1] != '\n')) {
       normalised.assign(text);
       for (std::size_t k = i; k < normalised.size(); ++k)
-        if (normalised[k] == '\r' && (k + 1 == normalised.size() || normalised[k + 1] != '\n')) normalised[k] = '\n';
+        if (normalised[k] == '\r' && (k + 1 == normalised.size() || normalised[k + 1] != '\n'))
+          normalised[k] = '\n';
       text = normalised;
       break;
     }
   BvhClip clip;
   clip.source = source;
-  if (text.size() >= 3 && static_cast<unsigned char>(text[0]) == 0xEF && static_cast<unsigned char>(text[1]) == 0xBB &&
-      static_cast<unsigned char>(text[2]) == 0xBF)
+  if (text.size() >= 3 && static_cast<unsigned char>(text[0]) == 0xEF &&
+      static_cast<unsigned char>(text[1]) == 0xBB && static_cast<unsigned char>(text[2]) == 0xBF)
     text.remove_prefix(3);  // UTF-8 byte-order mark
   Lexer lex(text, source);
   HierarchyParser(lex, clip).parse();
@@ -258,12 +284,17 @@ BvhClip parse_bvh(std::string_view text, const std::string& source) {
   // "Frames: N" and "Frame Time: t"; the colon may be glued to the number.
   Token t = lex.next("'Frames:'");
   std::string_view frames_text;
-  if (t.text == "Frames:") frames_text = lex.next("frame count").text;
-  else if (t.text.starts_with("Frames:")) frames_text = t.text.substr(7);
-  else throw error_at(source, t.line, "expected 'Frames:', found '" + std::string(t.text) + "'");
+  if (t.text == "Frames:")
+    frames_text = lex.next("frame count").text;
+  else if (t.text.starts_with("Frames:"))
+    frames_text = t.text.substr(7);
+  else
+    throw error_at(source, t.line, "expected 'Frames:', found '" + std::string(t.text) + "'");
   double frames;
   if (!to_double(frames_text, frames) || frames != std::floor(frames) || frames < 1)
-    throw error_at(source, t.line, "frame count must be a positive integer, found '" + std::string(frames_text) + "'");
+    throw error_at(
+        source, t.line,
+        "frame count must be a positive integer, found '" + std::string(frames_text) + "'");
   if (frames * std::max(1, clip.channels_per_frame) > kMaxValues)
     throw error_at(source, t.line, "frame count " + std::string(frames_text) + " is too large");
   clip.frames = static_cast<int>(frames);
@@ -271,15 +302,23 @@ BvhClip parse_bvh(std::string_view text, const std::string& source) {
   lex.expect("Frame");
   t = lex.next("'Time:'");
   std::string_view time_text;
-  if (t.text == "Time:") time_text = lex.next("frame time").text;
-  else if (t.text.starts_with("Time:")) time_text = t.text.substr(5);
-  else throw error_at(source, t.line, "expected 'Frame Time:', found 'Frame " + std::string(t.text) + "'");
+  if (t.text == "Time:")
+    time_text = lex.next("frame time").text;
+  else if (t.text.starts_with("Time:"))
+    time_text = t.text.substr(5);
+  else
+    throw error_at(source, t.line,
+                   "expected 'Frame Time:', found 'Frame " + std::string(t.text) + "'");
   if (!to_double(time_text, clip.frame_time) || clip.frame_time <= 0)
-    throw error_at(source, t.line, "frame time must be a positive number of seconds, found '" + std::string(time_text) + "'");
+    throw error_at(
+        source, t.line,
+        "frame time must be a positive number of seconds, found '" + std::string(time_text) + "'");
   // 10 kHz to one frame every 10 s: beyond that the file's rate is wrong, and its take would be
   // resampled to nothing (1e-300 s per frame) or to hours.
   if (clip.frame_time < 1e-4 || clip.frame_time > 10)
-    throw error_at(source, t.line, "frame time " + std::string(time_text) + " s is out of range (0.0001 to 10 seconds)");
+    throw error_at(
+        source, t.line,
+        "frame time " + std::string(time_text) + " s is out of range (0.0001 to 10 seconds)");
 
   // Frame rows: exactly one non-blank line per frame, each with every channel's value.
   lex.skip_to_next_line();
@@ -287,8 +326,9 @@ BvhClip parse_bvh(std::string_view text, const std::string& source) {
   long line_no = lex.line() - 1;
   // Reserve no more than the rest of the file can hold (each value takes at least 2 bytes),
   // so a wrong 'Frames:' count fails with a message instead of a huge allocation.
-  clip.values.reserve(std::min(static_cast<std::size_t>(clip.frames) * static_cast<std::size_t>(clip.channels_per_frame),
-                               (text.size() - pos) / 2 + 1));
+  clip.values.reserve(std::min(
+      static_cast<std::size_t>(clip.frames) * static_cast<std::size_t>(clip.channels_per_frame),
+      (text.size() - pos) / 2 + 1));
   // The joint and channel of every column of a frame row, for messages.
   std::vector<std::pair<std::string, BvhChannel>> columns;
   for (const auto& j : clip.joints)
@@ -299,45 +339,60 @@ BvhClip parse_bvh(std::string_view text, const std::string& source) {
     ++line_no;
     if (blank(line)) continue;
     if (frame == clip.frames)
-      throw error_at(source, line_no, "more frame rows than the " + std::to_string(clip.frames) + " that 'Frames:' declares");
+      throw error_at(
+          source, line_no,
+          "more frame rows than the " + std::to_string(clip.frames) + " that 'Frames:' declares");
     int count = 0;
     std::size_t i = 0;
     while (true) {
-      while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\f' || line[i] == '\v')) ++i;
+      while (i < line.size() &&
+             (line[i] == ' ' || line[i] == '\t' || line[i] == '\f' || line[i] == '\v'))
+        ++i;
       if (i >= line.size()) break;
       std::size_t start = i;
-      while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\f' && line[i] != '\v') ++i;
+      while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\f' &&
+             line[i] != '\v')
+        ++i;
       std::string_view word = line.substr(start, i - start);
       double v;
       if (!to_double(word, v))
-        throw error_at(source, line_no, "frame " + std::to_string(frame + 1) + ": value " + std::to_string(count + 1) +
-                                            " is not a finite number: '" + std::string(word.substr(0, 40)) + "'");
+        throw error_at(source, line_no,
+                       "frame " + std::to_string(frame + 1) + ": value " +
+                           std::to_string(count + 1) + " is not a finite number: '" +
+                           std::string(word.substr(0, 40)) + "'");
       if (++count > clip.channels_per_frame) break;
       if (std::fabs(v) > kMaxMagnitude) {
         const auto& [joint, channel] = columns[static_cast<std::size_t>(count - 1)];
-        throw error_at(source, line_no, "frame " + std::to_string(frame + 1) + ": " + joint + " " + channel_name(channel) +
-                                            " is " + format_value(v) + ", out of range (|value| > 1e6)");
+        throw error_at(source, line_no,
+                       "frame " + std::to_string(frame + 1) + ": " + joint + " " +
+                           channel_name(channel) + " is " + format_value(v) +
+                           ", out of range (|value| > 1e6)");
       }
       clip.values.push_back(v);
     }
     if (count != clip.channels_per_frame)
-      throw error_at(source, line_no, "frame " + std::to_string(frame + 1) + " has " +
-                                          (count > clip.channels_per_frame ? "more than " + std::to_string(clip.channels_per_frame)
-                                                                           : std::to_string(count)) +
-                                          " values, the hierarchy declares " + std::to_string(clip.channels_per_frame) +
-                                          " channels");
+      throw error_at(source, line_no,
+                     "frame " + std::to_string(frame + 1) + " has " +
+                         (count > clip.channels_per_frame
+                              ? "more than " + std::to_string(clip.channels_per_frame)
+                              : std::to_string(count)) +
+                         " values, the hierarchy declares " +
+                         std::to_string(clip.channels_per_frame) + " channels");
     ++frame;
   }
   if (frame != clip.frames)
-    throw error_at(source, line_no, "file ends after " + std::to_string(frame) + " of the " + std::to_string(clip.frames) +
-                                        " frames that 'Frames:' declares (truncated?)");
+    throw error_at(source, line_no,
+                   "file ends after " + std::to_string(frame) + " of the " +
+                       std::to_string(clip.frames) +
+                       " frames that 'Frames:' declares (truncated?)");
   return clip;
 }
 
 BvhClip load_bvh(const std::string& path) {
   std::error_code ec;
   auto status = std::filesystem::status(path, ec);
-  if (std::filesystem::is_directory(status)) throw Error("cannot open " + path + ": it is a folder, not a BVH file");
+  if (std::filesystem::is_directory(status))
+    throw Error("cannot open " + path + ": it is a folder, not a BVH file");
   if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
     throw Error("cannot open " + path + ": not a regular file");
   std::ifstream in(path, std::ios::binary);

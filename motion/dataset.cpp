@@ -22,7 +22,8 @@ const npy::Array& member(const npz::Archive& a, const std::string& name, const s
   return it->second;
 }
 
-void expect_shape(const npy::Array& a, std::vector<std::int64_t> shape, const std::string& path, const std::string& name) {
+void expect_shape(const npy::Array& a, std::vector<std::int64_t> shape, const std::string& path,
+                  const std::string& name) {
   if (a.shape != shape) {
     auto join = [](const std::vector<std::int64_t>& v) {
       std::string out;
@@ -62,7 +63,8 @@ std::string Dataset::fingerprint() const {
 }
 
 void compute_normalisation(Dataset& ds) {
-  std::vector<double> sum(static_cast<std::size_t>(ds.dims), 0.0), sq(static_cast<std::size_t>(ds.dims), 0.0);
+  std::vector<double> sum(static_cast<std::size_t>(ds.dims), 0.0),
+      sq(static_cast<std::size_t>(ds.dims), 0.0);
   long count = 0;
   for (int i : ds.indices(false)) {
     const float* c = ds.clip(i);
@@ -86,10 +88,10 @@ void compute_normalisation(Dataset& ds) {
 
 std::vector<float> mirrored_clip(const float* clip, int window) {
   using namespace joint;
-  static const int partner[count] = {Hips,          RightUpLeg,    RightLeg,     RightFoot,     RightToeBase, LeftUpLeg,
-                                     LeftLeg,       LeftFoot,      LeftToeBase,  Spine,         Spine1,       Neck1,
-                                     Head,          RightShoulder, RightArm,     RightForeArm,  RightHand,    LeftShoulder,
-                                     LeftArm,       LeftForeArm,   LeftHand};
+  static const int partner[count] = {
+      Hips,     RightUpLeg,   RightLeg,  RightFoot,    RightToeBase, LeftUpLeg,   LeftLeg,
+      LeftFoot, LeftToeBase,  Spine,     Spine1,       Neck1,        Head,        RightShoulder,
+      RightArm, RightForeArm, RightHand, LeftShoulder, LeftArm,      LeftForeArm, LeftHand};
   constexpr int D = kRepresentationDims;
   std::vector<float> out(static_cast<std::size_t>(window) * D);
   for (int t = 0; t < window; ++t) {
@@ -108,7 +110,8 @@ std::vector<float> mirrored_clip(const float* clip, int window) {
   return out;
 }
 
-std::vector<float> time_reversed_clip(const float* clip, int window, const RootState& origin, double fps) {
+std::vector<float> time_reversed_clip(const float* clip, int window, const RootState& origin,
+                                      double fps) {
   Motion m = decode_motion(clip, window, fps, origin);
   Motion reversed(m.fps, m.frames, m.joints);
   for (int f = 0; f < m.frames; ++f)
@@ -148,52 +151,60 @@ void save_dataset(const std::string& path, const Dataset& ds, bool compress) {
 Dataset load_dataset(const std::string& path) {
   npz::Archive a = npz::load(path);
   auto meta_it = a.text_members.find("meta.json");
-  if (meta_it == a.text_members.end()) throw Error(path + ": not a natlab dataset (no meta.json member)");
+  if (meta_it == a.text_members.end())
+    throw Error(path + ": not a natlab dataset (no meta.json member)");
   nlohmann::json meta;
   try {
     meta = nlohmann::json::parse(meta_it->second);
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": meta.json: " + e.what());
   }
-  if (!meta.is_object()) throw Error(path + ": meta.json: expected an object, found " + std::string(meta.type_name()));
+  if (!meta.is_object())
+    throw Error(path + ": meta.json: expected an object, found " + std::string(meta.type_name()));
   if (!meta.contains("format") || meta["format"] != kDatasetFormat)
     throw Error(path + ": not a natlab dataset (format is not 'natlab-dataset')");
   const auto version_node = meta.value("version", nlohmann::json());
   if (!version_node.is_number_integer() || version_node.get<long long>() != kDatasetVersion)
-    throw Error(path + ": dataset format version " + version_node.dump() + " is not supported (this natlab reads version " +
-                std::to_string(kDatasetVersion) + ")");
+    throw Error(path + ": dataset format version " + version_node.dump() +
+                " is not supported (this natlab reads version " + std::to_string(kDatasetVersion) +
+                ")");
   Dataset ds;
   std::string key;  // the key being read, for messages
   try {
     key = "fps", ds.fps = meta.at("fps").get<double>();
     key = "window", ds.window = meta.at("window").get<int>();
     key = "dims", ds.dims = meta.at("dims").get<int>();
-    key = "skeleton.names", ds.skeleton.names = meta.at("skeleton").at("names").get<std::vector<std::string>>();
-    key = "skeleton.parents", ds.skeleton.parents = meta.at("skeleton").at("parents").get<std::vector<int>>();
+    key = "skeleton.names",
+    ds.skeleton.names = meta.at("skeleton").at("names").get<std::vector<std::string>>();
+    key = "skeleton.parents",
+    ds.skeleton.parents = meta.at("skeleton").at("parents").get<std::vector<int>>();
     key = "label_names", ds.label_names = meta.at("label_names").get<std::vector<std::string>>();
     key = "sources", ds.sources = meta.at("sources").get<std::vector<std::string>>();
     key = "clips.rows";
     const auto& rows = meta.at("clips").at("rows");
     if (!rows.is_array()) throw Error(path + ": meta.json: clips.rows must be an array");
     for (const auto& row : rows)
-      ds.provenance.push_back({row.at(0).get<int>(), row.at(1).get<int>(), row.at(2).get<int>(), row.at(3).get<int>() != 0});
+      ds.provenance.push_back({row.at(0).get<int>(), row.at(1).get<int>(), row.at(2).get<int>(),
+                               row.at(3).get<int>() != 0});
     key = "build", ds.build = meta.value("build", nlohmann::json::object());
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": meta.json: " + key + ": " + e.what());
   }
   if (!std::isfinite(ds.fps) || ds.fps <= 0 || ds.fps > 10000)
     throw Error(path + ": meta.json: fps must be a positive number, got " + meta["fps"].dump());
-  if (ds.window <= 0 || ds.window > 1'000'000) throw Error(path + ": meta.json: window must be a positive frame count, got " + std::to_string(ds.window));
+  if (ds.window <= 0 || ds.window > 1'000'000)
+    throw Error(path + ": meta.json: window must be a positive frame count, got " +
+                std::to_string(ds.window));
   if (ds.dims != kRepresentationDims)
-    throw Error(path + ": meta.json: dims is " + std::to_string(ds.dims) + ", the joint-position representation has " +
-                std::to_string(kRepresentationDims));
+    throw Error(path + ": meta.json: dims is " + std::to_string(ds.dims) +
+                ", the joint-position representation has " + std::to_string(kRepresentationDims));
   if (ds.skeleton.names.size() != ds.skeleton.parents.size())
-    throw Error(path + ": meta.json: skeleton has " + std::to_string(ds.skeleton.names.size()) + " names but " +
-                std::to_string(ds.skeleton.parents.size()) + " parents");
+    throw Error(path + ": meta.json: skeleton has " + std::to_string(ds.skeleton.names.size()) +
+                " names but " + std::to_string(ds.skeleton.parents.size()) + " parents");
   for (std::size_t j = 0; j < ds.skeleton.parents.size(); ++j)
     if (ds.skeleton.parents[j] < -1 || ds.skeleton.parents[j] >= static_cast<int>(j))
-      throw Error(path + ": meta.json: skeleton.parents[" + std::to_string(j) + "] = " + std::to_string(ds.skeleton.parents[j]) +
-                  " is not an earlier joint");
+      throw Error(path + ": meta.json: skeleton.parents[" + std::to_string(j) +
+                  "] = " + std::to_string(ds.skeleton.parents[j]) + " is not an earlier joint");
   const auto& clips = member(a, "clips", path);
   if (clips.shape.size() != 3) throw Error(path + ": member 'clips' must be N × window × dims");
   std::int64_t n = clips.shape[0];
@@ -211,8 +222,8 @@ Dataset load_dataset(const std::string& path) {
   ds.labels = npy::to_i32(labels, path + ": labels");
   for (auto v : npy::to_i32(split, path + ": split")) {
     if (v != 0 && v != 1)
-      throw Error(path + ": member 'split' holds " + std::to_string(v) + " at [" + std::to_string(ds.is_test.size()) +
-                  "]: 0 (training) or 1 (test) expected");
+      throw Error(path + ": member 'split' holds " + std::to_string(v) + " at [" +
+                  std::to_string(ds.is_test.size()) + "]: 0 (training) or 1 (test) expected");
     ds.is_test.push_back(v != 0);
   }
   ds.origins = npy::to_f32(origins, path + ": origins");
@@ -221,20 +232,26 @@ Dataset load_dataset(const std::string& path) {
   // Joint positions are metres and velocities metres or radians per frame: 1e6 is far beyond
   // any motion, while a NaN or 1e30 here would turn the model and every stimulus into NaN.
   npy::check_finite(ds.clips, clips.shape, path + ": member 'clips' (clip, frame, channel)", 1e6);
-  npy::check_finite(ds.origins, origins.shape, path + ": member 'origins' (clip, x/z/heading)", 1e6);
+  npy::check_finite(ds.origins, origins.shape, path + ": member 'origins' (clip, x/z/heading)",
+                    1e6);
   npy::check_finite(ds.mean, {ds.dims}, path + ": member 'mean' (channel)", 1e6);
   npy::check_finite(ds.std, {ds.dims}, path + ": member 'std' (channel)", 1e6);
   for (std::size_t d = 0; d < ds.std.size(); ++d)
-    if (ds.std[d] < 0) throw Error(path + ": member 'std' (channel): negative value at [" + std::to_string(d) + "]");
-  if (static_cast<std::int64_t>(ds.provenance.size()) != n) throw Error(path + ": meta.json lists a different number of clips than 'clips' holds");
+    if (ds.std[d] < 0)
+      throw Error(path + ": member 'std' (channel): negative value at [" + std::to_string(d) + "]");
+  if (static_cast<std::int64_t>(ds.provenance.size()) != n)
+    throw Error(path + ": meta.json lists a different number of clips than 'clips' holds");
   for (std::size_t i = 0; i < ds.labels.size(); ++i)
     if (ds.labels[i] < 0 || ds.labels[i] >= static_cast<int>(ds.label_names.size()))
-      throw Error(path + ": label index " + std::to_string(ds.labels[i]) + " of clip " + std::to_string(i) + " out of range (" +
-                  std::to_string(ds.label_names.size()) + " label names)");
+      throw Error(path + ": label index " + std::to_string(ds.labels[i]) + " of clip " +
+                  std::to_string(i) + " out of range (" + std::to_string(ds.label_names.size()) +
+                  " label names)");
   for (std::size_t i = 0; i < ds.provenance.size(); ++i) {
     const auto& p = ds.provenance[i];
-    if (p.source < 0 || p.source >= static_cast<int>(ds.sources.size()) || p.start < 0 || p.end < p.start)
-      throw Error(path + ": meta.json: clips.rows[" + std::to_string(i) + "] names no valid take and frame range");
+    if (p.source < 0 || p.source >= static_cast<int>(ds.sources.size()) || p.start < 0 ||
+        p.end < p.start)
+      throw Error(path + ": meta.json: clips.rows[" + std::to_string(i) +
+                  "] names no valid take and frame range");
   }
   return ds;
 }
@@ -255,18 +272,26 @@ std::string describe_dataset(const Dataset& ds) {
   long take_frames = 0;
   // Duration of the takes the clips came from: the union of their frame ranges per take.
   std::vector<int> take_end(ds.sources.size(), 0);
-  for (const auto& p : ds.provenance) take_end[static_cast<std::size_t>(p.source)] = std::max(take_end[static_cast<std::size_t>(p.source)], p.end);
+  for (const auto& p : ds.provenance)
+    take_end[static_cast<std::size_t>(p.source)] =
+        std::max(take_end[static_cast<std::size_t>(p.source)], p.end);
   for (int e : take_end) take_frames += e;
-  line("natlab dataset, format %s v%d, fingerprint %s", kDatasetFormat, kDatasetVersion, ds.fingerprint().c_str());
-  line("%d clips of %d frames × %d channels at %.0f fps (%.1f min of clips) from %zu takes (%.1f min)", ds.size(), ds.window,
-       ds.dims, ds.fps, ds.size() * ds.window / ds.fps / 60.0, ds.sources.size(), take_frames / ds.fps / 60.0);
-  line("split: %d train, %d test (%.1f %%)", ds.size() - n_test, n_test, ds.size() ? 100.0 * n_test / ds.size() : 0.0);
+  line("natlab dataset, format %s v%d, fingerprint %s", kDatasetFormat, kDatasetVersion,
+       ds.fingerprint().c_str());
+  line(
+      "%d clips of %d frames × %d channels at %.0f fps (%.1f min of clips) from %zu takes (%.1f "
+      "min)",
+      ds.size(), ds.window, ds.dims, ds.fps, ds.size() * ds.window / ds.fps / 60.0,
+      ds.sources.size(), take_frames / ds.fps / 60.0);
+  line("split: %d train, %d test (%.1f %%)", ds.size() - n_test, n_test,
+       ds.size() ? 100.0 * n_test / ds.size() : 0.0);
   line("");
   line("%-22s %7s %7s %7s", "class", "train", "test", "total");
   for (std::size_t c = 0; c < ds.label_names.size(); ++c) {
     int train = 0, test = 0;
     for (int i = 0; i < ds.size(); ++i)
-      if (ds.labels[static_cast<std::size_t>(i)] == static_cast<int>(c)) (ds.is_test[static_cast<std::size_t>(i)] ? test : train)++;
+      if (ds.labels[static_cast<std::size_t>(i)] == static_cast<int>(c))
+        (ds.is_test[static_cast<std::size_t>(i)] ? test : train)++;
     line("%-22s %7d %7d %7d", ds.label_names[c].c_str(), train, test, train + test);
   }
   line("");
@@ -275,12 +300,13 @@ std::string describe_dataset(const Dataset& ds) {
   for (int j = 0; j < ds.dims / 3 && j < ds.skeleton.size(); ++j) {
     const float* m = &ds.mean[static_cast<std::size_t>(3 * j)];
     const float* s = &ds.std[static_cast<std::size_t>(3 * j)];
-    line("%-14s %7.3f %7.3f %7.3f   %7.3f %7.3f %7.3f", ds.skeleton.names[static_cast<std::size_t>(j)].c_str(), m[0], m[1], m[2],
-         s[0], s[1], s[2]);
+    line("%-14s %7.3f %7.3f %7.3f   %7.3f %7.3f %7.3f",
+         ds.skeleton.names[static_cast<std::size_t>(j)].c_str(), m[0], m[1], m[2], s[0], s[1],
+         s[2]);
   }
   if (ds.dims == kRepresentationDims) {
-    line("%-14s %7.4f %7.4f %7.4f   %7.4f %7.4f %7.4f", "root vx/vz/ω", ds.mean[63], ds.mean[64], ds.mean[65], ds.std[63],
-         ds.std[64], ds.std[65]);
+    line("%-14s %7.4f %7.4f %7.4f   %7.4f %7.4f %7.4f", "root vx/vz/ω", ds.mean[63], ds.mean[64],
+         ds.mean[65], ds.std[63], ds.std[64], ds.std[65]);
   }
   return out;
 }

@@ -34,19 +34,23 @@ struct Dataset {
   int dims = kRepresentationDims;
   double fps = 60.0;
   Skeleton skeleton = standard_skeleton();
-  std::vector<float> clips;               // N × window × dims
-  std::vector<std::int32_t> labels;       // N, indices into label_names
+  std::vector<float> clips;          // N × window × dims
+  std::vector<std::int32_t> labels;  // N, indices into label_names
   std::vector<std::string> label_names;
-  std::vector<std::uint8_t> is_test;      // N
-  std::vector<float> origins;             // N × 3: RootState x, z, heading
-  std::vector<float> mean, std;           // dims, of the training part
-  std::vector<std::string> sources;       // take files, relative to the build's input roots
-  std::vector<ClipProvenance> provenance; // N
-  nlohmann::json build;                   // how it was built: inputs, joint map, seed, version
+  std::vector<std::uint8_t> is_test;       // N
+  std::vector<float> origins;              // N × 3: RootState x, z, heading
+  std::vector<float> mean, std;            // dims, of the training part
+  std::vector<std::string> sources;        // take files, relative to the build's input roots
+  std::vector<ClipProvenance> provenance;  // N
+  nlohmann::json build;                    // how it was built: inputs, joint map, seed, version
 
   int size() const { return static_cast<int>(labels.size()); }
-  std::size_t clip_floats() const { return static_cast<std::size_t>(window) * static_cast<std::size_t>(dims); }
-  const float* clip(int i) const { return clips.data() + static_cast<std::size_t>(i) * clip_floats(); }
+  std::size_t clip_floats() const {
+    return static_cast<std::size_t>(window) * static_cast<std::size_t>(dims);
+  }
+  const float* clip(int i) const {
+    return clips.data() + static_cast<std::size_t>(i) * clip_floats();
+  }
   RootState origin(int i) const;
   std::vector<int> indices(bool test) const;  // clip indices of one split
   // A short stable hash of clips, labels and split, so a model can check it was trained on this.
@@ -68,7 +72,8 @@ void compute_normalisation(Dataset& dataset);
 // local x and the sideways root velocity change sign, and so does the turning rate.
 std::vector<float> mirrored_clip(const float* clip, int window);
 
-std::vector<float> time_reversed_clip(const float* clip, int window, const RootState& origin, double fps);
+std::vector<float> time_reversed_clip(const float* clip, int window, const RootState& origin,
+                                      double fps);
 
 }  // namespace natlab
 

@@ -28,7 +28,8 @@ struct Take {
 
 std::string read_text(const fs::path& p) {
   std::error_code ec;
-  if (!fs::is_regular_file(p, ec)) throw Error("cannot open " + p.string() + (fs::exists(p, ec) ? ": not a regular file" : ""));
+  if (!fs::is_regular_file(p, ec))
+    throw Error("cannot open " + p.string() + (fs::exists(p, ec) ? ": not a regular file" : ""));
   std::ifstream in(p);
   if (!in) throw Error("cannot open " + p.string());
   try {
@@ -52,7 +53,9 @@ std::string bandai_json_label(const fs::path& bvh) {
     throw Error(json_path.string() + ": no integer \"content\" field");
   int index = j["content"].get<int>();
   std::ifstream in(labels_path);
-  if (!in) throw Error(json_path.string() + ": cannot open " + labels_path.string() + " to name content " + std::to_string(index));
+  if (!in)
+    throw Error(json_path.string() + ": cannot open " + labels_path.string() + " to name content " +
+                std::to_string(index));
   std::string line;
   for (int i = 0; std::getline(in, line); ++i) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -61,7 +64,8 @@ std::string bandai_json_label(const fs::path& bvh) {
       return std::regex_replace(line, prefix, "");
     }
   }
-  throw Error(json_path.string() + ": content " + std::to_string(index) + " is not in " + labels_path.string());
+  throw Error(json_path.string() + ": content " + std::to_string(index) + " is not in " +
+              labels_path.string());
 }
 
 std::string regex_label(const fs::path& bvh, const std::string& pattern) {
@@ -84,7 +88,8 @@ const char* kBandaiPattern = "^dataset-[0-9]+_([^_]+)_";
 void seeded_shuffle(std::vector<int>& v, std::mt19937_64& rng) {
   for (std::size_t i = v.size(); i > 1; --i) {
     std::uint64_t bound = i, limit = UINT64_MAX - UINT64_MAX % bound, r;
-    do r = rng(); while (r >= limit);
+    do r = rng();
+    while (r >= limit);
     std::swap(v[i - 1], v[r % bound]);
   }
 }
@@ -94,7 +99,8 @@ void seeded_shuffle(std::vector<int>& v, std::mt19937_64& rng) {
 void quantize_clips(Dataset& ds) {
   const double position_step = std::ldexp(1.0, -12), velocity_step = std::ldexp(1.0, -20);
   for (std::size_t i = 0; i < ds.clips.size(); ++i) {
-    double step = static_cast<int>(i % static_cast<std::size_t>(ds.dims)) < 63 ? position_step : velocity_step;
+    double step = static_cast<int>(i % static_cast<std::size_t>(ds.dims)) < 63 ? position_step
+                                                                               : velocity_step;
     ds.clips[i] = static_cast<float>(std::round(ds.clips[i] / step) * step);
   }
 }
@@ -110,7 +116,8 @@ std::vector<std::string> collect_bvh_files(const std::vector<std::string>& input
       std::vector<std::string> found;
       try {
         for (const auto& e : fs::recursive_directory_iterator(in))
-          if (e.is_regular_file() && e.path().extension() == ".bvh") found.push_back(e.path().string());
+          if (e.is_regular_file() && e.path().extension() == ".bvh")
+            found.push_back(e.path().string());
       } catch (const fs::filesystem_error& e) {
         throw Error(in + ": cannot read this folder: " + e.code().message());
       }
@@ -120,9 +127,11 @@ std::vector<std::string> collect_bvh_files(const std::vector<std::string>& input
     } else if (fs::is_regular_file(st)) {
       out.push_back(in);
     } else if (fs::exists(st)) {
-      const char* kind = fs::is_fifo(st) ? "a fifo" : fs::is_socket(st) ? "a socket"
-                         : fs::is_character_file(st) ? "a character device" : fs::is_block_file(st) ? "a block device"
-                                                                                                    : "not a regular file";
+      const char* kind = fs::is_fifo(st)             ? "a fifo"
+                         : fs::is_socket(st)         ? "a socket"
+                         : fs::is_character_file(st) ? "a character device"
+                         : fs::is_block_file(st)     ? "a block device"
+                                                     : "not a regular file";
       throw Error(in + ": is " + std::string(kind) + ", not a BVH file or a folder of them");
     } else {
       throw Error(in + ": no such file or folder");
@@ -138,25 +147,31 @@ std::string take_label(const std::string& bvh_path, const LabelRule& rule) {
   if (rule.kind == "regex") return regex_label(p, rule.pattern);
   if (rule.kind == "folder") return p.parent_path().filename().string();
   if (rule.kind == "auto") {
-    if (fs::exists(fs::path(p).replace_extension(".json")) && fs::exists(p.parent_path() / "content_label.txt"))
+    if (fs::exists(fs::path(p).replace_extension(".json")) &&
+        fs::exists(p.parent_path() / "content_label.txt"))
       return bandai_json_label(p);
     std::smatch m;
     std::string stem = p.stem().string();
     if (std::regex_search(stem, m, std::regex(kBandaiPattern))) return m[1].str();
     return p.parent_path().filename().string();
   }
-  throw Error("unknown label rule '" + rule.kind + "' (expected auto, bandai-json, filename, regex, folder)");
+  throw Error("unknown label rule '" + rule.kind +
+              "' (expected auto, bandai-json, filename, regex, folder)");
 }
 
-std::vector<std::uint8_t> stratified_split(const std::vector<std::int32_t>& labels, double fraction, std::uint64_t seed) {
-  if (!(fraction >= 0 && fraction < 1)) throw Error("test fraction must be in [0, 1), got " + std::to_string(fraction));
+std::vector<std::uint8_t> stratified_split(const std::vector<std::int32_t>& labels, double fraction,
+                                           std::uint64_t seed) {
+  if (!(fraction >= 0 && fraction < 1))
+    throw Error("test fraction must be in [0, 1), got " + std::to_string(fraction));
   std::map<int, std::vector<int>> by_class;
-  for (int i = 0; i < static_cast<int>(labels.size()); ++i) by_class[labels[static_cast<std::size_t>(i)]].push_back(i);
+  for (int i = 0; i < static_cast<int>(labels.size()); ++i)
+    by_class[labels[static_cast<std::size_t>(i)]].push_back(i);
   std::vector<std::uint8_t> is_test(labels.size(), 0);
   std::mt19937_64 rng(seed);
   for (auto& [label, members] : by_class) {
     seeded_shuffle(members, rng);
-    auto n_test = static_cast<std::size_t>(std::floor(fraction * static_cast<double>(members.size()) + 0.5));
+    auto n_test =
+        static_cast<std::size_t>(std::floor(fraction * static_cast<double>(members.size()) + 0.5));
     for (std::size_t k = 0; k < n_test; ++k) is_test[static_cast<std::size_t>(members[k])] = 1;
   }
   return is_test;
@@ -177,7 +192,8 @@ Dataset build_dataset(const std::vector<std::string>& inputs, const DatasetBuild
     // Relative to the input folder it was found under, so datasets carry no machine paths.
     takes[i].relative = fs::path(files[i]).filename().string();
     for (const auto& in : inputs)
-      if (fs::is_directory(in) && files[i].rfind(in, 0) == 0) takes[i].relative = fs::relative(files[i], in).string();
+      if (fs::is_directory(in) && files[i].rfind(in, 0) == 0)
+        takes[i].relative = fs::relative(files[i], in).string();
   }
 
   // Import and encode takes in parallel; the first error stops the build with its message.
@@ -192,13 +208,15 @@ Dataset build_dataset(const std::vector<std::string>& inputs, const DatasetBuild
         t.label = take_label(t.path, options.label);
         t.motion = import_bvh(t.path, options.import);
         t.windows = make_windows(t.motion.frames, options.window);
-        for (const auto& w : t.windows) t.encoded.push_back(encode_motion(gather_frames(t.motion, w.frame_indices)));
+        for (const auto& w : t.windows)
+          t.encoded.push_back(encode_motion(gather_frames(t.motion, w.frame_indices)));
         t.motion = Motion();  // keep only the encoded windows
       } catch (const std::exception& e) {
         std::lock_guard lock(error_mutex);
         // natlab::Errors carry their context; anything else (std::bad_alloc, …) gets the take's.
         if (first_error.empty())
-          first_error = dynamic_cast<const Error*>(&e) ? std::string(e.what()) : takes[i].path + ": " + e.what();
+          first_error = dynamic_cast<const Error*>(&e) ? std::string(e.what())
+                                                       : takes[i].path + ": " + e.what();
         next = takes.size();
       }
       int d = ++done;
@@ -208,9 +226,11 @@ Dataset build_dataset(const std::vector<std::string>& inputs, const DatasetBuild
       }
     }
   };
-  unsigned n_threads = options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+  unsigned n_threads =
+      options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
   std::vector<std::thread> pool;
-  for (unsigned k = 0; k < std::min<std::size_t>(n_threads, takes.size()); ++k) pool.emplace_back(worker);
+  for (unsigned k = 0; k < std::min<std::size_t>(n_threads, takes.size()); ++k)
+    pool.emplace_back(worker);
   for (auto& th : pool) th.join();
   if (!first_error.empty()) throw Error(first_error);
 
@@ -231,9 +251,11 @@ Dataset build_dataset(const std::vector<std::string>& inputs, const DatasetBuild
       const auto& enc = t.encoded[w];
       ds.clips.insert(ds.clips.end(), enc.frames.begin(), enc.frames.end());
       ds.labels.push_back(label_index.at(t.label));
-      ds.origins.insert(ds.origins.end(), {static_cast<float>(enc.start.x), static_cast<float>(enc.start.z),
-                                           static_cast<float>(enc.start.heading)});
-      ds.provenance.push_back({static_cast<int>(s), t.windows[w].start, t.windows[w].end, t.windows[w].padded});
+      ds.origins.insert(ds.origins.end(),
+                        {static_cast<float>(enc.start.x), static_cast<float>(enc.start.z),
+                         static_cast<float>(enc.start.heading)});
+      ds.provenance.push_back(
+          {static_cast<int>(s), t.windows[w].start, t.windows[w].end, t.windows[w].padded});
     }
   }
   if (ds.size() == 0) throw Error("no clips: every take was empty");
@@ -244,7 +266,8 @@ Dataset build_dataset(const std::vector<std::string>& inputs, const DatasetBuild
     std::vector<std::int32_t> take_labels;
     for (const auto& t : takes) take_labels.push_back(label_index.at(t.label));
     auto take_is_test = stratified_split(take_labels, options.test_fraction, options.seed);
-    for (const auto& p : ds.provenance) ds.is_test.push_back(take_is_test[static_cast<std::size_t>(p.source)]);
+    for (const auto& p : ds.provenance)
+      ds.is_test.push_back(take_is_test[static_cast<std::size_t>(p.source)]);
   } else {
     throw Error("unknown split rule '" + options.split_by + "' (expected take or clip)");
   }
@@ -252,13 +275,15 @@ Dataset build_dataset(const std::vector<std::string>& inputs, const DatasetBuild
   ds.build = {{"natlab_version", build_info::version},
               {"inputs", inputs.size()},
               {"takes", takes.size()},
-              {"joint_map", options.import.joint_map ? options.import.joint_map->name : std::string("auto")},
+              {"joint_map",
+               options.import.joint_map ? options.import.joint_map->name : std::string("auto")},
               {"label_rule", options.label.kind},
               {"window", options.window.length},
               {"hop", options.window.hop},
               {"test_fraction", options.test_fraction},
               {"split_by", options.split_by},
-              {"reference_skeleton", options.import.reference ? options.import.reference->to_json() : nlohmann::json()},
+              {"reference_skeleton",
+               options.import.reference ? options.import.reference->to_json() : nlohmann::json()},
               {"split_seed", options.seed},
               {"quantized", options.quantize}};
   return ds;

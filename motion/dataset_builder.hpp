@@ -51,6 +51,7 @@ std::string take_label(const std::string& bvh_path, const LabelRule& rule);
 Dataset build_dataset(const std::vector<std::string>& inputs, const DatasetBuildOptions& options);
 
 // Stratified test split: round(fraction · n) clips of each class, chosen by a seeded shuffle.
-std::vector<std::uint8_t> stratified_split(const std::vector<std::int32_t>& labels, double fraction, std::uint64_t seed);
+std::vector<std::uint8_t> stratified_split(const std::vector<std::int32_t>& labels, double fraction,
+                                           std::uint64_t seed);
 
 }  // namespace natlab

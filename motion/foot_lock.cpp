@@ -19,7 +19,9 @@ constexpr int kAnkle[2] = {joint::LeftFoot, joint::RightFoot};
 constexpr int kToe[2] = {joint::LeftToeBase, joint::RightToeBase};
 
 void check(const Motion& m, const FootLockOptions& o) {
-  if (m.joints != joint::count) throw Error("foot lock needs the 21-joint standard skeleton, not " + std::to_string(m.joints) + " joints");
+  if (m.joints != joint::count)
+    throw Error("foot lock needs the 21-joint standard skeleton, not " + std::to_string(m.joints) +
+                " joints");
   if (!(m.fps > 0)) throw Error("foot lock needs a positive frame rate");
   try {
     o.validate();
@@ -38,7 +40,8 @@ std::vector<double> smoothed_speed(const Motion& m, int j, int window) {
     int a = std::max(0, f - 1), b = std::min(n - 1, f + 1);
     const float* p = m.at(a, j);
     const float* q = m.at(b, j);
-    v[static_cast<std::size_t>(f)] = std::hypot(double(q[0]) - p[0], double(q[2]) - p[2]) * m.fps / (b - a);
+    v[static_cast<std::size_t>(f)] =
+        std::hypot(double(q[0]) - p[0], double(q[2]) - p[2]) * m.fps / (b - a);
   }
   const int half = window / 2;
   if (half == 0) return v;
@@ -46,7 +49,8 @@ std::vector<double> smoothed_speed(const Motion& m, int j, int window) {
   for (int f = 0; f < n; ++f) {
     double sum = 0;
     int k = 0;
-    for (int g = std::max(0, f - half); g <= std::min(n - 1, f + half); ++g) sum += v[static_cast<std::size_t>(g)], ++k;
+    for (int g = std::max(0, f - half); g <= std::min(n - 1, f + half); ++g)
+      sum += v[static_cast<std::size_t>(g)], ++k;
     s[static_cast<std::size_t>(f)] = sum / k;
   }
   return s;
@@ -54,9 +58,9 @@ std::vector<double> smoothed_speed(const Motion& m, int j, int window) {
 
 // The per-joint contact test and, per foot, which joint carries the contact in each frame.
 struct FootState {
-  std::vector<bool> ankle, toe;          // raw per-joint contact (low and slow)
+  std::vector<bool> ankle, toe;  // raw per-joint contact (low and slow)
   std::vector<double> ankle_speed, toe_speed;
-  std::vector<bool> contact;             // after filling and dropping
+  std::vector<bool> contact;  // after filling and dropping
   int contact_joint(int foot, int f) const {
     auto i = static_cast<std::size_t>(f);
     if (toe[i]) return kToe[foot];
@@ -65,12 +69,14 @@ struct FootState {
   }
 };
 
-std::vector<bool> joint_contact(const Motion& m, int j, const std::vector<double>& speed, const FootLockOptions& o) {
+std::vector<bool> joint_contact(const Motion& m, int j, const std::vector<double>& speed,
+                                const FootLockOptions& o) {
   double floor = 1e30;
   for (int f = 0; f < m.frames; ++f) floor = std::min(floor, static_cast<double>(m.at(f, j)[1]));
   std::vector<bool> c(static_cast<std::size_t>(m.frames));
   for (int f = 0; f < m.frames; ++f)
-    c[static_cast<std::size_t>(f)] = m.at(f, j)[1] <= floor + o.contact_height && speed[static_cast<std::size_t>(f)] < o.contact_speed;
+    c[static_cast<std::size_t>(f)] = m.at(f, j)[1] <= floor + o.contact_height &&
+                                     speed[static_cast<std::size_t>(f)] < o.contact_speed;
   return c;
 }
 
@@ -79,7 +85,10 @@ std::vector<std::pair<int, int>> runs_of(const std::vector<bool>& c) {
   std::vector<std::pair<int, int>> r;
   const int n = static_cast<int>(c.size());
   for (int f = 0; f < n;) {
-    if (!c[static_cast<std::size_t>(f)]) { ++f; continue; }
+    if (!c[static_cast<std::size_t>(f)]) {
+      ++f;
+      continue;
+    }
     int g = f;
     while (g + 1 < n && c[static_cast<std::size_t>(g + 1)]) ++g;
     r.emplace_back(f, g);
@@ -90,7 +99,8 @@ std::vector<std::pair<int, int>> runs_of(const std::vector<bool>& c) {
 
 void clean(std::vector<bool>& c, const FootLockOptions& o) {
   auto r = runs_of(c);
-  for (std::size_t k = 0; k + 1 < r.size(); ++k)  // gaps between two runs only, not at the clip's ends
+  for (std::size_t k = 0; k + 1 < r.size();
+       ++k)  // gaps between two runs only, not at the clip's ends
     if (r[k + 1].first - r[k].second - 1 < o.min_gap_frames)
       for (int f = r[k].second + 1; f < r[k + 1].first; ++f) c[static_cast<std::size_t>(f)] = true;
   for (auto [a, b] : runs_of(c))
@@ -125,8 +135,8 @@ std::pair<double, double> step(const Motion& m, const FootState& st, int foot, i
 // reaches) with the frame's own thigh and shin lengths, the knee in the plane through the hip,
 // the target and the original knee. Returns how far the ankle stays from the target (> 0 when
 // the target is out of reach and the leg is stretch-limited towards it).
-double leg_ik(const Vec3& hip, const Vec3& knee0, const Vec3& ankle0, const Vec3& target, const Vec3& forward,
-            Vec3& knee, Vec3& ankle) {
+double leg_ik(const Vec3& hip, const Vec3& knee0, const Vec3& ankle0, const Vec3& target,
+              const Vec3& forward, Vec3& knee, Vec3& ankle) {
   const double l1 = (knee0 - hip).norm(), l2 = (ankle0 - knee0).norm();
   Vec3 v = target - hip;
   double d = v.norm();
@@ -145,7 +155,8 @@ double leg_ik(const Vec3& hip, const Vec3& knee0, const Vec3& ankle0, const Vec3
   const double h = std::sqrt(std::max(0.0, l1 * l1 - a * a));
   Vec3 pole = knee0 - hip;
   pole = pole - u * pole.dot(u);
-  if (pole.norm() < 1e-6 * std::max(l1, 1e-3)) pole = forward - u * forward.dot(u);  // a straight leg: bend forward
+  if (pole.norm() < 1e-6 * std::max(l1, 1e-3))
+    pole = forward - u * forward.dot(u);  // a straight leg: bend forward
   double pn = pole.norm();
   Vec3 n = pn > 1e-12 ? pole * (1.0 / pn) : Vec3{};
   knee = hip + u * a + n * h;
@@ -164,9 +175,12 @@ std::vector<double> gaussian(const std::vector<double>& v, double sigma) {
   for (int g = 0; g < n; ++g) {
     if (v[static_cast<std::size_t>(g)] == 0) continue;
     double total = 0;
-    for (int f = std::max(1, g - r); f <= std::min(n - 1, g + r); ++f) total += std::exp(-0.5 * (f - g) * (f - g) / (sigma * sigma));
     for (int f = std::max(1, g - r); f <= std::min(n - 1, g + r); ++f)
-      out[static_cast<std::size_t>(f)] += v[static_cast<std::size_t>(g)] * std::exp(-0.5 * (f - g) * (f - g) / (sigma * sigma)) / total;
+      total += std::exp(-0.5 * (f - g) * (f - g) / (sigma * sigma));
+    for (int f = std::max(1, g - r); f <= std::min(n - 1, g + r); ++f)
+      out[static_cast<std::size_t>(f)] += v[static_cast<std::size_t>(g)] *
+                                          std::exp(-0.5 * (f - g) * (f - g) / (sigma * sigma)) /
+                                          total;
   }
   return out;
 }
@@ -202,7 +216,9 @@ int FootContacts::frames(int foot) const {
   return static_cast<int>(std::count(c.begin(), c.end(), true));
 }
 
-int FootContacts::runs(int foot) const { return static_cast<int>(runs_of(contact.at(static_cast<std::size_t>(foot))).size()); }
+int FootContacts::runs(int foot) const {
+  return static_cast<int>(runs_of(contact.at(static_cast<std::size_t>(foot))).size());
+}
 
 FootContacts detect_foot_contacts(const Motion& m, const FootLockOptions& o) {
   check(m, o);
@@ -232,7 +248,8 @@ FootLockResult lock_feet(const Motion& m, const FootLockOptions& o) {
   const auto st = detect(m, o);
   for (int foot = 0; foot < 2; ++foot) {
     const auto& c = st[static_cast<std::size_t>(foot)].contact;
-    rep.contact_frames[static_cast<std::size_t>(foot)] = static_cast<int>(std::count(c.begin(), c.end(), true));
+    rep.contact_frames[static_cast<std::size_t>(foot)] =
+        static_cast<int>(std::count(c.begin(), c.end(), true));
     rep.contact_runs[static_cast<std::size_t>(foot)] = static_cast<int>(runs_of(c).size());
   }
   auto planted = [&](int foot, int f) {  // planted from frame f - 1 to f
@@ -296,7 +313,9 @@ FootLockResult lock_feet(const Motion& m, const FootLockOptions& o) {
       const Vec3 lateral = out.position(f, kHip[0]) - out.position(f, kHip[1]);  // towards the left
       const Vec3 forward = lateral.cross({0, 1, 0});
       Vec3 knee, ankle;
-      if (leg_ik(hip, knee0, ankle0, ankle0 + Vec3{dx, 0, dz}, forward, knee, ankle) > kReachTolerance) ++rep.out_of_reach_frames;
+      if (leg_ik(hip, knee0, ankle0, ankle0 + Vec3{dx, 0, dz}, forward, knee, ankle) >
+          kReachTolerance)
+        ++rep.out_of_reach_frames;
       out.set(f, kKnee[foot], knee);
       out.set(f, kAnkle[foot], ankle);
       out.set(f, kToe[foot], toe0 + (ankle - ankle0));
@@ -305,7 +324,8 @@ FootLockResult lock_feet(const Motion& m, const FootLockOptions& o) {
 
   double sum = 0;
   for (std::size_t i = 0; i < out.xyz.size(); i += 3) {
-    double e = std::sqrt(std::pow(double(out.xyz[i]) - m.xyz[i], 2) + std::pow(double(out.xyz[i + 1]) - m.xyz[i + 1], 2) +
+    double e = std::sqrt(std::pow(double(out.xyz[i]) - m.xyz[i], 2) +
+                         std::pow(double(out.xyz[i + 1]) - m.xyz[i + 1], 2) +
                          std::pow(double(out.xyz[i + 2]) - m.xyz[i + 2], 2));
     sum += e;
     rep.max_correction = std::max(rep.max_correction, e);

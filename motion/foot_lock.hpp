@@ -28,12 +28,14 @@ namespace natlab {
 struct FootLockOptions {
   double contact_height = 0.03;  // metres above the joint's lowest height in the clip
   double contact_speed = 0.5;    // m/s, horizontal, on the smoothed speed
-  int speed_smoothing = 3;       // frames of the moving average over the central-difference speed (1: none)
-  int min_gap_frames = 3;        // gaps in contact shorter than this are filled
-  int min_contact_frames = 4;    // contact runs shorter than this (after filling) are dropped
-  int blend_frames = 5;          // frames over which a foot is released after its run
-  bool root_correction = true;   // step 2; off: every planted foot is fixed by the leg IK alone
-  double root_smoothing = 3.0;   // frames: sigma of the Gaussian over the root correction's steps (0: none)
+  int speed_smoothing =
+      3;  // frames of the moving average over the central-difference speed (1: none)
+  int min_gap_frames = 3;       // gaps in contact shorter than this are filled
+  int min_contact_frames = 4;   // contact runs shorter than this (after filling) are dropped
+  int blend_frames = 5;         // frames over which a foot is released after its run
+  bool root_correction = true;  // step 2; off: every planted foot is fixed by the leg IK alone
+  double root_smoothing =
+      3.0;  // frames: sigma of the Gaussian over the root correction's steps (0: none)
 
   void validate() const;  // throws natlab::FieldError naming the protocol key ([stimuli.foot_lock])
 

@@ -12,7 +12,8 @@ Motion import_bvh(const std::string& path, const ImportOptions& options) {
   Skeleton skeleton = clip.skeleton();
   const JointMap* map = options.joint_map ? &*options.joint_map : detect_joint_map(skeleton);
   if (!map)
-    throw Error(path + ": no built-in joint map fits this rig (joints like '" + skeleton.names.front() +
+    throw Error(path + ": no built-in joint map fits this rig (joints like '" +
+                skeleton.names.front() +
                 "'); write a joint map file and pass it with --joint-map (see docs/joint-maps.md)");
   Motion standard = retarget(forward_kinematics(clip), skeleton, *map, path);
   if (options.reference) standard = conform_to_reference(standard, *options.reference);

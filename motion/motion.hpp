@@ -17,11 +17,17 @@ struct Motion {
 
   Motion() = default;
   Motion(double fps_, int frames_, int joints_)
-      : fps(fps_), frames(frames_), joints(joints_),
+      : fps(fps_),
+        frames(frames_),
+        joints(joints_),
         xyz(static_cast<std::size_t>(frames_) * static_cast<std::size_t>(joints_) * 3, 0.0f) {}
 
-  float* at(int frame, int joint) { return &xyz[(static_cast<std::size_t>(frame) * joints + joint) * 3]; }
-  const float* at(int frame, int joint) const { return &xyz[(static_cast<std::size_t>(frame) * joints + joint) * 3]; }
+  float* at(int frame, int joint) {
+    return &xyz[(static_cast<std::size_t>(frame) * joints + joint) * 3];
+  }
+  const float* at(int frame, int joint) const {
+    return &xyz[(static_cast<std::size_t>(frame) * joints + joint) * 3];
+  }
   Vec3 position(int frame, int joint) const {
     const float* p = at(frame, joint);
     return {p[0], p[1], p[2]};

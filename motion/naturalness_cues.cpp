@@ -26,7 +26,9 @@ void planted_feet(const Motion& m, const CueOptions& o, NaturalnessCues& c) {
       if (m.at(f, j)[1] > floor + o.planted_height) continue;
       const float* a = m.at(f - 1, j);
       const float* b = m.at(f + 1, j);
-      speeds.push_back(std::hypot(static_cast<double>(b[0]) - a[0], static_cast<double>(b[2]) - a[2]) * half_fps);
+      speeds.push_back(
+          std::hypot(static_cast<double>(b[0]) - a[0], static_cast<double>(b[2]) - a[2]) *
+          half_fps);
     }
   }
   c.planted_fraction = pairs ? static_cast<double>(speeds.size()) / static_cast<double>(pairs) : 0;
@@ -41,7 +43,8 @@ void high_frequency(const Motion& m, const CueOptions& o, NaturalnessCues& c) {
   const std::size_t N = static_cast<std::size_t>(n);
   std::vector<double> window(N), cos_t(N), sin_t(N);
   for (std::size_t i = 0; i < N; ++i) {
-    window[i] = 0.5 * (1.0 - std::cos(2.0 * M_PI * static_cast<double>(i) / static_cast<double>(N - 1)));
+    window[i] =
+        0.5 * (1.0 - std::cos(2.0 * M_PI * static_cast<double>(i) / static_cast<double>(N - 1)));
     cos_t[i] = std::cos(2.0 * M_PI * static_cast<double>(i) / static_cast<double>(N));
     sin_t[i] = std::sin(2.0 * M_PI * static_cast<double>(i) / static_cast<double>(N));
   }
@@ -72,7 +75,8 @@ void high_frequency(const Motion& m, const CueOptions& o, NaturalnessCues& c) {
         }
         const double p = weight[k] * (re * re + im * im);
         total += p;
-        if (static_cast<double>(k) * m.fps / static_cast<double>(N) > o.high_frequency_hz) high += p;
+        if (static_cast<double>(k) * m.fps / static_cast<double>(N) > o.high_frequency_hz)
+          high += p;
       }
     }
   c.high_frequency_share = total > 0 ? high / total : 0;
@@ -85,7 +89,9 @@ void root_acceleration(const Motion& m, NaturalnessCues& c) {
   for (int f = 1; f + 1 < m.frames; ++f) {
     double e2 = 0;
     for (int a = 0; a < 3; ++a) {
-      double d = (static_cast<double>(m.at(f + 1, joint::Hips)[a]) - 2.0 * m.at(f, joint::Hips)[a] + m.at(f - 1, joint::Hips)[a]) * fps2;
+      double d = (static_cast<double>(m.at(f + 1, joint::Hips)[a]) - 2.0 * m.at(f, joint::Hips)[a] +
+                  m.at(f - 1, joint::Hips)[a]) *
+                 fps2;
       e2 += d * d;
     }
     sum += e2;
@@ -120,7 +126,8 @@ void jerk(const Motion& m, NaturalnessCues& c) {
     for (int j = 0; j < m.joints; ++j) {
       double e2 = 0;
       for (int a = 0; a < 3; ++a) {
-        double d = m.at(f + 3, j)[a] - 3.0 * m.at(f + 2, j)[a] + 3.0 * m.at(f + 1, j)[a] - m.at(f, j)[a];
+        double d =
+            m.at(f + 3, j)[a] - 3.0 * m.at(f + 2, j)[a] + 3.0 * m.at(f + 1, j)[a] - m.at(f, j)[a];
         e2 += d * d;
       }
       sum += std::sqrt(e2) * fps3;
@@ -213,7 +220,8 @@ double mean_pairwise_distance_mm(const std::vector<const Motion*>& motions) {
       sum += d / (static_cast<double>(frames) * joints);
       ++pairs;
     }
-  return pairs ? 1000.0 * sum / static_cast<double>(pairs) : std::numeric_limits<double>::quiet_NaN();
+  return pairs ? 1000.0 * sum / static_cast<double>(pairs)
+               : std::numeric_limits<double>::quiet_NaN();
 }
 
 }  // namespace natlab

@@ -22,7 +22,8 @@ struct NaturalnessCues {
   // ignores the few swing frames that pass near the floor; a planted foot that slides scores its
   // sliding speed. 0 when no frame is planted.
   double planted_foot_speed = 0;
-  double planted_fraction = 0;  // planted (joint, frame) pairs / all pairs with a central difference
+  double planted_fraction =
+      0;  // planted (joint, frame) pairs / all pairs with a central difference
   // Jitter: the share of joint-velocity power above CueOptions::high_frequency_hz. Velocities are
   // the frame differences of all 21 joints x 3 axes; per channel the mean is removed, a Hann
   // window applied and the one-sided power spectrum taken (DFT); the power at frequencies above

@@ -17,7 +17,8 @@ double percentile(std::vector<double> v, double q) {
   return v[k];
 }
 
-constexpr std::array<int, 4> kFootJoints{joint::LeftFoot, joint::LeftToeBase, joint::RightFoot, joint::RightToeBase};
+constexpr std::array<int, 4> kFootJoints{joint::LeftFoot, joint::LeftToeBase, joint::RightFoot,
+                                         joint::RightToeBase};
 
 std::vector<double> lowest_foot_heights(const Motion& m) {
   std::vector<double> h(static_cast<std::size_t>(m.frames));
@@ -32,8 +33,8 @@ std::vector<double> lowest_foot_heights(const Motion& m) {
 }  // namespace
 
 double ReferenceSkeleton::leg_length() const {
-  return 0.5 * (bone_length[joint::LeftLeg] + bone_length[joint::LeftFoot] + bone_length[joint::RightLeg] +
-                bone_length[joint::RightFoot]);
+  return 0.5 * (bone_length[joint::LeftLeg] + bone_length[joint::LeftFoot] +
+                bone_length[joint::RightLeg] + bone_length[joint::RightFoot]);
 }
 
 nlohmann::json ReferenceSkeleton::to_json() const {
@@ -48,16 +49,18 @@ ReferenceSkeleton ReferenceSkeleton::from_json(const nlohmann::json& j) {
     r.name = j.at("name").get<std::string>();
     auto lengths = j.at("bone_lengths").get<std::vector<double>>();
     if (lengths.size() != r.bone_length.size())
-      throw Error("reference skeleton: " + std::to_string(lengths.size()) + " bone lengths, expected " +
-                  std::to_string(r.bone_length.size()));
+      throw Error("reference skeleton: " + std::to_string(lengths.size()) +
+                  " bone lengths, expected " + std::to_string(r.bone_length.size()));
     std::copy(lengths.begin(), lengths.end(), r.bone_length.begin());
     r.floor_height = j.at("floor_height").get<double>();
   } catch (const nlohmann::json::exception& e) {
     throw Error(std::string("reference skeleton: ") + e.what());
   }
   for (int k = 1; k < joint::count; ++k)
-    if (!(r.bone_length[static_cast<std::size_t>(k)] > 0) || !std::isfinite(r.bone_length[static_cast<std::size_t>(k)]))
-      throw Error("reference skeleton: bone length of " + standard_skeleton().names[static_cast<std::size_t>(k)] +
+    if (!(r.bone_length[static_cast<std::size_t>(k)] > 0) ||
+        !std::isfinite(r.bone_length[static_cast<std::size_t>(k)]))
+      throw Error("reference skeleton: bone length of " +
+                  standard_skeleton().names[static_cast<std::size_t>(k)] +
                   " must be a positive number");
   return r;
 }
@@ -66,21 +69,23 @@ const ReferenceSkeleton& standard_reference() {
   // Medians over the 524 takes of ../shared/data/bandai-namco (dataset 1 and 2), metres.
   static const ReferenceSkeleton ref{
       "bandai-namco-rig",
-      {0.0, 0.0683, 0.3907, 0.4097, 0.1175, 0.0683, 0.3907, 0.4097, 0.1175, 0.1574, 0.0899,
+      {0.0,    0.0683, 0.3907, 0.4097, 0.1175, 0.0683, 0.3907, 0.4097, 0.1175, 0.1574, 0.0899,
        0.1638, 0.0646, 0.1392, 0.0535, 0.2432, 0.2227, 0.1392, 0.0535, 0.2432, 0.2227},
       0.0425};
   return ref;
 }
 
 ReferenceSkeleton measure_reference(const Motion& m) {
-  if (m.joints != joint::count) throw Error("reference skeleton: the motion is not on the 21-joint standard skeleton");
+  if (m.joints != joint::count)
+    throw Error("reference skeleton: the motion is not on the 21-joint standard skeleton");
   ReferenceSkeleton r;
   r.name = "measured";
   const auto& parents = standard_skeleton().parents;
   for (int j = 1; j < joint::count; ++j) {
     std::vector<double> l(static_cast<std::size_t>(m.frames));
     for (int f = 0; f < m.frames; ++f)
-      l[static_cast<std::size_t>(f)] = (m.position(f, j) - m.position(f, parents[static_cast<std::size_t>(j)])).norm();
+      l[static_cast<std::size_t>(f)] =
+          (m.position(f, j) - m.position(f, parents[static_cast<std::size_t>(j)])).norm();
     r.bone_length[static_cast<std::size_t>(j)] = median(std::move(l));
   }
   r.floor_height = percentile(lowest_foot_heights(m), 0.05);
@@ -88,7 +93,8 @@ ReferenceSkeleton measure_reference(const Motion& m) {
 }
 
 Motion conform_to_reference(const Motion& m, const ReferenceSkeleton& ref, ConformReport* report) {
-  if (m.joints != joint::count) throw Error("conform: the motion is not on the 21-joint standard skeleton");
+  if (m.joints != joint::count)
+    throw Error("conform: the motion is not on the 21-joint standard skeleton");
   ConformReport rep;
   if (m.frames == 0) {
     if (report) *report = rep;

@@ -34,8 +34,8 @@ const ReferenceSkeleton& standard_reference();
 ReferenceSkeleton measure_reference(const Motion& motion);
 
 struct ConformReport {
-  double root_scale = 1;     // reference leg length / the take's
-  double floor_shift = 0;    // metres added to every height
+  double root_scale = 1;       // reference leg length / the take's
+  double floor_shift = 0;      // metres added to every height
   double max_bone_change = 0;  // largest |new − old| bone length, metres
 };
 

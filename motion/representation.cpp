@@ -28,7 +28,8 @@ std::vector<double> smooth(const std::vector<double>& v, double sigma) {
   int radius = static_cast<int>(std::ceil(4 * sigma));
   std::vector<double> kernel(static_cast<std::size_t>(2 * radius + 1));
   double sum = 0;
-  for (int i = -radius; i <= radius; ++i) sum += kernel[static_cast<std::size_t>(i + radius)] = std::exp(-0.5 * i * i / (sigma * sigma));
+  for (int i = -radius; i <= radius; ++i)
+    sum += kernel[static_cast<std::size_t>(i + radius)] = std::exp(-0.5 * i * i / (sigma * sigma));
   std::vector<double> out(v.size(), 0.0);
   int n = static_cast<int>(v.size());
   for (int t = 0; t < n; ++t) {
@@ -45,7 +46,8 @@ std::vector<double> smooth(const std::vector<double>& v, double sigma) {
 }  // namespace
 
 std::vector<double> facing_angles(const Motion& m, double sigma) {
-  std::vector<double> fx(static_cast<std::size_t>(m.frames)), fz(static_cast<std::size_t>(m.frames));
+  std::vector<double> fx(static_cast<std::size_t>(m.frames)),
+      fz(static_cast<std::size_t>(m.frames));
   for (int f = 0; f < m.frames; ++f) {
     Vec3 across = (m.position(f, joint::LeftUpLeg) - m.position(f, joint::RightUpLeg)) +
                   (m.position(f, joint::LeftShoulder) - m.position(f, joint::RightShoulder));
@@ -63,7 +65,9 @@ std::vector<double> facing_angles(const Motion& m, double sigma) {
 }
 
 EncodedMotion encode_motion(const Motion& m, const RepresentationOptions& options) {
-  if (m.joints != joint::count) throw Error("encode: motion has " + std::to_string(m.joints) + " joints, the standard skeleton has 21");
+  if (m.joints != joint::count)
+    throw Error("encode: motion has " + std::to_string(m.joints) +
+                " joints, the standard skeleton has 21");
   if (m.frames < 1) throw Error("encode: motion has no frames");
   std::vector<double> heading = facing_angles(m, options.facing_smoothing_sigma * m.fps / 60.0);
   EncodedMotion out;

@@ -7,15 +7,19 @@ namespace natlab {
 
 const std::vector<JointMap>& builtin_joint_maps() {
   static const std::vector<JointMap> maps = {
-      {"bandai-namco", 0.01, 'y',
-       {"Hips", "UpperLeg_L", "LowerLeg_L", "Foot_L", "Toes_L", "UpperLeg_R", "LowerLeg_R", "Foot_R", "Toes_R",
-        "Spine", "Chest", "Neck", "Head", "Shoulder_L", "UpperArm_L", "LowerArm_L", "Hand_L", "Shoulder_R",
-        "UpperArm_R", "LowerArm_R", "Hand_R"}},
+      {"bandai-namco", 0.01, 'y', {"Hips",   "UpperLeg_L", "LowerLeg_L", "Foot_L",
+                                   "Toes_L", "UpperLeg_R", "LowerLeg_R", "Foot_R",
+                                   "Toes_R", "Spine",      "Chest",      "Neck",
+                                   "Head",   "Shoulder_L", "UpperArm_L", "LowerArm_L",
+                                   "Hand_L", "Shoulder_R", "UpperArm_R", "LowerArm_R",
+                                   "Hand_R"}},
       // CMU's ASF/AMC length unit is 1/0.45 inch: 0.0254 / 0.45 metres.
-      {"cmu", 0.0254 / 0.45, 'y',
-       {"Hips", "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase", "RightUpLeg", "RightLeg", "RightFoot",
-        "RightToeBase", "Spine", "Spine1", "Neck1", "Head", "LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand",
-        "RightShoulder", "RightArm", "RightForeArm", "RightHand"}},
+      {"cmu", 0.0254 / 0.45, 'y', {"Hips",         "LeftUpLeg",     "LeftLeg",  "LeftFoot",
+                                   "LeftToeBase",  "RightUpLeg",    "RightLeg", "RightFoot",
+                                   "RightToeBase", "Spine",         "Spine1",   "Neck1",
+                                   "Head",         "LeftShoulder",  "LeftArm",  "LeftForeArm",
+                                   "LeftHand",     "RightShoulder", "RightArm", "RightForeArm",
+                                   "RightHand"}},
   };
   return maps;
 }
@@ -25,7 +29,8 @@ const JointMap& builtin_joint_map(const std::string& name) {
     if (m.name == name) return m;
   std::string known;
   for (const auto& m : builtin_joint_maps()) known += (known.empty() ? "" : ", ") + m.name;
-  throw Error("unknown joint map '" + name + "' (built-in maps: " + known + "; or give a .toml map file)");
+  throw Error("unknown joint map '" + name + "' (built-in maps: " + known +
+              "; or give a .toml map file)");
 }
 
 JointMap load_joint_map(const std::string& path) {
@@ -43,14 +48,16 @@ JointMap load_joint_map(const std::string& path) {
   if (joints) {
     for (const auto& name : standard.names) {
       std::string source;
-      if (joints->string(name, source)) map.source[static_cast<std::size_t>(standard.index_of(name))] = source;
+      if (joints->string(name, source))
+        map.source[static_cast<std::size_t>(standard.index_of(name))] = source;
     }
     joints->finish();  // a key that is no standard joint: "did you mean 'LeftUpLeg'?"
   }
   top.finish();
   std::string missing;
   for (const auto& n : standard.names)
-    if (map.source[static_cast<std::size_t>(standard.index_of(n))].empty()) missing += (missing.empty() ? "" : ", ") + n;
+    if (map.source[static_cast<std::size_t>(standard.index_of(n))].empty())
+      missing += (missing.empty() ? "" : ", ") + n;
   if (!missing.empty()) throw Error(path + ": [joints] lacks standard joints: " + missing);
   return map;
 }
@@ -68,12 +75,15 @@ void check_joint_map(const JointMap& map, const Skeleton& source, const std::str
   std::string missing;
   for (std::size_t i = 0; i < map.source.size(); ++i)
     if (source.index_of(map.source[i]) < 0)
-      missing += (missing.empty() ? "" : ", ") + map.source[i] + " (for " + standard_skeleton().names[i] + ")";
+      missing += (missing.empty() ? "" : ", ") + map.source[i] + " (for " +
+                 standard_skeleton().names[i] + ")";
   if (!missing.empty())
-    throw Error(source_name + ": joint map '" + map.name + "' names joints the file does not have: " + missing);
+    throw Error(source_name + ": joint map '" + map.name +
+                "' names joints the file does not have: " + missing);
 }
 
-Motion retarget(const Motion& positions, const Skeleton& source, const JointMap& map, const std::string& source_name) {
+Motion retarget(const Motion& positions, const Skeleton& source, const JointMap& map,
+                const std::string& source_name) {
   check_joint_map(map, source, source_name);
   Motion out(positions.fps, positions.frames, joint::count);
   for (int j = 0; j < joint::count; ++j) {

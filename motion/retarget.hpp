@@ -12,8 +12,8 @@ namespace natlab {
 
 struct JointMap {
   std::string name;
-  double scale = 1.0;                        // source units to metres
-  char up = 'y';                             // source up axis: 'y' or 'z'
+  double scale = 1.0;                            // source units to metres
+  char up = 'y';                                 // source up axis: 'y' or 'z'
   std::array<std::string, joint::count> source;  // source joint for each standard joint
 };
 
@@ -33,6 +33,7 @@ const JointMap* detect_joint_map(const Skeleton& source);
 void check_joint_map(const JointMap& map, const Skeleton& source, const std::string& source_name);
 
 // Standard-skeleton positions (metres, Y up) from a source rig's global positions.
-Motion retarget(const Motion& positions, const Skeleton& source, const JointMap& map, const std::string& source_name);
+Motion retarget(const Motion& positions, const Skeleton& source, const JointMap& map,
+                const std::string& source_name);
 
 }  // namespace natlab

@@ -21,9 +21,28 @@ const Skeleton& standard_skeleton();
 
 namespace joint {
 enum : int {
-  Hips, LeftUpLeg, LeftLeg, LeftFoot, LeftToeBase, RightUpLeg, RightLeg, RightFoot, RightToeBase,
-  Spine, Spine1, Neck1, Head, LeftShoulder, LeftArm, LeftForeArm, LeftHand,
-  RightShoulder, RightArm, RightForeArm, RightHand, count
+  Hips,
+  LeftUpLeg,
+  LeftLeg,
+  LeftFoot,
+  LeftToeBase,
+  RightUpLeg,
+  RightLeg,
+  RightFoot,
+  RightToeBase,
+  Spine,
+  Spine1,
+  Neck1,
+  Head,
+  LeftShoulder,
+  LeftArm,
+  LeftForeArm,
+  LeftHand,
+  RightShoulder,
+  RightArm,
+  RightForeArm,
+  RightHand,
+  count
 };
 }  // namespace joint
 

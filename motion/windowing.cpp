@@ -30,8 +30,10 @@ std::vector<Window> make_windows(int frames, const WindowSpec& spec) {
   while (static_cast<int>(w.frame_indices.size()) < spec.length) {
     w.frame_indices.push_back(t);
     if (frames == 1) continue;
-    if (forward && t == frames - 1) forward = false;
-    else if (!forward && t == 0) forward = true;
+    if (forward && t == frames - 1)
+      forward = false;
+    else if (!forward && t == 0)
+      forward = true;
     t += forward ? 1 : -1;
   }
   out.push_back(std::move(w));
@@ -41,7 +43,8 @@ std::vector<Window> make_windows(int frames, const WindowSpec& spec) {
 Motion gather_frames(const Motion& motion, const std::vector<int>& idx) {
   Motion out(motion.fps, static_cast<int>(idx.size()), motion.joints);
   for (std::size_t f = 0; f < idx.size(); ++f)
-    for (int j = 0; j < motion.joints; ++j) out.set(static_cast<int>(f), j, motion.position(idx[f], j));
+    for (int j = 0; j < motion.joints; ++j)
+      out.set(static_cast<int>(f), j, motion.position(idx[f], j));
   return out;
 }
 

@@ -15,9 +15,9 @@ struct WindowSpec {
 };
 
 struct Window {
-  int start = 0, end = 0;         // frame range of the take it covers, [start, end)
-  bool padded = false;            // true when the take was shorter than the window
-  std::vector<int> frame_indices; // take frame shown at each of the `length` window frames
+  int start = 0, end = 0;          // frame range of the take it covers, [start, end)
+  bool padded = false;             // true when the take was shorter than the window
+  std::vector<int> frame_indices;  // take frame shown at each of the `length` window frames
 };
 
 // Windows at start 0, hop, 2·hop, … while start + length ≤ frames (the tail past the last

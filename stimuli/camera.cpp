@@ -26,7 +26,8 @@ Mat4 multiply(const Mat4& a, const Mat4& b) {
   for (int c = 0; c < 4; ++c)
     for (int row = 0; row < 4; ++row) {
       double s = 0;
-      for (int k = 0; k < 4; ++k) s += a[static_cast<std::size_t>(k * 4 + row)] * b[static_cast<std::size_t>(c * 4 + k)];
+      for (int k = 0; k < 4; ++k)
+        s += a[static_cast<std::size_t>(k * 4 + row)] * b[static_cast<std::size_t>(c * 4 + k)];
       r[static_cast<std::size_t>(c * 4 + row)] = s;
     }
   return r;
@@ -36,17 +37,48 @@ Mat4 look_at(const Vec3& eye, const Vec3& target, const Vec3& up) {
   Vec3 f = (target - eye).normalised();
   Vec3 s = f.cross(up).normalised();
   Vec3 u = s.cross(f);
-  return {s.x, u.x, -f.x, 0, s.y, u.y, -f.y, 0, s.z, u.z, -f.z, 0, -s.dot(eye), -u.dot(eye), f.dot(eye), 1};
+  return {s.x, u.x, -f.x, 0, s.y,         u.y,         -f.y,       0,
+          s.z, u.z, -f.z, 0, -s.dot(eye), -u.dot(eye), f.dot(eye), 1};
 }
 
 Mat4 perspective(double fov_deg, double aspect, double near, double far) {
   double t = 1.0 / std::tan(fov_deg * M_PI / 360.0);
-  return {t / aspect, 0, 0, 0, 0, t, 0, 0, 0, 0, (far + near) / (near - far), -1, 0, 0, 2 * far * near / (near - far), 0};
+  return {t / aspect,
+          0,
+          0,
+          0,
+          0,
+          t,
+          0,
+          0,
+          0,
+          0,
+          (far + near) / (near - far),
+          -1,
+          0,
+          0,
+          2 * far * near / (near - far),
+          0};
 }
 
 Mat4 orthographic(double height, double aspect, double near, double far) {
   double h = height / 2, w = h * aspect;
-  return {1 / w, 0, 0, 0, 0, 1 / h, 0, 0, 0, 0, -2 / (far - near), 0, 0, 0, -(far + near) / (far - near), 1};
+  return {1 / w,
+          0,
+          0,
+          0,
+          0,
+          1 / h,
+          0,
+          0,
+          0,
+          0,
+          -2 / (far - near),
+          0,
+          0,
+          0,
+          -(far + near) / (far - near),
+          1};
 }
 
 }  // namespace
@@ -59,7 +91,8 @@ std::array<double, 2> CameraFrame::to_pixel(const Vec3& p, int width, int height
   return {(x / w * 0.5 + 0.5) * width, (0.5 - y / w * 0.5) * height};
 }
 
-CameraFrame camera_frame(const CameraOptions& camera, const Motion& motion, int frame, double aspect) {
+CameraFrame camera_frame(const CameraOptions& camera, const Motion& motion, int frame,
+                         double aspect) {
   CameraFrame out;
   Vec3 target{0, camera.target_height, 0};
   if (motion.frames > 0 && motion.joints > 0) {
@@ -80,8 +113,9 @@ CameraFrame camera_frame(const CameraOptions& camera, const Motion& motion, int 
   double dist = camera.projection == Projection::perspective ? camera.distance : 20.0;
   Vec3 eye = target + dir * dist;
   Vec3 up = std::abs(std::sin(el)) > 0.999 ? Vec3{0, 0, -1} : Vec3{0, 1, 0};
-  Mat4 proj = camera.projection == Projection::perspective ? perspective(camera.fov_deg, aspect, 0.05, 200.0)
-                                                           : orthographic(camera.ortho_height, aspect, 0.05, 200.0);
+  Mat4 proj = camera.projection == Projection::perspective
+                  ? perspective(camera.fov_deg, aspect, 0.05, 200.0)
+                  : orthographic(camera.ortho_height, aspect, 0.05, 200.0);
   Mat4 vp = multiply(proj, look_at(eye, target, up));
   for (std::size_t i = 0; i < 16; ++i) out.view_proj[i] = static_cast<float>(vp[i]);
   out.eye = eye, out.target = target;

@@ -35,6 +35,7 @@ struct CameraFrame {
   // World point → pixel (x right, y down, origin top-left) in a width × height image.
   std::array<double, 2> to_pixel(const Vec3& world, int width, int height) const;
 };
-CameraFrame camera_frame(const CameraOptions& camera, const Motion& motion, int frame, double aspect);
+CameraFrame camera_frame(const CameraOptions& camera, const Motion& motion, int frame,
+                         double aspect);
 
 }  // namespace natlab

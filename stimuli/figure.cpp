@@ -15,9 +15,11 @@ namespace natlab {
 void FigureOptions::validate() const {
   if (poses < 1 || poses > 200) throw Error("poses must be 1..200");
   if (stride < 1) throw Error("stride must be at least 1");
-  if (!(pixels_per_metre > 1 && pixels_per_metre < 5000)) throw Error("pixels per metre must be in (1, 5000)");
+  if (!(pixels_per_metre > 1 && pixels_per_metre < 5000))
+    throw Error("pixels per metre must be in (1, 5000)");
   if (!(line_width_px > 0)) throw Error("line width must be positive");
-  if (!(lightest >= 0 && lightest <= 1 && darkest >= 0 && darkest <= 1)) throw Error("grey levels must be 0..1");
+  if (!(lightest >= 0 && lightest <= 1 && darkest >= 0 && darkest <= 1))
+    throw Error("grey levels must be 0..1");
   if (min_spacing < 0) throw Error("min spacing must be >= 0");
 }
 
@@ -38,10 +40,13 @@ struct Pose {
 
 }  // namespace
 
-void write_figure(const Motion& m, const std::string& path, const FigureOptions& o, const Skeleton& skeleton) {
+void write_figure(const Motion& m, const std::string& path, const FigureOptions& o,
+                  const Skeleton& skeleton) {
   o.validate();
   if (m.frames < 1) throw Error("motion has no frames");
-  if (m.joints != skeleton.size()) throw Error("motion has " + std::to_string(m.joints) + " joints, the skeleton " + std::to_string(skeleton.size()));
+  if (m.joints != skeleton.size())
+    throw Error("motion has " + std::to_string(m.joints) + " joints, the skeleton " +
+                std::to_string(skeleton.size()));
   bool svg = path.size() > 4 && path.substr(path.size() - 4) == ".svg";
   bool png = path.size() > 4 && path.substr(path.size() - 4) == ".png";
   if (!svg && !png) throw Error("figure file must end in .png or .svg: " + path);
@@ -67,13 +72,18 @@ void write_figure(const Motion& m, const std::string& path, const FigureOptions&
     if (!o.times.empty()) {
       for (double t : o.times) {
         const double at = t * m.fps;
-        const int f = std::isfinite(at) && at > -1 && at < m.frames ? static_cast<int>(std::lround(at)) : -1;
-        if (f < 0 || f >= m.frames) throw Error("time " + std::to_string(t) + " s is outside the clip (0.." + std::to_string(m.duration()) + " s)");
+        const int f =
+            std::isfinite(at) && at > -1 && at < m.frames ? static_cast<int>(std::lround(at)) : -1;
+        if (f < 0 || f >= m.frames)
+          throw Error("time " + std::to_string(t) + " s is outside the clip (0.." +
+                      std::to_string(m.duration()) + " s)");
         frames.push_back(f);
       }
     } else {
       int n = std::min(o.poses, m.frames);
-      for (int i = 0; i < n; ++i) frames.push_back(n == 1 ? 0 : static_cast<int>(std::lround(i * (m.frames - 1.0) / (n - 1))));
+      for (int i = 0; i < n; ++i)
+        frames.push_back(n == 1 ? 0
+                                : static_cast<int>(std::lround(i * (m.frames - 1.0) / (n - 1))));
     }
     double shift = 0, prev = 0;
     for (std::size_t i = 0; i < frames.size(); ++i) {
@@ -100,14 +110,19 @@ void write_figure(const Motion& m, const std::string& path, const FigureOptions&
   double margin = 0.15, ppm = o.pixels_per_metre;
   int width = static_cast<int>(std::ceil((x1 - x0 + 2 * margin) * ppm));
   int height = static_cast<int>(std::ceil((y1 - y0 + 2 * margin) * ppm));
-  if (width > 20000 || height > 20000) throw Error("figure would be " + std::to_string(width) + "x" + std::to_string(height) + " pixels; lower pixels per metre");
-  auto to_px = [&](double x, double y) { return std::pair{(x - x0 + margin) * ppm, (y1 + margin - y) * ppm}; };
+  if (width > 20000 || height > 20000)
+    throw Error("figure would be " + std::to_string(width) + "x" + std::to_string(height) +
+                " pixels; lower pixels per metre");
+  auto to_px = [&](double x, double y) {
+    return std::pair{(x - x0 + margin) * ppm, (y1 + margin - y) * ppm};
+  };
 
   std::unique_ptr<cairo_surface_t, SurfaceDeleter> surface(
       svg ? cairo_svg_surface_create(path.c_str(), width, height)
           : cairo_image_surface_create(CAIRO_FORMAT_ARGB32, width, height));
   if (cairo_surface_status(surface.get()) != CAIRO_STATUS_SUCCESS)
-    throw Error("cannot create " + path + ": " + cairo_status_to_string(cairo_surface_status(surface.get())));
+    throw Error("cannot create " + path + ": " +
+                cairo_status_to_string(cairo_surface_status(surface.get())));
   std::unique_ptr<cairo_t, CairoDeleter> cr(cairo_create(surface.get()));
   cairo_t* c = cr.get();
   cairo_set_source_rgb(c, 1, 1, 1);
@@ -144,11 +159,13 @@ void write_figure(const Motion& m, const std::string& path, const FigureOptions&
   cairo_surface_flush(surface.get());
   if (png) {
     cairo_status_t st = cairo_surface_write_to_png(surface.get(), path.c_str());
-    if (st != CAIRO_STATUS_SUCCESS) throw Error("cannot write " + path + ": " + cairo_status_to_string(st));
+    if (st != CAIRO_STATUS_SUCCESS)
+      throw Error("cannot write " + path + ": " + cairo_status_to_string(st));
   } else {
     cairo_surface_finish(surface.get());
     if (cairo_surface_status(surface.get()) != CAIRO_STATUS_SUCCESS)
-      throw Error("cannot write " + path + ": " + cairo_status_to_string(cairo_surface_status(surface.get())));
+      throw Error("cannot write " + path + ": " +
+                  cairo_status_to_string(cairo_surface_status(surface.get())));
   }
 }
 

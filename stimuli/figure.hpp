@@ -17,14 +17,14 @@ enum class FigureStyle { stroboscopic, rotoscopic };
 
 struct FigureOptions {
   FigureStyle style = FigureStyle::stroboscopic;
-  std::vector<double> times;     // seconds, stroboscopic; empty: `poses` evenly spaced over the clip
+  std::vector<double> times;  // seconds, stroboscopic; empty: `poses` evenly spaced over the clip
   int poses = 8;
-  double min_spacing = 0.6;      // metres between stroboscopic poses
-  int stride = 4;                // frames between rotoscopic poses
+  double min_spacing = 0.6;  // metres between stroboscopic poses
+  int stride = 4;            // frames between rotoscopic poses
   double pixels_per_metre = 160;
   double line_width_px = 3;
-  double lightest = 0.82;        // grey level of the earliest pose (0 black, 1 white)
-  double darkest = 0.0;          // grey level of the latest pose
+  double lightest = 0.82;  // grey level of the earliest pose (0 black, 1 white)
+  double darkest = 0.0;    // grey level of the latest pose
   bool floor = true;
   void validate() const;
 };

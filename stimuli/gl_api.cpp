@@ -11,8 +11,8 @@ namespace detail {
 
 GlApi::GlApi(GlProcLoader loader) {
   if (!loader) throw Error("no GL loader given");
-#define NATLAB_GL_LOAD(type, name)                                                        \
-  name = reinterpret_cast<type>(loader("gl" #name));                                      \
+#define NATLAB_GL_LOAD(type, name)                   \
+  name = reinterpret_cast<type>(loader("gl" #name)); \
   if (!name) throw Error("OpenGL entry point gl" #name " is missing (need OpenGL 3.3)");
   NATLAB_GL_FUNCTIONS(NATLAB_GL_LOAD)
 #undef NATLAB_GL_LOAD
@@ -31,7 +31,8 @@ namespace {
 GLuint compile_shader(const GlApi& gl, GLenum type, const char* body, const std::string& what) {
   const char* version = reinterpret_cast<const char*>(gl.GetString(GL_VERSION));
   bool es = version && std::strstr(version, "OpenGL ES");
-  const char* header = es ? "#version 300 es\nprecision highp float;\nprecision highp int;\n" : "#version 330 core\n";
+  const char* header = es ? "#version 300 es\nprecision highp float;\nprecision highp int;\n"
+                          : "#version 330 core\n";
   const char* sources[2] = {header, body};
   GLuint sh = gl.CreateShader(type);
   gl.ShaderSource(sh, 2, sources, nullptr);
@@ -48,7 +49,8 @@ GLuint compile_shader(const GlApi& gl, GLenum type, const char* body, const std:
 }
 }  // namespace
 
-GLuint GlApi::link_program(const char* vertex_body, const char* fragment_body, const std::string& what) const {
+GLuint GlApi::link_program(const char* vertex_body, const char* fragment_body,
+                           const std::string& what) const {
   GLuint vs = compile_shader(*this, GL_VERTEX_SHADER, vertex_body, what);
   GLuint fs = 0;
   try {

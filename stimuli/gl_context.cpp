@@ -27,10 +27,11 @@ void* egl_loader(const char* name) { return reinterpret_cast<void*>(eglGetProcAd
 // threads still use (an EGL display handle is per platform, not per caller).
 EGLDisplay shared_display() {
   static const EGLDisplay dpy = [] {
-    auto get_platform_display =
-        reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+    auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
+        eglGetProcAddress("eglGetPlatformDisplayEXT"));
     if (!get_platform_display) throw Error("EGL has no eglGetPlatformDisplayEXT (need Mesa's EGL)");
-    EGLDisplay d = get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    EGLDisplay d =
+        get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
     if (d == EGL_NO_DISPLAY) throw Error(egl_error("cannot open the EGL surfaceless display"));
     EGLint major = 0, minor = 0;
     if (!eglInitialize(d, &major, &minor)) throw Error(egl_error("cannot initialise EGL"));
@@ -45,21 +46,29 @@ struct EglContext {
   EGLContext ctx = EGL_NO_CONTEXT;
   explicit EglContext(EGLDisplay d) : dpy(d) {
     if (!eglBindAPI(EGL_OPENGL_API)) throw Error(egl_error("EGL cannot bind the OpenGL API"));
-    const EGLint config_attribs[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
+    const EGLint config_attribs[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE,
+                                     EGL_OPENGL_BIT, EGL_NONE};
     EGLConfig config = nullptr;
     EGLint n = 0;
     if (!eglChooseConfig(dpy, config_attribs, &config, 1, &n) || n < 1) {
       const EGLint any[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
-      if (!eglChooseConfig(dpy, any, &config, 1, &n) || n < 1) throw Error(egl_error("no EGL config for OpenGL"));
+      if (!eglChooseConfig(dpy, any, &config, 1, &n) || n < 1)
+        throw Error(egl_error("no EGL config for OpenGL"));
     }
-    const EGLint context_attribs[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 3,
-                                      EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+    const EGLint context_attribs[] = {EGL_CONTEXT_MAJOR_VERSION,
+                                      3,
+                                      EGL_CONTEXT_MINOR_VERSION,
+                                      3,
+                                      EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                                      EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                      EGL_NONE};
     ctx = eglCreateContext(dpy, config, EGL_NO_CONTEXT, context_attribs);
     if (ctx == EGL_NO_CONTEXT) throw Error(egl_error("cannot create an OpenGL 3.3 core context"));
     make_current();
   }
   void make_current() {
-    if (!eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx)) throw Error(egl_error("cannot make the EGL context current"));
+    if (!eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx))
+      throw Error(egl_error("cannot make the EGL context current"));
   }
   ~EglContext() {
     if (ctx != EGL_NO_CONTEXT) {
@@ -88,8 +97,8 @@ struct Framebuffer {
     GLenum status = gl.CheckFramebufferStatus(GL_FRAMEBUFFER);
     if (status != GL_FRAMEBUFFER_COMPLETE) {
       release();
-      throw Error("offscreen framebuffer " + std::to_string(w) + "x" + std::to_string(h) + " with " +
-                  std::to_string(samples) + " samples is incomplete");
+      throw Error("offscreen framebuffer " + std::to_string(w) + "x" + std::to_string(h) +
+                  " with " + std::to_string(samples) + " samples is incomplete");
     }
   }
   void release() noexcept {
@@ -162,10 +171,12 @@ void HeadlessGlContext::read(Image& out) {
   out.width = w, out.height = h;
   out.rgba.resize(row * static_cast<std::size_t>(h));
   for (int y = 0; y < h; ++y)
-    std::memcpy(&out.rgba[row * static_cast<std::size_t>(y)], &impl_->bottom_up[row * static_cast<std::size_t>(h - 1 - y)], row);
+    std::memcpy(&out.rgba[row * static_cast<std::size_t>(y)],
+                &impl_->bottom_up[row * static_cast<std::size_t>(h - 1 - y)], row);
 }
 
-Image render_frame(const Motion& motion, int frame, const CameraOptions& camera, const RenderStyle& style) {
+Image render_frame(const Motion& motion, int frame, const CameraOptions& camera,
+                   const RenderStyle& style) {
   style.validate();
   camera.validate();
   HeadlessGlContext ctx(style.width, style.height, style.samples);
@@ -189,7 +200,9 @@ struct CairoSurface {
 
 void write_png(const std::string& path, const Image& image) {
   CairoSurface surf(cairo_image_surface_create(CAIRO_FORMAT_RGB24, image.width, image.height));
-  if (cairo_surface_status(surf.s) != CAIRO_STATUS_SUCCESS) throw Error("cannot create a " + std::to_string(image.width) + "x" + std::to_string(image.height) + " image");
+  if (cairo_surface_status(surf.s) != CAIRO_STATUS_SUCCESS)
+    throw Error("cannot create a " + std::to_string(image.width) + "x" +
+                std::to_string(image.height) + " image");
   cairo_surface_flush(surf.s);
   unsigned char* data = cairo_image_surface_get_data(surf.s);
   int stride = cairo_image_surface_get_stride(surf.s);
@@ -202,14 +215,18 @@ void write_png(const std::string& path, const Image& image) {
   }
   cairo_surface_mark_dirty(surf.s);
   cairo_status_t st = cairo_surface_write_to_png(surf.s, path.c_str());
-  if (st != CAIRO_STATUS_SUCCESS) throw Error("cannot write " + path + ": " + cairo_status_to_string(st));
+  if (st != CAIRO_STATUS_SUCCESS)
+    throw Error("cannot write " + path + ": " + cairo_status_to_string(st));
 }
 
 Image read_png(const std::string& path) {
   CairoSurface surf(cairo_image_surface_create_from_png(path.c_str()));
-  if (cairo_surface_status(surf.s) != CAIRO_STATUS_SUCCESS) throw Error("cannot read " + path + ": " + cairo_status_to_string(cairo_surface_status(surf.s)));
+  if (cairo_surface_status(surf.s) != CAIRO_STATUS_SUCCESS)
+    throw Error("cannot read " + path + ": " +
+                cairo_status_to_string(cairo_surface_status(surf.s)));
   cairo_format_t fmt = cairo_image_surface_get_format(surf.s);
-  if (fmt != CAIRO_FORMAT_RGB24 && fmt != CAIRO_FORMAT_ARGB32) throw Error(path + ": unsupported PNG pixel format");
+  if (fmt != CAIRO_FORMAT_RGB24 && fmt != CAIRO_FORMAT_ARGB32)
+    throw Error(path + ": unsupported PNG pixel format");
   Image img;
   img.width = cairo_image_surface_get_width(surf.s);
   img.height = cairo_image_surface_get_height(surf.s);
@@ -217,7 +234,8 @@ Image read_png(const std::string& path) {
   const unsigned char* data = cairo_image_surface_get_data(surf.s);
   int stride = cairo_image_surface_get_stride(surf.s);
   for (int y = 0; y < img.height; ++y) {
-    const auto* src = reinterpret_cast<const std::uint32_t*>(data + static_cast<std::ptrdiff_t>(y) * stride);
+    const auto* src =
+        reinterpret_cast<const std::uint32_t*>(data + static_cast<std::ptrdiff_t>(y) * stride);
     for (int x = 0; x < img.width; ++x) {
       std::uint32_t v = src[x];
       std::uint8_t* d = &img.rgba[(static_cast<std::size_t>(y) * img.width + x) * 4];

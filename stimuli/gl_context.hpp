@@ -1,8 +1,8 @@
 #pragma once
 // A headless OpenGL 3.3 core context (EGL on Mesa's surfaceless platform: no X server, no GPU
-// needed) with a framebuffer (multisampled when asked for; the renderer anti-aliases itself) that is read back as RGBA8 images.
-// This is what `natlab render` and the tests use; the study app has its own on-screen context and
-// uses the same StickFigureRenderer.
+// needed) with a framebuffer (multisampled when asked for; the renderer anti-aliases itself) that
+// is read back as RGBA8 images. This is what `natlab render` and the tests use; the study app has
+// its own on-screen context and uses the same StickFigureRenderer.
 //
 // A context is current on the thread that created it; create one per rendering thread.
 #include <cstdint>
@@ -17,7 +17,9 @@ namespace natlab {
 struct Image {
   int width = 0, height = 0;
   std::vector<std::uint8_t> rgba;  // width × height × 4
-  const std::uint8_t* pixel(int x, int y) const { return &rgba[(static_cast<std::size_t>(y) * width + x) * 4]; }
+  const std::uint8_t* pixel(int x, int y) const {
+    return &rgba[(static_cast<std::size_t>(y) * width + x) * 4];
+  }
 };
 
 class HeadlessGlContext {
@@ -30,9 +32,9 @@ class HeadlessGlContext {
 
   int width() const;
   int height() const;
-  int samples() const;               // what the driver gave (0: no MSAA)
-  static GlProcLoader loader();      // eglGetProcAddress
-  void bind();                       // makes the context current and binds the drawing framebuffer
+  int samples() const;           // what the driver gave (0: no MSAA)
+  static GlProcLoader loader();  // eglGetProcAddress
+  void bind();                   // makes the context current and binds the drawing framebuffer
   // Resolves the framebuffer (if multisampled) and reads it back into `out` (resized as needed).
   void read(Image& out);
 
@@ -42,7 +44,8 @@ class HeadlessGlContext {
 };
 
 // Renders one frame of a motion offscreen: a convenience for tests, figures and `--format png`.
-Image render_frame(const Motion& motion, int frame, const CameraOptions& camera, const RenderStyle& style);
+Image render_frame(const Motion& motion, int frame, const CameraOptions& camera,
+                   const RenderStyle& style);
 
 // PNG files of Image (through cairo).
 void write_png(const std::string& path, const Image& image);

@@ -12,7 +12,6 @@
 
 namespace natlab {
 
-
 Rgb parse_colour(const std::string& hex) {
   auto bad = [&] { return Error("colour '" + hex + "' is not of the form #rrggbb"); };
   if (hex.size() != 7 || hex[0] != '#') throw bad();
@@ -21,7 +20,10 @@ Rgb parse_colour(const std::string& hex) {
     int x = 0;
     for (int k = 0; k < 2; ++k) {
       char c = hex[static_cast<std::size_t>(1 + 2 * i + k)];
-      int d = (c >= '0' && c <= '9') ? c - '0' : (c >= 'a' && c <= 'f') ? c - 'a' + 10 : (c >= 'A' && c <= 'F') ? c - 'A' + 10 : -1;
+      int d = (c >= '0' && c <= '9')   ? c - '0'
+              : (c >= 'a' && c <= 'f') ? c - 'a' + 10
+              : (c >= 'A' && c <= 'F') ? c - 'A' + 10
+                                       : -1;
       if (d < 0) throw bad();
       x = x * 16 + d;
     }
@@ -34,8 +36,10 @@ Rgb parse_colour(const std::string& hex) {
 void RenderStyle::validate() const {
   require_in_range("width", static_cast<long>(width), 16, 8192);
   require_in_range("height", static_cast<long>(height), 16, 8192);
-  if (width % 2) throw FieldError("width", "must be even (yuv420p video), not " + std::to_string(width));
-  if (height % 2) throw FieldError("height", "must be even (yuv420p video), not " + std::to_string(height));
+  if (width % 2)
+    throw FieldError("width", "must be even (yuv420p video), not " + std::to_string(width));
+  if (height % 2)
+    throw FieldError("height", "must be even (yuv420p video), not " + std::to_string(height));
   require_in_range("samples", static_cast<long>(samples), 0, 16);
   require_in_range("bone_width", bone_width_px, 0.0, 200.0, true);
   require_in_range("head_diameter", head_diameter_px, 0.0, 400.0);
@@ -57,10 +61,10 @@ void RenderStyle::validate() const {
 // (a uniform array; ~21 for the standard skeleton), takes the smallest distance minus radius
 // (the union of the capsules) and only the capsule that attains it (the first on ties) writes the
 // pixel. Pixels fully inside a capsule skip that search (full coverage is the layer's colour
-// whoever writes it), so it runs only in the 1 px band along the outline. So where bones overlap at a joint the outline is exactly that of their union: no seams,
-// no brighter or darker rims where the anti-aliasing bands of two bones meet. Layers are blended
-// over what is below with premultiplied alpha (GL_ONE, GL_ONE_MINUS_SRC_ALPHA), which keeps the
-// framebuffer's alpha at 1.
+// whoever writes it), so it runs only in the 1 px band along the outline. So where bones overlap at
+// a joint the outline is exactly that of their union: no seams, no brighter or darker rims where
+// the anti-aliasing bands of two bones meet. Layers are blended over what is below with
+// premultiplied alpha (GL_ONE, GL_ONE_MINUS_SRC_ALPHA), which keeps the framebuffer's alpha at 1.
 
 namespace {
 
@@ -208,7 +212,8 @@ struct StickFigureRenderer::Impl {
 
   // Projects a–b into window pixels (origin bottom-left, as gl_FragCoord) and appends the capsule
   // to the current layer. A capsule with an end behind a perspective camera is left out.
-  void add(const CameraFrame& cam, int vw, int vh, const Vec3& a, const Vec3& b, const Rgb& col, double radius) {
+  void add(const CameraFrame& cam, int vw, int vh, const Vec3& a, const Vec3& b, const Rgb& col,
+           double radius) {
     const auto& m = cam.view_proj;
     auto w_of = [&](const Vec3& p) { return m[3] * p.x + m[7] * p.y + m[11] * p.z + m[15]; };
     if (!(w_of(a) > 1e-6) || !(w_of(b) > 1e-6)) return;
@@ -222,9 +227,13 @@ struct StickFigureRenderer::Impl {
     ++layers.back().count;
   }
 
-  void draw(const Motion& m, int frame, const CameraOptions& camera, const RenderStyle& style, int vw, int vh) {
-    if (m.joints != skeleton.size()) throw Error("motion has " + std::to_string(m.joints) + " joints, the renderer's skeleton " + std::to_string(skeleton.size()));
-    if (frame < 0 || frame >= m.frames) throw Error("frame " + std::to_string(frame) + " is outside the motion");
+  void draw(const Motion& m, int frame, const CameraOptions& camera, const RenderStyle& style,
+            int vw, int vh) {
+    if (m.joints != skeleton.size())
+      throw Error("motion has " + std::to_string(m.joints) + " joints, the renderer's skeleton " +
+                  std::to_string(skeleton.size()));
+    if (frame < 0 || frame >= m.frames)
+      throw Error("frame " + std::to_string(frame) + " is outside the motion");
     // Pixel sizes are defined at the style's resolution and scale with the viewport height,
     // so a window of another size shows the same picture as the video.
     double px = static_cast<double>(vh) / style.height;
@@ -237,7 +246,8 @@ struct StickFigureRenderer::Impl {
       Vec3 fwd = Vec3{cam.target.x - cam.eye.x, 0, cam.target.z - cam.eye.z}.normalised();
       Vec3 right{-fwd.z, 0, fwd.x};
       Vec3 c{cam.target.x, 0, cam.target.z};
-      add(cam, vw, vh, c - right * 100.0, c + right * 100.0, style.floor_colour, style.floor_width_px * px / 2);
+      add(cam, vw, vh, c - right * 100.0, c + right * 100.0, style.floor_colour,
+          style.floor_width_px * px / 2);
     }
     if (style.shadow) {
       begin_layer();
@@ -246,11 +256,13 @@ struct StickFigureRenderer::Impl {
         return Vec3{p.x, 0.0, p.z};
       };
       for (auto [child, parent] : bones)
-        add(cam, vw, vh, flat(parent), flat(child), style.shadow_colour, style.bone_width_px * px / 2);
+        add(cam, vw, vh, flat(parent), flat(child), style.shadow_colour,
+            style.bone_width_px * px / 2);
     }
     begin_layer();
     double r = style.bone_width_px * px / 2;
-    for (auto [child, parent] : bones) add(cam, vw, vh, m.position(frame, parent), m.position(frame, child), style.figure, r);
+    for (auto [child, parent] : bones)
+      add(cam, vw, vh, m.position(frame, parent), m.position(frame, child), style.figure, r);
     if (style.head_marker && style.head_diameter_px > 0) {
       int head = skeleton.index_of("Head");
       if (head >= 0) {
@@ -274,7 +286,8 @@ struct StickFigureRenderer::Impl {
     gl.BindVertexArray(vao);
     for (const Layer& layer : layers)
       for (std::size_t first = layer.first; first < layer.first + layer.count; first += kMaxLayer) {
-        std::size_t n = std::min(static_cast<std::size_t>(kMaxLayer), layer.first + layer.count - first);
+        std::size_t n =
+            std::min(static_cast<std::size_t>(kMaxLayer), layer.first + layer.count - first);
         seg_uniform.resize(4 * n);
         rad_uniform.resize(n);
         for (std::size_t i = 0; i < n; ++i) {
@@ -302,8 +315,8 @@ StickFigureRenderer::~StickFigureRenderer() = default;
 StickFigureRenderer::StickFigureRenderer(StickFigureRenderer&&) noexcept = default;
 StickFigureRenderer& StickFigureRenderer::operator=(StickFigureRenderer&&) noexcept = default;
 
-void StickFigureRenderer::draw(const Motion& motion, int frame, const CameraOptions& camera, const RenderStyle& style,
-                               int viewport_width, int viewport_height) {
+void StickFigureRenderer::draw(const Motion& motion, int frame, const CameraOptions& camera,
+                               const RenderStyle& style, int viewport_width, int viewport_height) {
   impl_->draw(motion, frame, camera, style, viewport_width, viewport_height);
 }
 

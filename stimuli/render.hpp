@@ -35,13 +35,13 @@ struct RenderStyle {
                                    // anti-aliases edges (llvmpipe: at most 4, and 4× costs ~6×)
   Rgb background{0, 0, 0};
   Rgb figure{1, 1, 1};
-  double bone_width_px = 8;       // full width of every bone; joints are discs of this diameter
-  bool head_marker = true;        // a disc on the Head joint
+  double bone_width_px = 8;  // full width of every bone; joints are discs of this diameter
+  bool head_marker = true;   // a disc on the Head joint
   double head_diameter_px = 28;
-  bool floor_line = false;        // a line along the floor (y = 0) through the target
+  bool floor_line = false;  // a line along the floor (y = 0) through the target
   Rgb floor_colour{0.5f, 0.5f, 0.5f};
   double floor_width_px = 2;
-  bool shadow = false;            // the figure flattened onto the floor, drawn first
+  bool shadow = false;  // the figure flattened onto the floor, drawn first
   Rgb shadow_colour{0.25f, 0.25f, 0.25f};
 
   void validate() const;  // throws natlab::FieldError naming the protocol key

@@ -30,16 +30,17 @@ struct FrameQueue {
 
 }  // namespace
 
-RenderJobTimes render_motion_video(const Motion& motion, const std::string& path, const CameraOptions& camera,
-                                   const RenderStyle& style, const VideoOptions& video,
+RenderJobTimes render_motion_video(const Motion& motion, const std::string& path,
+                                   const CameraOptions& camera, const RenderStyle& style,
+                                   const VideoOptions& video,
                                    const std::function<void(int, int)>& on_frame) {
   style.validate();
   camera.validate();
   video.validate();
   if (motion.frames <= 0) throw Error("motion for " + path + " has no frames");
   if (std::abs(motion.fps - video.fps) > 1e-6)
-    throw Error("motion is at " + std::to_string(motion.fps) + " fps but the video at " + std::to_string(video.fps) +
-                " fps; resample it first");
+    throw Error("motion is at " + std::to_string(motion.fps) + " fps but the video at " +
+                std::to_string(video.fps) + " fps; resample it first");
   auto start = std::chrono::steady_clock::now();
   RenderJobTimes times;
   VideoWriter writer(path, style.width, style.height, video);

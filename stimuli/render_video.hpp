@@ -18,8 +18,9 @@ struct RenderJobTimes {
 
 // Writes one video frame per motion frame. `on_frame(done, total)` reports encoded frames.
 // The motion's fps must equal the video's. Throws natlab::Error; a failed file is removed.
-RenderJobTimes render_motion_video(const Motion& motion, const std::string& path, const CameraOptions& camera,
-                                   const RenderStyle& style, const VideoOptions& video,
+RenderJobTimes render_motion_video(const Motion& motion, const std::string& path,
+                                   const CameraOptions& camera, const RenderStyle& style,
+                                   const VideoOptions& video,
                                    const std::function<void(int, int)>& on_frame = {});
 
 }  // namespace natlab

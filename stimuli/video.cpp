@@ -76,13 +76,16 @@ void quiet_ffmpeg() {
 void VideoOptions::validate() const {
   require_in_range("fps", static_cast<long>(fps), 1, 1000);
   require_in_range("crf", static_cast<long>(crf), 0, 51);
-  static const char* presets[] = {"ultrafast", "superfast", "veryfast", "faster", "fast",
-                                  "medium", "slow", "slower", "veryslow", "placebo"};
+  static const char* presets[] = {"ultrafast", "superfast", "veryfast", "faster",   "fast",
+                                  "medium",    "slow",      "slower",   "veryslow", "placebo"};
   bool ok = false;
   for (const char* p : presets) ok = ok || preset == p;
   if (!ok)
-    throw FieldError("preset", "must be one of ultrafast, superfast, veryfast, faster, fast, medium, slow, slower, "
-                               "veryslow, placebo, not '" + preset + "'");
+    throw FieldError(
+        "preset",
+        "must be one of ultrafast, superfast, veryfast, faster, fast, medium, slow, slower, "
+        "veryslow, placebo, not '" +
+            preset + "'");
   if (threads < 0) throw FieldError("threads", "must be >= 0");
 }
 
@@ -101,7 +104,9 @@ struct VideoWriter::Impl {
   Impl(const std::string& p, int w, int h, const VideoOptions& o) : path(p), width(w), height(h) {
     o.validate();
     quiet_ffmpeg();
-    if (w <= 0 || h <= 0 || w % 2 || h % 2) throw Error("video size must be even and positive, not " + std::to_string(w) + "x" + std::to_string(h));
+    if (w <= 0 || h <= 0 || w % 2 || h % 2)
+      throw Error("video size must be even and positive, not " + std::to_string(w) + "x" +
+                  std::to_string(h));
     AVFormatContext* f = nullptr;
     int rc = avformat_alloc_output_context2(&f, nullptr, "mp4", path.c_str());
     if (rc < 0 || !f) throw Error("cannot create " + path + ": " + av_error(rc));
@@ -148,11 +153,12 @@ struct VideoWriter::Impl {
     frame->height = h;
     rc = av_frame_get_buffer(frame.get(), 0);
     if (rc < 0) throw Error("cannot allocate a video frame: " + av_error(rc));
-    sws.reset(sws_getContext(w, h, AV_PIX_FMT_RGBA, w, h, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr, nullptr));
+    sws.reset(sws_getContext(w, h, AV_PIX_FMT_RGBA, w, h, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr,
+                             nullptr, nullptr));
     if (!sws) throw Error("cannot create the RGBA to yuv420p converter");
     // RGB full range in, BT.709 limited range out.
-    sws_setColorspaceDetails(sws.get(), sws_getCoefficients(SWS_CS_DEFAULT), 1, sws_getCoefficients(SWS_CS_ITU709), 0,
-                             0, 1 << 16, 1 << 16);
+    sws_setColorspaceDetails(sws.get(), sws_getCoefficients(SWS_CS_DEFAULT), 1,
+                             sws_getCoefficients(SWS_CS_ITU709), 0, 0, 1 << 16, 1 << 16);
   }
 
   ~Impl() {
@@ -198,7 +204,8 @@ struct VideoWriter::Impl {
   }
 };
 
-VideoWriter::VideoWriter(const std::string& path, int width, int height, const VideoOptions& options)
+VideoWriter::VideoWriter(const std::string& path, int width, int height,
+                         const VideoOptions& options)
     : impl_(std::make_unique<Impl>(path, width, height, options)) {}
 VideoWriter::~VideoWriter() = default;
 void VideoWriter::write_rgba(const std::uint8_t* rgba, int stride) { impl_->write(rgba, stride); }
@@ -277,7 +284,12 @@ std::vector<std::uint8_t> DecodedVideo::rgba(std::size_t index) const {
       double r = luma + 2 * (1 - kr) * cr, b = luma + 2 * (1 - kb) * cb;
       double g = (luma - kr * r - kb * b) / kg;
       std::uint8_t* px = &out[(static_cast<std::size_t>(y) * width + x) * 4];
-      for (int k = 0; k < 3; ++k) px[k] = static_cast<std::uint8_t>(std::lround(std::clamp((k == 0 ? r : k == 1 ? g : b) * 255, 0.0, 255.0)));
+      for (int k = 0; k < 3; ++k)
+        px[k] = static_cast<std::uint8_t>(std::lround(std::clamp((k == 0   ? r
+                                                                  : k == 1 ? g
+                                                                           : b) *
+                                                                     255,
+                                                                 0.0, 255.0)));
       px[3] = 255;
     }
   return out;
@@ -290,11 +302,14 @@ DecodedVideo decode_video(const std::string& path, long max_frames, DecodedVideo
   int rc = 0;
   AVStream* stream = in->streams[vs];
   const AVCodec* decoder = avcodec_find_decoder(stream->codecpar->codec_id);
-  if (!decoder) throw Error(path + ": no decoder for " + avcodec_get_name(stream->codecpar->codec_id));
+  if (!decoder)
+    throw Error(path + ": no decoder for " + avcodec_get_name(stream->codecpar->codec_id));
   Codec codec(avcodec_alloc_context3(decoder));
-  if (!codec || avcodec_parameters_to_context(codec.get(), stream->codecpar) < 0) throw Error(path + ": cannot set up the decoder");
+  if (!codec || avcodec_parameters_to_context(codec.get(), stream->codecpar) < 0)
+    throw Error(path + ": cannot set up the decoder");
   // All cores but one: a player decodes the next stimulus while it draws the current screen.
-  codec->thread_count = static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 2u, 9u)) - 1;
+  codec->thread_count =
+      static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 2u, 9u)) - 1;
   rc = avcodec_open2(codec.get(), decoder, nullptr);
   if (rc < 0) throw Error(path + ": cannot open the decoder: " + av_error(rc));
 
@@ -311,9 +326,12 @@ DecodedVideo decode_video(const std::string& path, long max_frames, DecodedVideo
   Packet pkt(av_packet_alloc());
   std::vector<DecodedVideo::Frame> pool = std::move(reuse.frames);
   out.frames.reserve(pool.size());
-  auto copy_plane = [](const std::uint8_t* src, int stride, int w, int h, std::vector<std::uint8_t>& dst) {
+  auto copy_plane = [](const std::uint8_t* src, int stride, int w, int h,
+                       std::vector<std::uint8_t>& dst) {
     dst.resize(static_cast<std::size_t>(w) * h);
-    for (int y = 0; y < h; ++y) std::memcpy(&dst[static_cast<std::size_t>(y) * w], src + static_cast<std::ptrdiff_t>(y) * stride, static_cast<std::size_t>(w));
+    for (int y = 0; y < h; ++y)
+      std::memcpy(&dst[static_cast<std::size_t>(y) * w],
+                  src + static_cast<std::ptrdiff_t>(y) * stride, static_cast<std::size_t>(w));
   };
   auto neutral = [](const std::uint8_t* src, int stride, int w, int h) {
     for (int y = 0; y < h; ++y) {
@@ -325,7 +343,8 @@ DecodedVideo decode_video(const std::string& path, long max_frames, DecodedVideo
   auto done = [&] { return max_frames >= 0 && static_cast<long>(out.frames.size()) >= max_frames; };
   auto drain = [&] {
     while (!done() && (rc = avcodec_receive_frame(codec.get(), frame.get())) == 0) {
-      if (frame->width != out.width || frame->height != out.height) throw Error(path + ": the picture size changes within the video");
+      if (frame->width != out.width || frame->height != out.height)
+        throw Error(path + ": the picture size changes within the video");
       const AVFrame* src = frame.get();
       const auto format = static_cast<AVPixelFormat>(frame->format);
       if (out.frames.empty()) {
@@ -334,8 +353,8 @@ DecodedVideo decode_video(const std::string& path, long max_frames, DecodedVideo
       }
       if (format != AV_PIX_FMT_YUV420P && format != AV_PIX_FMT_YUVJ420P) {
         if (!sws) {
-          sws.reset(sws_getContext(out.width, out.height, format, out.width, out.height, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr,
-                                   nullptr, nullptr));
+          sws.reset(sws_getContext(out.width, out.height, format, out.width, out.height,
+                                   AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr, nullptr));
           if (!sws) throw Error(path + ": cannot convert its pixel format to yuv420p");
           out.full_range = false;
           out.bt709 = false;
@@ -344,8 +363,10 @@ DecodedVideo decode_video(const std::string& path, long max_frames, DecodedVideo
         converted->format = AV_PIX_FMT_YUV420P;
         converted->width = out.width;
         converted->height = out.height;
-        if (av_frame_get_buffer(converted.get(), 0) < 0) throw Error(path + ": out of memory converting a frame");
-        sws_scale(sws.get(), frame->data, frame->linesize, 0, frame->height, converted->data, converted->linesize);
+        if (av_frame_get_buffer(converted.get(), 0) < 0)
+          throw Error(path + ": out of memory converting a frame");
+        sws_scale(sws.get(), frame->data, frame->linesize, 0, frame->height, converted->data,
+                  converted->linesize);
         src = converted.get();
       }
       DecodedVideo::Frame f;
@@ -362,7 +383,8 @@ DecodedVideo decode_video(const std::string& path, long max_frames, DecodedVideo
       out.frames.push_back(std::move(f));
       av_frame_unref(frame.get());
     }
-    if (!done() && rc != AVERROR(EAGAIN) && rc != AVERROR_EOF) throw Error(path + ": cannot decode: " + av_error(rc));
+    if (!done() && rc != AVERROR(EAGAIN) && rc != AVERROR_EOF)
+      throw Error(path + ": cannot decode: " + av_error(rc));
   };
   while (!done() && av_read_frame(in.get(), pkt.get()) >= 0) {
     if (pkt->stream_index == vs) {

@@ -42,9 +42,9 @@ struct VideoInfo {
   std::string pixel_format;  // e.g. "yuv420p"
   std::string container;     // e.g. "mov,mp4,m4a,3gp,3g2,mj2"
   int width = 0, height = 0;
-  double fps = 0;            // the stream's average frame rate
-  long frames = 0;           // video packets
-  double duration = 0;       // seconds
+  double fps = 0;       // the stream's average frame rate
+  long frames = 0;      // video packets
+  double duration = 0;  // seconds
 };
 VideoInfo probe_video(const std::string& path);
 

@@ -10,16 +10,19 @@
 
 namespace natlab::test {
 
-inline std::string fixture(const std::string& name) { return std::string(NATLAB_TEST_DATA) + "/" + name; }
+inline std::string fixture(const std::string& name) {
+  return std::string(NATLAB_TEST_DATA) + "/" + name;
+}
 
 // ../shared/data beside the repository, or "" when this machine does not have it.
 inline std::string shared_data() {
-  auto p = std::filesystem::path(NATLAB_TEST_DATA).parent_path().parent_path().parent_path() / "shared" / "data";
+  auto p = std::filesystem::path(NATLAB_TEST_DATA).parent_path().parent_path().parent_path() /
+           "shared" / "data";
   return std::filesystem::is_directory(p) ? p.string() : std::string();
 }
 
-#define NATLAB_REQUIRE_SHARED_DATA()                                                   \
-  do {                                                                                 \
+#define NATLAB_REQUIRE_SHARED_DATA()                                                       \
+  do {                                                                                     \
     if (::natlab::test::shared_data().empty()) GTEST_SKIP() << "../shared/data is absent"; \
   } while (0)
 
@@ -36,7 +39,7 @@ std::string thrown_message(F&& f) {
 
 // Expects `statement` to throw an exception whose what() is exactly `expected_message` (as fmt's
 // EXPECT_THROW_MSG); on failure gtest prints the statement and the message it got, or "(no error)".
-#define EXPECT_THROW_MSG(statement, expected_message)                                      \
+#define EXPECT_THROW_MSG(statement, expected_message)                             \
   EXPECT_EQ(::natlab::test::thrown_message([&] { statement; }), expected_message) \
       << "from: " #statement
 
@@ -73,6 +76,8 @@ inline CommandResult run_shell(const std::string& command) {
 }
 
 // Runs the natlab executable with `args` (shell-quoted by the caller).
-inline CommandResult run_natlab(const std::string& args) { return run_shell(std::string(NATLAB_BINARY) + " " + args); }
+inline CommandResult run_natlab(const std::string& args) {
+  return run_shell(std::string(NATLAB_BINARY) + " " + args);
+}
 
 }  // namespace natlab::test

@@ -25,10 +25,12 @@ void write(const std::string& path, const std::string& text) {
 
 TEST(AnalyzeCli, WritesEveryFile) {
   TempDir out;
-  auto r = run_natlab("analyze " + fixture("analysis/strong.tsv") + " --out " + out.path.string() + " --levels Orig,Gen,Bln");
+  auto r = run_natlab("analyze " + fixture("analysis/strong.tsv") + " --out " + out.path.string() +
+                      " --levels Orig,Gen,Bln");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* f : {"results.json", "descriptives.csv", "anova.csv", "tukey.csv", "repeated_measures.csv", "nonparametric.csv",
-                        "report.md", "report.html", "figure.svg", "figure.png"})
+  for (const char* f :
+       {"results.json", "descriptives.csv", "anova.csv", "tukey.csv", "repeated_measures.csv",
+        "nonparametric.csv", "report.md", "report.html", "figure.svg", "figure.png"})
     EXPECT_TRUE(std::filesystem::file_size(out / f) > 100) << f;
   std::ifstream in(out / "results.json");
   const auto j = nlohmann::json::parse(in);
@@ -37,7 +39,8 @@ TEST(AnalyzeCli, WritesEveryFile) {
   EXPECT_EQ(j["config"]["levels"], nlohmann::json({"Orig", "Gen", "Bln"}));
   EXPECT_EQ(j["tukey"]["pairs"][0]["a"], "Gen");
   EXPECT_EQ(j["tukey"]["pairs"][0]["b"], "Orig");
-  EXPECT_NEAR(j["tukey"]["pairs"][0]["diff"].get<double>(), -1.1666666666666670, 1e-12);  // R: Orig-Gen 1.1666...
+  EXPECT_NEAR(j["tukey"]["pairs"][0]["diff"].get<double>(), -1.1666666666666670,
+              1e-12);  // R: Orig-Gen 1.1666...
   EXPECT_NEAR(j["anova"]["between"]["f"].get<double>(), 12.103487490523122, 1e-9);
   std::ifstream md(out / "report.md");
   std::string text((std::istreambuf_iterator<char>(md)), {});
@@ -50,11 +53,16 @@ TEST(AnalyzeCli, WritesEveryFile) {
 
 TEST(AnalyzeCli, FolderScanSkipsEventLogsAndOtherTables) {
   TempDir d;
-  const std::string head = "participant\tsession\ttrial\tstimulus\tcategory\trating\tresponse_time_ms\n";
-  write(d / "sub-01/beh/sub-01_task-naturalness_beh.tsv", head + "sub-01\t1\t1\tGen_1\tGen\t2\t900\nsub-01\t1\t2\tOrig_1\tOrig\t4\t800\n"
-                                                          "sub-01\t1\t3\tGen_2\tGen\tn/a\tn/a\nsub-01\t1\t4\tOrig_2\tOrig\t5\t700\n");
-  write(d / "sub-02/beh/sub-02_task-naturalness_beh.tsv", head + "sub-02\t1\t1\tGen_1\tGen\t1\t900\nsub-02\t1\t2\tOrig_1\tOrig\t4\t800\n"
-                                                          "sub-02\t1\t3\tGen_2\tGen\t2\t1000\nsub-02\t1\t4\tOrig_2\tOrig\t3\t700\n");
+  const std::string head =
+      "participant\tsession\ttrial\tstimulus\tcategory\trating\tresponse_time_ms\n";
+  write(d / "sub-01/beh/sub-01_task-naturalness_beh.tsv",
+        head +
+            "sub-01\t1\t1\tGen_1\tGen\t2\t900\nsub-01\t1\t2\tOrig_1\tOrig\t4\t800\n"
+            "sub-01\t1\t3\tGen_2\tGen\tn/a\tn/a\nsub-01\t1\t4\tOrig_2\tOrig\t5\t700\n");
+  write(d / "sub-02/beh/sub-02_task-naturalness_beh.tsv",
+        head +
+            "sub-02\t1\t1\tGen_1\tGen\t1\t900\nsub-02\t1\t2\tOrig_1\tOrig\t4\t800\n"
+            "sub-02\t1\t3\tGen_2\tGen\t2\t1000\nsub-02\t1\t4\tOrig_2\tOrig\t3\t700\n");
   write(d / "sub-02/beh/sub-02_task-naturalness_events.tsv", "onset\tduration\n0.1\t0.016\n");
   write(d / "participants.tsv", "participant_id\tage\nsub-01\t30\n");
   const an::RatingTable t = an::read_ratings({d.path.string()});
@@ -63,22 +71,28 @@ TEST(AnalyzeCli, FolderScanSkipsEventLogsAndOtherTables) {
   ASSERT_EQ(t.skipped.size(), 1u);
   EXPECT_NE(t.skipped[0].file.find("participants.tsv"), std::string::npos);
   TempDir out;
-  auto r = run_natlab("analyze " + d.path.string() + " --out " + out.path.string() + " --unit participant");
+  auto r = run_natlab("analyze " + d.path.string() + " --out " + out.path.string() +
+                      " --unit participant");
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("1 n/a"), std::string::npos) << r.output;
 }
 
 TEST(AnalyzeCli, ErrorsNameFileAndLine) {
   TempDir d;
-  write(d / "bad.tsv", "participant\tstimulus\tcategory\trating\ns1\tx\tGen\t3\ns1\ty\tGen\tthree\n");
+  write(d / "bad.tsv",
+        "participant\tstimulus\tcategory\trating\ns1\tx\tGen\t3\ns1\ty\tGen\tthree\n");
   write(d / "nocol.csv", "participant,stimulus,category\ns1,x,Gen\n");
   TempDir out;
   auto r = run_natlab("analyze " + (d / "bad.tsv") + " --out " + out.path.string());
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("natlab: error: " + (d / "bad.tsv") + ":3: rating 'three' is not a number"), std::string::npos) << r.output;
+  EXPECT_NE(
+      r.output.find("natlab: error: " + (d / "bad.tsv") + ":3: rating 'three' is not a number"),
+      std::string::npos)
+      << r.output;
   r = run_natlab("analyze " + (d / "nocol.csv") + " --out " + out.path.string());
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find(d / "nocol.csv" + ":1: missing column 'rating'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(d / "nocol.csv" + ":1: missing column 'rating'"), std::string::npos)
+      << r.output;
   EXPECT_THROW(an::parse_ratings("a\tb\n", "x.tsv", '\t'), natlab::Error);
 }
 
@@ -91,22 +105,32 @@ std::string read_text(const std::string& path) {
 TEST(AnalyzeCli, RatingsOffTheScaleStopOrAreLeftOutAndCounted) {
   TempDir d, out;
   const std::string clean = read_text(fixture("analysis/strong.tsv"));
-  write(d / "off.tsv", clean + "sub-99\t1\t1\t1\tGen_01\tGen\t1\t0\t900\nsub-99\t1\t2\t1\tGen_02\tGen\t1\t3.5\t900\n"
-                               "sub-99\t1\t3\t1\tOrig_01\tOrig\t1\t99\t900\nsub-99\t1\t4\t1\tBln_01\tBln\t1\t-1\t900\n");
+  write(
+      d / "off.tsv",
+      clean +
+          "sub-99\t1\t1\t1\tGen_01\tGen\t1\t0\t900\nsub-99\t1\t2\t1\tGen_02\tGen\t1\t3.5\t900\n"
+          "sub-99\t1\t3\t1\tOrig_01\tOrig\t1\t99\t900\nsub-99\t1\t4\t1\tBln_01\tBln\t1\t-1\t900\n");
   auto r = run_natlab("analyze " + (d / "off.tsv") + " --out " + out.path.string());
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find(d / "off.tsv" + ":92: rating '0' is not a whole number on the 1–5 scale"), std::string::npos) << r.output;
-  r = run_natlab("analyze " + (d / "off.tsv") + " --out " + out.path.string() + " --exclude-out-of-scale");
+  EXPECT_NE(r.output.find(d / "off.tsv" + ":92: rating '0' is not a whole number on the 1–5 scale"),
+            std::string::npos)
+      << r.output;
+  r = run_natlab("analyze " + (d / "off.tsv") + " --out " + out.path.string() +
+                 " --exclude-out-of-scale");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("4 rating(s) off the scale were left out"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("4 rating(s) off the scale were left out"), std::string::npos)
+      << r.output;
   const auto j = nlohmann::json::parse(read_text(out / "results.json"));
   EXPECT_EQ(j["input"]["n_out_of_scale"], 4);
   EXPECT_EQ(j["input"]["n_ratings"], 90);
-  EXPECT_NEAR(j["anova"]["between"]["f"].get<double>(), 12.103487490523122, 1e-9);  // as the clean file
+  EXPECT_NEAR(j["anova"]["between"]["f"].get<double>(), 12.103487490523122,
+              1e-9);  // as the clean file
   // On a 0-100 scale the same values are in range except 3.5 and -1.
   r = run_natlab("analyze " + (d / "off.tsv") + " --out " + out.path.string() + " --scale 0,100");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find(":93: rating '3.5' is not a whole number on the 0–100 scale"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(":93: rating '3.5' is not a whole number on the 0–100 scale"),
+            std::string::npos)
+      << r.output;
   r = run_natlab("analyze " + (d / "off.tsv") + " --out " + out.path.string() + " --scale 5,1");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("--scale must be MIN,MAX with MIN < MAX"), std::string::npos) << r.output;
@@ -118,7 +142,8 @@ TEST(AnalyzeCli, DuplicateFilesColumnsAndTrialsAreErrors) {
   const std::string clean = read_text(fixture("analysis/strong.tsv"));
   write(d / "a.tsv", clean);
   write(d / "copy/a.tsv", clean);
-  auto r = run_natlab("analyze " + (d / "a.tsv") + " " + (d / "a.tsv") + " --out " + out.path.string());
+  auto r =
+      run_natlab("analyze " + (d / "a.tsv") + " " + (d / "a.tsv") + " --out " + out.path.string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("'" + (d / "a.tsv") + "' is given twice"), std::string::npos) << r.output;
   r = run_natlab("analyze " + d.path.string() + " --out " + out.path.string());
@@ -128,16 +153,21 @@ TEST(AnalyzeCli, DuplicateFilesColumnsAndTrialsAreErrors) {
   write(d / "cols.tsv", "participant\tstimulus\tcategory\trating\trating\ns1\tx\tGen\t3\t4\n");
   r = run_natlab("analyze " + (d / "cols.tsv") + " --out " + out.path.string());
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find(d / "cols.tsv" + ":1: column 'rating' appears twice"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(d / "cols.tsv" + ":1: column 'rating' appears twice"), std::string::npos)
+      << r.output;
 
-  // A session run twice into one file: trial rows repeat (participant, session, stimulus, repetition).
+  // A session run twice into one file: trial rows repeat (participant, session, stimulus,
+  // repetition).
   const std::string second_run = clean.substr(clean.find('\n') + 1, 200);
   write(d / "twice.tsv", clean + second_run.substr(0, second_run.rfind('\n') + 1));
   r = run_natlab("analyze " + (d / "twice.tsv") + " --out " + out.path.string());
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find(d / "twice.tsv" + ":92: participant sub-01, session 1, stimulus Bln_01, repetition 1 is already rated at " +
-                          (d / "twice.tsv") + ":2"),
-            std::string::npos)
+  EXPECT_NE(
+      r.output.find(
+          d / "twice.tsv" +
+          ":92: participant sub-01, session 1, stimulus Bln_01, repetition 1 is already rated at " +
+          (d / "twice.tsv") + ":2"),
+      std::string::npos)
       << r.output;
 }
 
@@ -150,17 +180,23 @@ TEST(AnalyzeCli, IncompleteRowIsNamedAndLeftOut) {
   write(d / "torn.tsv", text);
   auto r = run_natlab("analyze " + (d / "torn.tsv") + " --out " + out.path.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("note: " + (d / "torn.tsv") + ":4: 5 of 9 fields (an incomplete row, left out)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("note: " + (d / "torn.tsv") +
+                          ":4: 5 of 9 fields (an incomplete row, left out)"),
+            std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("90 ratings"), std::string::npos) << r.output;
 }
 
 // Issue 13: no variance within any level reported "no significant effect, F = inf".
 TEST(AnalyzeCli, RatingsWithoutVarianceWithinLevelsAreDegenerate) {
   TempDir d, out;
-  write(d / "flat.tsv", "participant\tstimulus\tcategory\trating\ns1\tx\tGen\t2\ns2\tx\tGen\t2\ns1\ty\tOrig\t4\ns2\ty\tOrig\t4\n");
+  write(d / "flat.tsv",
+        "participant\tstimulus\tcategory\trating\ns1\tx\tGen\t2\ns2\tx\tGen\t2\ns1\ty\tOrig\t4\ns2"
+        "\ty\tOrig\t4\n");
   auto r = run_natlab("analyze " + (d / "flat.tsv") + " --out " + out.path.string());
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("do not vary within any level of 'category'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("do not vary within any level of 'category'"), std::string::npos)
+      << r.output;
   EXPECT_FALSE(std::filesystem::exists(out / "results.json"));
 }
 
@@ -170,8 +206,9 @@ TEST(AnalyzeCli, ManyLevelsStayFastAndLeaveOutTheFigure) {
   std::string text = "participant\tstimulus\tcategory\trating\n";
   for (int level = 0; level < 200; ++level)
     for (int p = 0; p < 3; ++p)
-      text += "p" + std::to_string(p) + "\ts" + std::to_string(level) + "\tL" + std::to_string(1000 + level) + "\t" +
-              std::to_string(1 + (level * 7 + p * 3) % 5) + "\n";
+      text += "p" + std::to_string(p) + "\ts" + std::to_string(level) + "\tL" +
+              std::to_string(1000 + level) + "\t" + std::to_string(1 + (level * 7 + p * 3) % 5) +
+              "\n";
   write(d / "many.tsv", text);
   auto r = run_natlab("analyze " + (d / "many.tsv") + " --out " + out.path.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -179,7 +216,8 @@ TEST(AnalyzeCli, ManyLevelsStayFastAndLeaveOutTheFigure) {
   EXPECT_FALSE(std::filesystem::exists(out / "figure.png"));
   EXPECT_EQ(r.output.find("figure.svg"), std::string::npos) << r.output;
   const std::string md = read_text(out / "report.md");
-  EXPECT_NE(md.find("Not drawn: 200 levels are more than the 24 a figure can show"), std::string::npos);
+  EXPECT_NE(md.find("Not drawn: 200 levels are more than the 24 a figure can show"),
+            std::string::npos);
   EXPECT_NE(md.find("The table shows the first 50 of the 19900 pairs"), std::string::npos);
   const auto j = nlohmann::json::parse(read_text(out / "results.json"));
   EXPECT_EQ(j["tukey"]["pairs"].size(), 19900u);
@@ -187,28 +225,36 @@ TEST(AnalyzeCli, ManyLevelsStayFastAndLeaveOutTheFigure) {
 
 TEST(AnalyzeCli, StimuliAddsTheRatingsAndMotionCuesSection) {
   // A made-up stimulus set of 6 stimuli and two participants' ratings: the faster the planted
-  // foot, the lower the rating. R: x <- c(0.01, 0.02, 0.05, 0.06, 0.3, 0.4); y <- c(4.5, 4, 4, 3.5, 2, 1.5)
+  // foot, the lower the rating. R: x <- c(0.01, 0.02, 0.05, 0.06, 0.3, 0.4); y <- c(4.5, 4, 4, 3.5,
+  // 2, 1.5)
   //   cor.test(x, y): r = -0.98273102786948907, p = 0.0004447511436952597 (R 4.2.2, digits = 17)
   //   cor.test(x, y, method = "spearman", exact = FALSE): rho = -0.98561076060916231
   TempDir d;
   const double x[] = {0.01, 0.02, 0.05, 0.06, 0.3, 0.4};
   const int a[] = {5, 4, 4, 3, 2, 1}, b[] = {4, 4, 4, 4, 2, 2};
   const char* cat[] = {"Orig", "Orig", "Bln", "Bln", "Gen", "Gen"};
-  nlohmann::json m = {{"format", "natlab-stimulus-set"}, {"stimuli", nlohmann::json::array()}, {"spread_mm", {{"Orig", 150.0}, {"Gen", 60.0}}}};
+  nlohmann::json m = {{"format", "natlab-stimulus-set"},
+                      {"stimuli", nlohmann::json::array()},
+                      {"spread_mm", {{"Orig", 150.0}, {"Gen", 60.0}}}};
   std::string tsv = "participant\tstimulus\tcategory\trating\n";
   for (int i = 0; i < 6; ++i) {
     const std::string id = "st" + std::to_string(i);
-    m["stimuli"].push_back({{"id", id}, {"category", cat[i]}, {"cues", {{"planted_foot_speed_m_per_s", x[i]}, {"frozen_frames", 0}}}});
+    m["stimuli"].push_back(
+        {{"id", id},
+         {"category", cat[i]},
+         {"cues", {{"planted_foot_speed_m_per_s", x[i]}, {"frozen_frames", 0}}}});
     tsv += "p1\t" + id + "\t" + cat[i] + "\t" + std::to_string(a[i]) + "\n";
     tsv += "p2\t" + id + "\t" + cat[i] + "\t" + std::to_string(b[i]) + "\n";
   }
   write(d / "set/manifest.json", m.dump(2));
   write(d / "data/sub-01/beh/sub-01_task-naturalness_beh.tsv", tsv);
   TempDir out;
-  auto r = run_natlab("analyze " + (d / "data") + " --stimuli " + (d / "set") + " --out " + out.path.string());
+  auto r = run_natlab("analyze " + (d / "data") + " --stimuli " + (d / "set") + " --out " +
+                      out.path.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("Planted-foot speed (m/s): r = -0.983"), std::string::npos) << r.output;
-  for (const char* f : {"cues.csv", "cues.svg", "cues.png"}) EXPECT_TRUE(std::filesystem::file_size(out / f) > 100) << f;
+  for (const char* f : {"cues.csv", "cues.svg", "cues.png"})
+    EXPECT_TRUE(std::filesystem::file_size(out / f) > 100) << f;
   std::ifstream in(out / "results.json");
   const auto j = nlohmann::json::parse(in);
   const auto& c = j["motion_cues"];
@@ -231,7 +277,8 @@ TEST(AnalyzeCli, StimuliAddsTheRatingsAndMotionCuesSection) {
     EXPECT_NE(text.find("Orig 150 mm"), std::string::npos) << report;
   }
   // The session file names the set: found without --stimuli.
-  write(d / "data/sub-01/beh/sub-01_task-naturalness_run-1_session.json", nlohmann::json{{"stimuli_dir", d / "set"}}.dump());
+  write(d / "data/sub-01/beh/sub-01_task-naturalness_run-1_session.json",
+        nlohmann::json{{"stimuli_dir", d / "set"}}.dump());
   TempDir out2;
   r = run_natlab("analyze " + (d / "data") + " --out " + out2.path.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -245,16 +292,19 @@ TEST(AnalyzeCli, StimuliAddsTheRatingsAndMotionCuesSection) {
   std::ifstream rin(out3 / "report.md");
   const std::string text((std::istreambuf_iterator<char>(rin)), {});
   EXPECT_EQ(text.find("## Ratings and motion cues"), std::string::npos);
-  EXPECT_NE(text.find("the section on ratings and motion cues is omitted"), std::string::npos) << text;
+  EXPECT_NE(text.find("the section on ratings and motion cues is omitted"), std::string::npos)
+      << text;
   EXPECT_FALSE(std::filesystem::exists(out3 / "cues.svg"));
   // A wrong folder is an error.
-  r = run_natlab("analyze " + (d / "data") + " --stimuli " + (d / "nowhere") + " --out " + out3.path.string());
+  r = run_natlab("analyze " + (d / "data") + " --stimuli " + (d / "nowhere") + " --out " +
+                 out3.path.string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("manifest"), std::string::npos) << r.output;
 }
 
 TEST(StatsCli, PtukeyAndQtukey) {
-  // R: ptukey(3.5, 3, 10) = 0.92289668916, qtukey(0.95, 3, Inf) = 3.3144981, ptukey(8, 3, 27, lower = FALSE) = 1.5299290e-05
+  // R: ptukey(3.5, 3, 10) = 0.92289668916, qtukey(0.95, 3, Inf) = 3.3144981, ptukey(8, 3, 27, lower
+  // = FALSE) = 1.5299290e-05
   auto r = run_natlab("stats ptukey 3.5 3 10");
   EXPECT_EQ(r.output, "0.9228966892\n");
   r = run_natlab("stats qtukey 0.95 3 inf");
@@ -289,7 +339,8 @@ TEST(AnalyzeCli, OutputNeverOverwritesAnInput) {
   write(d / "report.md", read_text(fixture("analysis/strong.tsv")));  // any name is read as TSV
   auto r = run_natlab("analyze " + (d / "report.md") + " --out " + d.path.string());
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("would overwrite the input " + (d / "report.md")), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("would overwrite the input " + (d / "report.md")), std::string::npos)
+      << r.output;
   EXPECT_EQ(read_text(d / "report.md"), read_text(fixture("analysis/strong.tsv")));
   EXPECT_FALSE(std::filesystem::exists(d / "results.json"));
 }
@@ -297,10 +348,12 @@ TEST(AnalyzeCli, OutputNeverOverwritesAnInput) {
 // Found by scripts/robustness-sweep.py: strtod read '0x3' as 3, and a fifo as input hung.
 TEST(AnalyzeCli, HexRatingsAndFifosAreErrors) {
   TempDir d, out;
-  write(d / "hex.tsv", "participant\tstimulus\tcategory\trating\ns1\tx\tGen\t0x3\ns2\ty\tOrig\t4\n");
+  write(d / "hex.tsv",
+        "participant\tstimulus\tcategory\trating\ns1\tx\tGen\t0x3\ns2\ty\tOrig\t4\n");
   auto r = run_natlab("analyze " + (d / "hex.tsv") + " --out " + out.path.string());
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find(d / "hex.tsv" + ":2: rating '0x3' is not a number"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(d / "hex.tsv" + ":2: rating '0x3' is not a number"), std::string::npos)
+      << r.output;
   ASSERT_EQ(mkfifo((d / "fifo.tsv").c_str(), 0644), 0);
   r = run_natlab("analyze " + (d / "fifo.tsv") + " --out " + out.path.string());
   EXPECT_EQ(r.exit_code, 1);

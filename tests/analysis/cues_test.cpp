@@ -29,19 +29,24 @@ struct Reference {
   std::array<double, 2> spearman;  // cor.test(x, y, method = "spearman", exact = FALSE): rho, p
 };
 
-// ---- planted: 15 stimuli (5 Orig, 5 Bln, 5 Gen), planted-foot speed and mean ratings of 4 participants
+// ---- planted: 15 stimuli (5 Orig, 5 Bln, 5 Gen), planted-foot speed and mean ratings of 4
+// participants
 Reference planted() {
-  return {{0.011, 0.008, 0.015, 0.020, 0.006, 0.047, 0.052, 0.031, 0.060, 0.044, 0.353, 0.290, 0.410, 0.120, 0.380},
-          {4.25, 4.00, 3.75, 4.50, 4.00, 3.50, 3.75, 4.00, 3.25, 3.50, 2.00, 2.50, 1.75, 3.00, 2.25},
-          {-9.4638957221119202e-01, -1.0563360504470378e+01, 1.3000000000000000e+01, 9.4918333945670338e-08},
-          {-9.0845123774844627e-01, 2.8024517695555220e-06}};
+  return {
+      {0.011, 0.008, 0.015, 0.020, 0.006, 0.047, 0.052, 0.031, 0.060, 0.044, 0.353, 0.290, 0.410,
+       0.120, 0.380},
+      {4.25, 4.00, 3.75, 4.50, 4.00, 3.50, 3.75, 4.00, 3.25, 3.50, 2.00, 2.50, 1.75, 3.00, 2.25},
+      {-9.4638957221119202e-01, -1.0563360504470378e+01, 1.3000000000000000e+01,
+       9.4918333945670338e-08},
+      {-9.0845123774844627e-01, 2.8024517695555220e-06}};
 }
 
 // ---- frozen: ties in x (mostly no frozen frames) and in y
 Reference frozen() {
   return {{0, 0, 0, 0, 42, 0, 0, 84, 0, 0, 0, 12},
           {3.5, 4.0, 3.5, 4.5, 2.0, 3.0, 4.0, 1.5, 3.5, 3.0, 4.0, 3.0},
-          {-0.8452149870911593865, -5.0012578802430329716, 10.0000000000000000000, 0.0005363383428844934},
+          {-0.8452149870911593865, -5.0012578802430329716, 10.0000000000000000000,
+           0.0005363383428844934},
           {-0.7314679013132823204, 0.0068596516967942495}};
 }
 
@@ -58,7 +63,8 @@ void expect_rel(double got, double want, double rel, const std::string& what) {
 }
 
 TEST(Correlation, PearsonAndSpearmanAsRCorTest) {
-  for (const auto& [name, ref] : {std::pair{"planted", planted()}, {"frozen", frozen()}, {"weak", weak()}}) {
+  for (const auto& [name, ref] :
+       {std::pair{"planted", planted()}, {"frozen", frozen()}, {"weak", weak()}}) {
     const Correlation p = pearson(ref.x, ref.y);
     EXPECT_EQ(p.n, ref.x.size()) << name;
     expect_rel(p.r, ref.pearson[0], 1e-12, std::string(name) + " r");
@@ -76,7 +82,8 @@ TEST(Correlation, EdgeCases) {
   Correlation c = pearson({1, 2, 3, 4}, {2, 2, 2, 2});
   EXPECT_TRUE(std::isnan(c.r));
   EXPECT_TRUE(std::isnan(c.p));
-  c = pearson(std::vector<double>(45, 0.01), std::vector<double>(45, 0.0));  // not r = 0 from rounding
+  c = pearson(std::vector<double>(45, 0.01),
+              std::vector<double>(45, 0.0));  // not r = 0 from rounding
   EXPECT_TRUE(std::isnan(c.r));
   std::vector<double> rising(45);
   for (std::size_t i = 0; i < rising.size(); ++i) rising[i] = static_cast<double>(i);
@@ -98,7 +105,8 @@ TEST(Correlation, EdgeCases) {
 // A manifest of the "planted" data: ids s00..s14, 5 per category, a constant cue, spreads.
 nlohmann::json planted_manifest() {
   const Reference ref = planted();
-  nlohmann::json m = {{"format", "natlab-stimulus-set"}, {"version", 1}, {"stimuli", nlohmann::json::array()}};
+  nlohmann::json m = {
+      {"format", "natlab-stimulus-set"}, {"version", 1}, {"stimuli", nlohmann::json::array()}};
   const char* cats[] = {"Orig", "Bln", "Gen"};
   for (std::size_t i = 0; i < ref.x.size(); ++i) {
     char id[32];
@@ -106,8 +114,11 @@ nlohmann::json planted_manifest() {
     m["stimuli"].push_back({{"id", id},
                             {"category", cats[i / 5]},
                             {"file", std::string(id) + ".npy"},
-                            {"cues", {{"planted_foot_speed_m_per_s", ref.x[i]}, {"frozen_frames", 0}, {"mean_jerk_m_per_s3", 300.0 + 100 * ref.y[i]},
-                                      {"note", "not a number"}}}});
+                            {"cues",
+                             {{"planted_foot_speed_m_per_s", ref.x[i]},
+                              {"frozen_frames", 0},
+                              {"mean_jerk_m_per_s3", 300.0 + 100 * ref.y[i]},
+                              {"note", "not a number"}}}});
   }
   m["spread_mm"] = {{"Orig", 175.0}, {"Gen", 63.0}, {"Bln", nullptr}};
   return m;
@@ -119,10 +130,12 @@ std::string planted_ratings() {
   const char* cats[] = {"Orig", "Bln", "Gen"};
   std::string tsv = "participant\tstimulus\tcategory\trating\n";
   for (std::size_t i = 0; i < ref.y.size(); ++i) {
-    const int base = static_cast<int>(std::floor(ref.y[i])), up = static_cast<int>(std::lround((ref.y[i] - base) * 4));
+    const int base = static_cast<int>(std::floor(ref.y[i])),
+              up = static_cast<int>(std::lround((ref.y[i] - base) * 4));
     for (int p = 0; p < 4; ++p) {
       char row[128];
-      std::snprintf(row, sizeof row, "sub-%02d\ts%02zu\t%s\t%d\n", p + 1, i, cats[i / 5], base + (p < up ? 1 : 0));
+      std::snprintf(row, sizeof row, "sub-%02d\ts%02zu\t%s\t%d\n", p + 1, i, cats[i / 5],
+                    base + (p < up ? 1 : 0));
       tsv += row;
     }
   }
@@ -141,7 +154,8 @@ TEST(Cues, RelatesManifestCuesToMeanRatings) {
   ASSERT_EQ(m.stimuli.size(), 15u);
   EXPECT_EQ(m.stimuli[0].cues.size(), 3u);  // the string member is not a cue
   EXPECT_EQ(m.spread_mm.size(), 2u);        // null: no spread
-  const RatingTable table = parse_ratings(planted_ratings() + "sub-01\tzz\tGen\t3\n", "r.tsv", '\t');
+  const RatingTable table =
+      parse_ratings(planted_ratings() + "sub-01\tzz\tGen\t3\n", "r.tsv", '\t');
   const CueAnalysis a = relate_cues(table, m, {"Orig", "Gen", "Bln"});
   ASSERT_EQ(a.stimuli.size(), 15u);
   EXPECT_EQ(a.unmatched, std::vector<std::string>{"zz"});
@@ -166,7 +180,8 @@ TEST(Cues, RelatesManifestCuesToMeanRatings) {
   ASSERT_EQ(a.spread_mm.size(), 2u);
   EXPECT_EQ(a.spread_mm[0], (std::pair<std::string, double>{"Orig", 175.0}));
   // A manifest of another study: an error, not an empty section.
-  const RatingTable other = parse_ratings("participant\tstimulus\tcategory\trating\np\tq\tGen\t3\n", "o.tsv", '\t');
+  const RatingTable other =
+      parse_ratings("participant\tstimulus\tcategory\trating\np\tq\tGen\t3\n", "o.tsv", '\t');
   EXPECT_THROW(relate_cues(other, m, {}), natlab::Error);
 }
 
@@ -191,15 +206,18 @@ TEST(Cues, StimulusSetFoundThroughTheSessionFiles) {
   // No session file: nothing.
   EXPECT_FALSE(recorded_stimuli_dir({d / "data"}).has_value());
   // A session naming a set that is not here: nothing, and a note.
-  write(d / "data/sub-01/beh/sub-01_task-naturalness_run-1_session.json", nlohmann::json{{"stimuli_dir", d / "moved"}}.dump());
+  write(d / "data/sub-01/beh/sub-01_task-naturalness_run-1_session.json",
+        nlohmann::json{{"stimuli_dir", d / "moved"}}.dump());
   std::vector<std::string> notes;
   EXPECT_FALSE(recorded_stimuli_dir({d / "data"}, &notes).has_value());
   ASSERT_EQ(notes.size(), 1u);
   EXPECT_NE(notes[0].find("moved"), std::string::npos);
   // An existing one, from the folder or from the TSV itself.
-  write(d / "data/sub-01/beh/sub-01_task-naturalness_run-2_session.json", nlohmann::json{{"stimuli_dir", d / "stimuli"}}.dump());
+  write(d / "data/sub-01/beh/sub-01_task-naturalness_run-2_session.json",
+        nlohmann::json{{"stimuli_dir", d / "stimuli"}}.dump());
   EXPECT_EQ(recorded_stimuli_dir({d / "data"}), d / "stimuli");
-  EXPECT_EQ(recorded_stimuli_dir({d / "data/sub-01/beh/sub-01_task-naturalness_beh.tsv"}), d / "stimuli");
+  EXPECT_EQ(recorded_stimuli_dir({d / "data/sub-01/beh/sub-01_task-naturalness_beh.tsv"}),
+            d / "stimuli");
 }
 
 TEST(Cues, StudyWithoutManifestSaysSo) {
@@ -207,7 +225,8 @@ TEST(Cues, StudyWithoutManifestSaysSo) {
   const StudyResults r = analyze_study(table, StudyConfig{});
   EXPECT_FALSE(r.cues.has_value());
   bool noted = false;
-  for (const auto& n : r.notes) noted = noted || n.find("motion cues is omitted") != std::string::npos;
+  for (const auto& n : r.notes)
+    noted = noted || n.find("motion cues is omitted") != std::string::npos;
   EXPECT_TRUE(noted);
 }
 

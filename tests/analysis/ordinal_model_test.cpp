@@ -4,11 +4,11 @@
 //   library(ordinal)
 //   d <- read.delim("clmm-balanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]
 //   d$category <- factor(d$category)
-//   m  <- clmm(ordered(rating) ~ category + (1 | participant) + (1 | stimulus), data = d, link = "logit")
-//   m0 <- clmm(ordered(rating) ~ 1 + (1 | participant) + (1 | stimulus), data = d, link = "logit")
-//   summary(m)$coefficients[, c("Estimate", "Std. Error")]; unlist(m$ST); logLik(m); logLik(m0)
-//   anova(m0, m)    # LR.stat, df, Pr(>Chisq)
-//   confint(m)      # Wald, for categoryGen and categoryOrig
+//   m  <- clmm(ordered(rating) ~ category + (1 | participant) + (1 | stimulus), data = d, link =
+//   "logit") m0 <- clmm(ordered(rating) ~ 1 + (1 | participant) + (1 | stimulus), data = d, link =
+//   "logit") summary(m)$coefficients[, c("Estimate", "Std. Error")]; unlist(m$ST); logLik(m);
+//   logLik(m0) anova(m0, m)    # LR.stat, df, Pr(>Chisq) confint(m)      # Wald, for categoryGen
+//   and categoryOrig
 // R is not exact itself: its inner Newton stops at max |gradient| < 1e-4 and nlminb at its
 // relative tolerance, so its estimates sit up to ~2e-5 from the optimum (natlab's log-likelihood
 // is higher than R's on every data set, see LogLikelihoodIsAtLeastRs), and its standard errors
@@ -53,47 +53,66 @@ std::vector<ClmmReference> references() {
   std::vector<ClmmReference> r(3);
   // clmm-balanced.tsv: 1350 ratings, 10 participants, 45 stimuli (15 per category), 3 repetitions.
   r[0].file = "clmm-balanced.tsv";
-  r[0].coef = {-1.58466192182268628, -0.27794968979927770, 0.85669777875376707, 2.21904216478126726, -0.68423198201235746, 0.60252570078198575};
-  r[0].se = {0.27507046012497371, 0.27138719068640194, 0.27241365477937074, 0.27987740826237067, 0.20121525616330938, 0.20073971858221570};
+  r[0].coef = {-1.58466192182268628, -0.27794968979927770, 0.85669777875376707,
+               2.21904216478126726,  -0.68423198201235746, 0.60252570078198575};
+  r[0].se = {0.27507046012497371, 0.27138719068640194, 0.27241365477937074,
+             0.27987740826237067, 0.20121525616330938, 0.20073971858221570};
   r[0].sd = {0.43875799071736349, 0.72507140813352278};
   r[0].loglik = {-2007.1674474763731, -2021.8427334670002};
   r[0].lrt = {2.9350571981254234e+01, 2.0000000000000000e+00, 4.2325712137069495e-07};
-  r[0].null_coef = {-1.55664210527235070, -0.25091003498977960, 0.88244383109030444, 2.24511059163372950};
+  r[0].null_coef = {-1.55664210527235070, -0.25091003498977960, 0.88244383109030444,
+                    2.24511059163372950};
   r[0].null_sd = {0.68926939558953160, 0.72868436251383184};
-  r[0].tight_coef = {-1.58464814799149001, -0.27793577831250976, 0.85670413742065343, 2.21906029218581491, -0.68422908258732862, 0.60252610624228176};
-  r[0].tight_se = {0.26961583628804292, 0.26568166902847790, 0.26647418903664094, 0.27394308869726175, 0.20045064955866065, 0.19981700697251539};
+  r[0].tight_coef = {-1.58464814799149001, -0.27793577831250976, 0.85670413742065343,
+                     2.21906029218581491,  -0.68422908258732862, 0.60252610624228176};
+  r[0].tight_se = {0.26961583628804292, 0.26568166902847790, 0.26647418903664094,
+                   0.27394308869726175, 0.20045064955866065, 0.19981700697251539};
   r[0].tight_sd = {0.43876410973012631, 0.72506923607602913};
   r[0].tight_loglik = -2007.1674474664367;
-  r[0].wald = {-1.07860663723244476, -0.28985732679227005, 0.20908308209413723, 0.99596831946983433};
-  // clmm-unbalanced.tsv: 766 ratings (40 n/a, 60 rows dropped), 12 participants, 12/15/9 stimuli, 2 repetitions.
+  r[0].wald = {-1.07860663723244476, -0.28985732679227005, 0.20908308209413723,
+               0.99596831946983433};
+  // clmm-unbalanced.tsv: 766 ratings (40 n/a, 60 rows dropped), 12 participants, 12/15/9 stimuli, 2
+  // repetitions.
   r[1].file = "clmm-unbalanced.tsv";
-  r[1].coef = {-2.01019986117503668, -0.54778460087832026, 0.64385552056167450, 2.07705685143544061, -1.48137696374954708, 0.51728939428564347};
-  r[1].se = {0.30109602650252154, 0.29107538404167399, 0.29147506840402354, 0.30548864533336489, 0.31508947723724073, 0.35447825824579365};
+  r[1].coef = {-2.01019986117503668, -0.54778460087832026, 0.64385552056167450,
+               2.07705685143544061,  -1.48137696374954708, 0.51728939428564347};
+  r[1].se = {0.30109602650252154, 0.29107538404167399, 0.29147506840402354,
+             0.30548864533336489, 0.31508947723724073, 0.35447825824579365};
   r[1].sd = {0.69708862563790974, 0.59052863143812573};
   r[1].loglik = {-1099.3098301356424, -1113.1491372029020};
   r[1].lrt = {2.7678614134519194e+01, 2.0000000000000000e+00, 9.7648439503957267e-07};
-  r[1].null_coef = {-1.518388387298263309, -0.052369078756094339, 1.135418083978054549, 2.561586316953430309};
+  r[1].null_coef = {-1.518388387298263309, -0.052369078756094339, 1.135418083978054549,
+                    2.561586316953430309};
   r[1].null_sd = {1.11385239062291341, 0.59710818459592441};
-  r[1].tight_coef = {-2.01020293396174976, -0.54778804949227811, 0.64386040229250963, 2.07705480325600789, -1.48138272017782713, 0.51728598396642000};
-  r[1].tight_se = {0.30109123744732119, 0.29107062382185095, 0.29147034525877946, 0.30548394853766525, 0.31508592394631396, 0.35447496975544762};
+  r[1].tight_coef = {-2.01020293396174976, -0.54778804949227811, 0.64386040229250963,
+                     2.07705480325600789,  -1.48138272017782713, 0.51728598396642000};
+  r[1].tight_se = {0.30109123744732119, 0.29107062382185095, 0.29147034525877946,
+                   0.30548394853766525, 0.31508592394631396, 0.35447496975544762};
   r[1].tight_sd = {0.69708566267282779, 0.59052605323665697};
   r[1].tight_loglik = -1099.3098300876809;
-  r[1].wald = {-2.09894099104209175, -0.86381293645700219, -0.17747522517860037, 1.21205401374988719};
+  r[1].wald = {-2.09894099104209175, -0.86381293645700219, -0.17747522517860037,
+               1.21205401374988719};
   // clmm-nearzero.tsv: 1350 ratings, 10 participants, 45 stimuli; no participant effect in the
   // data, so its SD is at the boundary (R: 1.0e-05, clmm leaves it out of the Hessian below 1e-3).
   r[2].file = "clmm-nearzero.tsv";
-  r[2].coef = {-2.01950739568124726, -0.75062455541096529, 0.45850716290023963, 1.66610921522991040, -0.81117932450038710, 0.28175317867772515};
-  r[2].se = {0.17411520152034757, 0.16446748015719972, 0.16344581647065862, 0.17090181494282980, 0.22765603427467968, 0.22704002851757246};
+  r[2].coef = {-2.01950739568124726, -0.75062455541096529, 0.45850716290023963,
+               1.66610921522991040,  -0.81117932450038710, 0.28175317867772515};
+  r[2].se = {0.17411520152034757, 0.16446748015719972, 0.16344581647065862,
+             0.17090181494282980, 0.22765603427467968, 0.22704002851757246};
   r[2].sd = {5.2813321682680769e-01, 1.0220167635719893e-05};
   r[2].loglik = {-2078.1243674156804, -2088.1213985582585};
   r[2].lrt = {1.9994062285156360e+01, 2.0000000000000000e+00, 4.5534915959147574e-05};
-  r[2].null_coef = {-1.84200061586310038, -0.57327889969772716, 0.63698793817489729, 1.84485354057733208};
+  r[2].null_coef = {-1.84200061586310038, -0.57327889969772716, 0.63698793817489729,
+                    1.84485354057733208};
   r[2].null_sd = {7.0355789423017445e-01, 5.2964449691678944e-06};
-  r[2].tight_coef = {-2.01950684300879146, -0.75062477127238836, 0.45850506173252492, 1.66609940979253968, -0.81119358808337461, 0.28172948774324069};
-  r[2].tight_se = {0.17411309307201628, 0.16446524699559792, 0.16344359713749795, 0.17089960923785269, 0.22765341931162897, 0.22703637320188663};
+  r[2].tight_coef = {-2.01950684300879146, -0.75062477127238836, 0.45850506173252492,
+                     1.66609940979253968,  -0.81119358808337461, 0.28172948774324069};
+  r[2].tight_se = {0.17411309307201628, 0.16446524699559792, 0.16344359713749795,
+                   0.17089960923785269, 0.22765341931162897, 0.22703637320188663};
   r[2].tight_sd = {5.2812565510300036e-01, 2.1095505227476311e-06};
   r[2].tight_loglik = -2078.1243674338562;
-  r[2].wald = {-1.25737695254197535, -0.36498169645879891, -0.16323710026566357, 0.72674345762111381};
+  r[2].wald = {-1.25737695254197535, -0.36498169645879891, -0.16323710026566357,
+               0.72674345762111381};
   return r;
 }
 
@@ -141,19 +160,28 @@ TEST(OrdinalModel, MatchesRClmm) {
     coef.insert(coef.end(), m.effects.begin(), m.effects.end());
     se.insert(se.end(), m.effect_se.begin(), m.effect_se.end());
     ASSERT_EQ(coef.size(), 6u);
-    const std::vector<double> sd{m.sd_stimulus, m.sd_participant}, null_sd{a.null_fit.sd_stimulus, a.null_fit.sd_participant};
-    const std::vector<double> wald{a.contrasts[0].lower, a.contrasts[0].upper, a.contrasts[1].lower, a.contrasts[1].upper};
+    const std::vector<double> sd{m.sd_stimulus, m.sd_participant},
+        null_sd{a.null_fit.sd_stimulus, a.null_fit.sd_participant};
+    const std::vector<double> wald{a.contrasts[0].lower, a.contrasts[0].upper, a.contrasts[1].lower,
+                                   a.contrasts[1].upper};
     ASSERT_EQ(a.contrasts[0].a, 1u);  // Gen - Bln
     ASSERT_EQ(a.contrasts[1].a, 2u);  // Orig - Bln
-    const double d_coef = max_abs_diff(coef, ref.coef.data()), d_se = max_abs_diff(se, ref.se.data());
-    const double d_sd = max_abs_diff(sd, ref.sd.data()), d_null = max_abs_diff(a.null_fit.thresholds, ref.null_coef.data());
-    const double d_null_sd = max_abs_diff(null_sd, ref.null_sd.data()), d_wald = max_abs_diff(wald, ref.wald.data());
-    const double d_ll = std::max(std::abs(m.log_likelihood - ref.loglik[0]), std::abs(a.null_fit.log_likelihood - ref.loglik[1]));
+    const double d_coef = max_abs_diff(coef, ref.coef.data()),
+                 d_se = max_abs_diff(se, ref.se.data());
+    const double d_sd = max_abs_diff(sd, ref.sd.data()),
+                 d_null = max_abs_diff(a.null_fit.thresholds, ref.null_coef.data());
+    const double d_null_sd = max_abs_diff(null_sd, ref.null_sd.data()),
+                 d_wald = max_abs_diff(wald, ref.wald.data());
+    const double d_ll = std::max(std::abs(m.log_likelihood - ref.loglik[0]),
+                                 std::abs(a.null_fit.log_likelihood - ref.loglik[1]));
     const double d_lr = std::abs(a.lr - ref.lrt[0]), r_p = std::abs(a.lr_p / ref.lrt[2] - 1);
-    std::printf("%s vs R clmm: max |diff| coef %.1e, se %.1e, sd %.1e, logLik %.1e, LR %.1e, p (relative) %.1e, Wald CI %.1e, "
-                "null coef %.1e, null sd %.1e; vs R tight: coef %.1e, sd %.1e, se %.1e\n",
-                ref.file.c_str(), d_coef, d_se, d_sd, d_ll, d_lr, r_p, d_wald, d_null, d_null_sd,
-                max_abs_diff(coef, ref.tight_coef.data()), max_abs_diff(sd, ref.tight_sd.data()), max_abs_diff(se, ref.tight_se.data()));
+    std::printf(
+        "%s vs R clmm: max |diff| coef %.1e, se %.1e, sd %.1e, logLik %.1e, LR %.1e, p (relative) "
+        "%.1e, Wald CI %.1e, "
+        "null coef %.1e, null sd %.1e; vs R tight: coef %.1e, sd %.1e, se %.1e\n",
+        ref.file.c_str(), d_coef, d_se, d_sd, d_ll, d_lr, r_p, d_wald, d_null, d_null_sd,
+        max_abs_diff(coef, ref.tight_coef.data()), max_abs_diff(sd, ref.tight_sd.data()),
+        max_abs_diff(se, ref.tight_se.data()));
     EXPECT_LT(d_coef, 1e-4);
     EXPECT_LT(d_se, 1e-4);
     EXPECT_LT(d_sd, 1e-4);
@@ -188,13 +216,17 @@ TEST(OrdinalModel, BoundaryVarianceIsHeldOutOfTheHessian) {
 TEST(OrdinalModel, BothVariancesAtTheBoundary) {
   // The ANOVA tests' unbalanced.tsv (4 levels, 8 participants, 18 stimuli, dropped rows and n/a):
   // no participant or stimulus variation left, both SDs 0, both held out of the Hessian.
-  //   d <- read.delim("unbalanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
-  //   m <- clmm(ordered(rating) ~ category + (1 | participant) + (1 | stimulus), data = d)
-  //   m0 <- clmm(ordered(rating) ~ 1 + (1 | participant) + (1 | stimulus), data = d)
-  //   summary(m)$coefficients[, 1:2]; unlist(m$ST); 2 * (logLik(m) - logLik(m0))
-  const std::array<double, 7> coef{-2.0166908669, 0.5110847998, 1.9203157929, 3.7807371335, 0.3854577093, 1.4320296259, 2.4120719960};
-  const std::array<double, 7> se{0.4492368893, 0.3367802673, 0.3835374190, 0.4822323428, 0.4990499052, 0.5351821885, 0.4680303105};
-  const OrdinalAnalysis a = analyze_ordinal(read_ratings({natlab::test::fixture("analysis/unbalanced.tsv")}), {"Bln", "Gen", "Mix", "Orig"});
+  //   d <- read.delim("unbalanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category
+  //   <- factor(d$category) m <- clmm(ordered(rating) ~ category + (1 | participant) + (1 |
+  //   stimulus), data = d) m0 <- clmm(ordered(rating) ~ 1 + (1 | participant) + (1 | stimulus),
+  //   data = d) summary(m)$coefficients[, 1:2]; unlist(m$ST); 2 * (logLik(m) - logLik(m0))
+  const std::array<double, 7> coef{-2.0166908669, 0.5110847998, 1.9203157929, 3.7807371335,
+                                   0.3854577093,  1.4320296259, 2.4120719960};
+  const std::array<double, 7> se{0.4492368893, 0.3367802673, 0.3835374190, 0.4822323428,
+                                 0.4990499052, 0.5351821885, 0.4680303105};
+  const OrdinalAnalysis a =
+      analyze_ordinal(read_ratings({natlab::test::fixture("analysis/unbalanced.tsv")}),
+                      {"Bln", "Gen", "Mix", "Orig"});
   std::vector<double> c = a.fit.thresholds, e = a.fit.threshold_se;
   c.insert(c.end(), a.fit.effects.begin(), a.fit.effects.end());
   e.insert(e.end(), a.fit.effect_se.begin(), a.fit.effect_se.end());
@@ -220,8 +252,11 @@ TEST(OrdinalModel, AnalyticGradientMatchesFiniteDifferences) {
         std::vector<double> up = par, dn = par;
         up[j] += h;
         dn[j] -= h;
-        const double fd = (clmm_objective(d, fixed, up, nullptr) - clmm_objective(d, fixed, dn, nullptr)) / (2 * h);
-        EXPECT_NEAR(g[j], fd, 1e-5 * std::max(1.0, std::abs(fd))) << file << " parameter " << j << (fixed ? "" : " (null model)");
+        const double fd =
+            (clmm_objective(d, fixed, up, nullptr) - clmm_objective(d, fixed, dn, nullptr)) /
+            (2 * h);
+        EXPECT_NEAR(g[j], fd, 1e-5 * std::max(1.0, std::abs(fd)))
+            << file << " parameter " << j << (fixed ? "" : " (null model)");
       }
     }
   }
@@ -273,12 +308,16 @@ RatingTable small_study(int n_participants = 4, bool all_equal = false, bool gen
 
 TEST(OrdinalModel, DataThatCannotSupportTheModelIsAClearError) {
   EXPECT_THROW_MSG(analyze_ordinal(small_study(4, true), kLevels),
-                   "ordinal model: every rating is 3, so there is no threshold between rating values to estimate");
+                   "ordinal model: every rating is 3, so there is no threshold between rating "
+                   "values to estimate");
   EXPECT_THROW_MSG(analyze_ordinal(small_study(2), kLevels),
-                   "ordinal model: needs at least 3 participants (a random effect needs 3 levels, as in R's clmm); got 2");
-  EXPECT_THROW_MSG(analyze_ordinal(small_study(4), {"Bln"}), "ordinal model: needs at least 2 levels, got 1");
+                   "ordinal model: needs at least 3 participants (a random effect needs 3 levels, "
+                   "as in R's clmm); got 2");
+  EXPECT_THROW_MSG(analyze_ordinal(small_study(4), {"Bln"}),
+                   "ordinal model: needs at least 2 levels, got 1");
   EXPECT_THROW_MSG(analyze_ordinal(small_study(4, false, true), kLevels),
-                   "ordinal model: every rating of level 'Gen' is the lowest value, so its effect has no finite estimate");
+                   "ordinal model: every rating of level 'Gen' is the lowest value, so its effect "
+                   "has no finite estimate");
 }
 
 TEST(OrdinalModel, UnusedRatingValuesAreNamed) {
@@ -288,7 +327,9 @@ TEST(OrdinalModel, UnusedRatingValuesAreNamed) {
   const OrdinalAnalysis a = analyze_ordinal(t, kLevels);
   EXPECT_EQ(a.fit.thresholds.size(), 2u);
   ASSERT_EQ(a.notes.size(), 1u);
-  EXPECT_NE(a.notes[0].find("rating value(s) 1, 5 of the 1\u20135 scale were never given"), std::string::npos) << a.notes[0];
+  EXPECT_NE(a.notes[0].find("rating value(s) 1, 5 of the 1\u20135 scale were never given"),
+            std::string::npos)
+      << a.notes[0];
 }
 
 }  // namespace

@@ -23,17 +23,24 @@ PowerDesign small_design(bool discrete) {
 }
 
 TEST(Power, NoncentralFMatchesR) {
-  // R: n <- c(40, 40, 40); mu <- c(3.0, 2.7, 3.1); lam <- sum(n * (mu - sum(n * mu) / sum(n))^2) / 1^2
-  //    pf(qf(0.95, 2, 117), 2, 117, ncp = lam, lower.tail = FALSE)   # lam = 3.4666666666666650: 0.35758667951062456
-  // R's pnf (pnbeta, AS 226 with errmax 1e-9) is 3e-10 off here; the Poisson mixture of the noncentral F,
+  // R: n <- c(40, 40, 40); mu <- c(3.0, 2.7, 3.1); lam <- sum(n * (mu - sum(n * mu) / sum(n))^2) /
+  // 1^2
+  //    pf(qf(0.95, 2, 117), 2, 117, ncp = lam, lower.tail = FALSE)   # lam = 3.4666666666666650:
+  //    0.35758667951062456
+  // R's pnf (pnbeta, AS 226 with errmax 1e-9) is 3e-10 off here; the Poisson mixture of the
+  // noncentral F,
   //    y <- 2 * x / (2 * x + 117), x <- qf(0.95, 2, 117); k <- 0:200
-  //    sum(dpois(k, lam / 2) * pbeta(y, 1 + k, 117 / 2, lower.tail = FALSE))              # 0.35758667920224207
+  //    sum(dpois(k, lam / 2) * pbeta(y, 1 + k, 117 / 2, lower.tail = FALSE))              #
+  //    0.35758667920224207
   // agrees with Boost.Math to 1e-16.
   EXPECT_NEAR(anova_power({40, 40, 40}, {3.0, 2.7, 3.1}, 1.0, 0.05), 0.35758667920224207, 1e-13);
-  EXPECT_NEAR(anova_power({40, 40, 40}, {3.0, 2.7, 3.1}, 1.0, 0.05), 0.35758667951062456, 1e-9);  // R's pf
+  EXPECT_NEAR(anova_power({40, 40, 40}, {3.0, 2.7, 3.1}, 1.0, 0.05), 0.35758667951062456,
+              1e-9);  // R's pf
   // the same with n <- c(20, 20, 20): lam = 1.7333333333333325, df2 = 57; pf: 0.19189413762763927
-  EXPECT_NEAR(anova_power({20, 20, 20}, {3.0, 2.7, 3.1}, 1.0, 0.05), 0.19189413759862015, 1e-13);  // its Poisson mixture
-  EXPECT_NEAR(anova_power({20, 20, 20}, {3.0, 2.7, 3.1}, 1.0, 0.05), 0.19189413762763927, 1e-9);  // R's pf
+  EXPECT_NEAR(anova_power({20, 20, 20}, {3.0, 2.7, 3.1}, 1.0, 0.05), 0.19189413759862015,
+              1e-13);  // its Poisson mixture
+  EXPECT_NEAR(anova_power({20, 20, 20}, {3.0, 2.7, 3.1}, 1.0, 0.05), 0.19189413762763927,
+              1e-9);  // R's pf
   EXPECT_NEAR(anova_power({20, 20, 20}, {3, 3, 3}, 1.0, 0.05), 0.05, 1e-12);
 }
 
@@ -51,8 +58,10 @@ TEST(Power, SimulatedAnovaPowerAgreesWithNoncentralF) {
   for (const auto& p : r.points) {
     ASSERT_TRUE(std::isfinite(p.anova_exact));
     const double se = power_mc_se(p.anova_exact, o.simulations);
-    std::printf("%d participants (%ld ratings): simulated ANOVA power %.4f, noncentral F %.4f, MC SE %.4f, z = %.2f\n", p.participants,
-                p.n_ratings, p.anova, p.anova_exact, se, (p.anova - p.anova_exact) / se);
+    std::printf(
+        "%d participants (%ld ratings): simulated ANOVA power %.4f, noncentral F %.4f, MC SE %.4f, "
+        "z = %.2f\n",
+        p.participants, p.n_ratings, p.anova, p.anova_exact, se, (p.anova - p.anova_exact) / se);
     EXPECT_LT(std::abs(p.anova - p.anova_exact), 4 * se) << p.participants << " participants";
   }
   EXPECT_NEAR(r.points[1].anova_exact, 0.35758667920224207, 1e-13);  // the series value above
@@ -87,8 +96,9 @@ TEST(Power, SameSeedSameResultWhateverTheThreads) {
     EXPECT_EQ(a.points[i].tukey, b.points[i].tukey);
     EXPECT_TRUE(std::isnan(a.points[i].anova_exact));  // discrete ratings: no exact answer
   }
-  EXPECT_GT(a.points[1].tukey[0], a.points[0].tukey[0] - 0.05);  // Gen-Bln: more participants, no less power
-  EXPECT_FALSE(a.notes.empty());                                 // the ANOVA's independence caveat
+  EXPECT_GT(a.points[1].tukey[0],
+            a.points[0].tukey[0] - 0.05);  // Gen-Bln: more participants, no less power
+  EXPECT_FALSE(a.notes.empty());           // the ANOVA's independence caveat
 }
 
 TEST(Power, OrdinalModelPower) {
@@ -110,7 +120,8 @@ TEST(Power, OrdinalModelPower) {
   EXPECT_GE(r.points[0].clmm, 0.5);  // a large effect: most of the 20 studies find it
   EXPECT_LE(r.points[0].clmm, 1.0);
   o.clmm = true;
-  EXPECT_THROW_MSG(simulate_power(small_design(false), e, o), "power: the ordinal model (clmm) needs whole-number ratings, not --continuous");
+  EXPECT_THROW_MSG(simulate_power(small_design(false), e, o),
+                   "power: the ordinal model (clmm) needs whole-number ratings, not --continuous");
 }
 
 TEST(Power, LinearMixedModelKeepsAlphaWhereTheAnovaDoesNot) {
@@ -127,7 +138,9 @@ TEST(Power, LinearMixedModelKeepsAlphaWhereTheAnovaDoesNot) {
   o.threads = 2;
   const PowerResult r = simulate_power(small_design(false), e, o);
   const PowerPoint& p = r.points[0];
-  std::printf("no effect, stimulus SD 0.6: ANOVA rejects %.3f, LMM %.3f (alpha 0.05, %ld studies)\n", p.anova, p.lmm, o.simulations);
+  std::printf(
+      "no effect, stimulus SD 0.6: ANOVA rejects %.3f, LMM %.3f (alpha 0.05, %ld studies)\n",
+      p.anova, p.lmm, o.simulations);
   EXPECT_EQ(p.lmm_failed, 0);
   EXPECT_LT(p.lmm, 0.05 + 4 * power_mc_se(0.05, o.simulations));
   EXPECT_GT(p.anova, 0.2);
@@ -138,16 +151,20 @@ TEST(Power, BadInputIsAClearError) {
   e.means = {3, 3, 3};
   PowerOptions o;
   o.participants = {};
-  EXPECT_THROW_MSG(simulate_power(small_design(true), e, o), "power: the list of participant numbers is empty");
+  EXPECT_THROW_MSG(simulate_power(small_design(true), e, o),
+                   "power: the list of participant numbers is empty");
   o.participants = {5};
   o.simulations = 0;
-  EXPECT_THROW_MSG(simulate_power(small_design(true), e, o), "power: the number of simulations must be at least 1, not 0");
+  EXPECT_THROW_MSG(simulate_power(small_design(true), e, o),
+                   "power: the number of simulations must be at least 1, not 0");
   o.simulations = 10;
   o.participants = {1};
-  EXPECT_THROW_MSG(simulate_power(small_design(true), e, o), "power: a study needs at least 2 participants, not 1");
+  EXPECT_THROW_MSG(simulate_power(small_design(true), e, o),
+                   "power: a study needs at least 2 participants, not 1");
   o.participants = {5};
   e.sd_stimulus = -1;
-  EXPECT_THROW_MSG(simulate_power(small_design(true), e, o), "power: the stimulus SD must be a finite number >= 0");
+  EXPECT_THROW_MSG(simulate_power(small_design(true), e, o),
+                   "power: the stimulus SD must be a finite number >= 0");
   e.sd_stimulus = 0;
   PowerDesign d = small_design(true);
   d.stimuli[1] = 0;
@@ -164,7 +181,8 @@ TEST(Power, WritesJsonCsvAndFigure) {
   natlab::test::TempDir dir;
   const auto files = write_power_report(r, dir.path.string());
   EXPECT_EQ(files.size(), 4u);
-  for (const char* f : {"power.json", "power.csv", "power.svg", "power.png"}) EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  for (const char* f : {"power.json", "power.csv", "power.svg", "power.png"})
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
   const auto j = to_json(r);
   EXPECT_EQ(j["format"], "natlab-power-results");
   EXPECT_EQ(j["points"].size(), 2u);

@@ -5,9 +5,9 @@
 //   qtukey_reference.R -> qtukey_reference.tsv: R's qtukey(p, k, df[, lower.tail = FALSE]).
 // R's ptukey is itself inexact in places (about 3e-5 at df = 2, and its upper tail is 1 - lower),
 // so every point is checked against R's integrate() to 1e-6 (itself good to ~2e-7 at worst, e.g.
-// k = 10, q = 0.5, df = 100, where tighter tolerances here do not move our value), and against R's ptukey to 1e-6
-// wherever R's ptukey agrees with R's integrate() to 5e-7; the points where it does not are
-// counted and printed. Both only where R's value is above 1e-12.
+// k = 10, q = 0.5, df = 100, where tighter tolerances here do not move our value), and against R's
+// ptukey to 1e-6 wherever R's ptukey agrees with R's integrate() to 5e-7; the points where it does
+// not are counted and printed. Both only where R's value is above 1e-12.
 #include <gtest/gtest.h>
 
 #include <boost/math/distributions/students_t.hpp>
@@ -64,9 +64,10 @@ TEST_P(PtukeyGrid, MatchesR) {
       const double r_value = upper ? row.b : row.a, integral = upper ? row.d : row.c;
       if (!(r_value > 1e-12) || !(integral > 1e-12)) continue;
       const double ours = ptukey(row.x, k, row.df, !upper);
-      const std::string where = "q=" + std::to_string(row.x) + " k=" + std::to_string(k) + " df=" + std::to_string(row.df) +
-                                (upper ? " upper" : " lower");
-      EXPECT_LE(rel(ours, integral), 1e-6) << where << ": " << ours << " vs R integrate() " << integral;
+      const std::string where = "q=" + std::to_string(row.x) + " k=" + std::to_string(k) +
+                                " df=" + std::to_string(row.df) + (upper ? " upper" : " lower");
+      EXPECT_LE(rel(ours, integral), 1e-6)
+          << where << ": " << ours << " vs R integrate() " << integral;
       worst_int = std::max(worst_int, rel(ours, integral));
       if (rel(r_value, integral) <= 5e-7) {
         EXPECT_LE(rel(ours, r_value), 1e-6) << where << ": " << ours << " vs R ptukey " << r_value;
@@ -77,8 +78,9 @@ TEST_P(PtukeyGrid, MatchesR) {
       }
     }
   }
-  std::cout << "[ k = " << k << "  ] " << checked << " values within " << worst_r << " of R's ptukey, all within " << worst_int
-            << " of R's integrate(); " << r_inexact << " where R's ptukey is off its own integrate() by > 5e-7\n";
+  std::cout << "[ k = " << k << "  ] " << checked << " values within " << worst_r
+            << " of R's ptukey, all within " << worst_int << " of R's integrate(); " << r_inexact
+            << " where R's ptukey is off its own integrate() by > 5e-7\n";
   EXPECT_GT(checked, 40);
 }
 
@@ -98,7 +100,8 @@ TEST(Ptukey, TwoMeansIsStudentsT) {
 TEST(Ptukey, TailsAddUpAndLimits) {
   for (int k : {2, 7, 20})
     for (double df : {2.0, 17.0, infinite_df})
-      for (double q : {0.3, 2.5, 6.0}) EXPECT_NEAR(ptukey(q, k, df) + ptukey(q, k, df, false), 1.0, 1e-12);
+      for (double q : {0.3, 2.5, 6.0})
+        EXPECT_NEAR(ptukey(q, k, df) + ptukey(q, k, df, false), 1.0, 1e-12);
   EXPECT_EQ(ptukey(0, 3, 10), 0.0);
   EXPECT_EQ(ptukey(0, 3, 10, false), 1.0);
   EXPECT_EQ(ptukey(INFINITY, 3, 10), 1.0);
@@ -172,15 +175,18 @@ TEST_P(QtukeyGrid, MatchesRAndInvertsPtukey) {
     const double tol = row.df >= 10 ? 1e-6 : 1e-4;
     if (k == 2) {
       boost::math::students_t_distribution<double> t(row.df);
-      const double exact = std::sqrt(2.0) * boost::math::quantile(boost::math::complement(t, (1 - row.x) / 2));
+      const double exact =
+          std::sqrt(2.0) * boost::math::quantile(boost::math::complement(t, (1 - row.x) / 2));
       EXPECT_LE(rel(q, exact), 1e-10) << "k=2 p=" << row.x << " df=" << row.df;
     }
     if (!std::isnan(row.a) && row.df > 2) {
-      EXPECT_LE(rel(q, row.a), tol) << "p=" << row.x << " k=" << k << " df=" << row.df << ": " << q << " vs R " << row.a;
+      EXPECT_LE(rel(q, row.a), tol)
+          << "p=" << row.x << " k=" << k << " df=" << row.df << ": " << q << " vs R " << row.a;
       if (row.df >= 10) worst = std::max(worst, rel(q, row.a));
     }
     EXPECT_NEAR(ptukey(q, k, row.df), row.x, 1e-10 * row.x);
-    if (row.x == 0.05 && !std::isnan(row.b) && row.df >= 10) {  // R's qtukey(0.05, lower.tail = FALSE) = qtukey(0.95)
+    if (row.x == 0.05 && !std::isnan(row.b) &&
+        row.df >= 10) {  // R's qtukey(0.05, lower.tail = FALSE) = qtukey(0.95)
       const double qu = qtukey(row.x, k, row.df, false);
       EXPECT_LE(rel(qu, row.b), tol) << "upper p=" << row.x << " k=" << k << " df=" << row.df;
       EXPECT_NEAR(ptukey(qu, k, row.df, false), row.x, 1e-10 * row.x);

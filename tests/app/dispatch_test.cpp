@@ -18,14 +18,16 @@ bool loads(const test::CommandResult& r, const std::string& library) {
 }
 
 TEST(Dispatch, CommandsWithoutAModelDoNotLoadLibtorch) {
-  for (const char* args : {"stats ptukey 3 4 10", "--help", "analyze --help", "power --help", "dataset --help", "run --help",
-                           "render --help", "figure --help"}) {
+  for (const char* args : {"stats ptukey 3 4 10", "--help", "analyze --help", "power --help",
+                           "dataset --help", "run --help", "render --help", "figure --help"}) {
     auto r = run_natlab_listing_libraries(args);
     EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.output;
     EXPECT_TRUE(loads(r, "libstdc++")) << "LD_DEBUG had no effect:\n" << r.output;
     EXPECT_FALSE(loads(r, "libtorch")) << args << " loads libtorch";
     const std::string a = args;
-    if (a != "run --help" && a != "render --help" && a != "figure --help") {  // natlab-study's commands  // natlab's own commands: not even the study app's libraries
+    if (a != "run --help" && a != "render --help" &&
+        a != "figure --help") {  // natlab-study's commands  // natlab's own commands: not even the
+                                 // study app's libraries
       EXPECT_FALSE(loads(r, "libavcodec")) << args << " loads FFmpeg";
       EXPECT_FALSE(loads(r, "libSDL2")) << args << " loads SDL2";
     }
@@ -46,9 +48,11 @@ TEST(Dispatch, ModelCommandsRunInNatlabModel) {
 TEST(Dispatch, HelpListsEverySubcommand) {
   auto r = test::run_natlab("--help");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* name : {"dataset", "train", "sample", "encode", "interpolate", "evaluate", "run", "analyze", "power", "stats",
-                           "stimuli", "render", "figure", "demo"})
-    EXPECT_NE(r.output.find(std::string("\n  ") + name + " "), std::string::npos) << name << " missing:\n" << r.output;
+  for (const char* name : {"dataset", "train", "sample", "encode", "interpolate", "evaluate", "run",
+                           "analyze", "power", "stats", "stimuli", "render", "figure", "demo"})
+    EXPECT_NE(r.output.find(std::string("\n  ") + name + " "), std::string::npos)
+        << name << " missing:\n"
+        << r.output;
   // Descriptions come from natlab-model itself.
   EXPECT_NE(r.output.find("Train the DGHMM"), std::string::npos) << r.output;
 }
@@ -63,7 +67,8 @@ TEST(Dispatch, ExitStatusAndErrorsComeBack) {
 TEST(Dispatch, MissingHelperIsAClearError) {
   test::TempDir dir;
   std::filesystem::copy_file(NATLAB_BINARY, dir / "natlab");
-  std::filesystem::permissions(dir / "natlab", std::filesystem::perms::owner_exec, std::filesystem::perm_options::add);
+  std::filesystem::permissions(dir / "natlab", std::filesystem::perms::owner_exec,
+                               std::filesystem::perm_options::add);
   auto r = test::run_shell(dir / "natlab" + " evaluate");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("cannot run " + (dir / "natlab-model")), std::string::npos) << r.output;

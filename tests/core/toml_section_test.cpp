@@ -42,8 +42,10 @@ TEST(TomlSection, ReadsTypedValuesAndLeavesAbsentOnesAlone) {
 }
 
 TEST(TomlSection, OwnersRangeGetsTheLineOfItsKey) {
-  EXPECT_THROW_MSG(read_style("[render]\nwidth = 800\n\nline = 80\n"), "p.toml:4: render.line: must be in (0, 50], not 80");
-  EXPECT_THROW_MSG(read_style("[render]\nwidth = 8\n"), "p.toml:2: render.width: must be 16..8192, not 8");
+  EXPECT_THROW_MSG(read_style("[render]\nwidth = 800\n\nline = 80\n"),
+                   "p.toml:4: render.line: must be in (0, 50], not 80");
+  EXPECT_THROW_MSG(read_style("[render]\nwidth = 8\n"),
+                   "p.toml:2: render.width: must be 16..8192, not 8");
   // The same check outside a file names the field alone.
   Style bad;
   bad.line = 0;
@@ -51,16 +53,21 @@ TEST(TomlSection, OwnersRangeGetsTheLineOfItsKey) {
 }
 
 TEST(TomlSection, UnknownKeysNameTheNearestKnownKey) {
-  EXPECT_THROW_MSG(read_style("[render]\nwidht = 800\n"), "p.toml:2: render.widht: unknown key (did you mean 'width'?)");
-  EXPECT_THROW_MSG(read_style("[render]\nwid = 800\n"), "p.toml:2: render.wid: unknown key (did you mean 'width'?)");
-  EXPECT_THROW_MSG(read_style("[render]\ncolour = 1\n"), "p.toml:2: render.colour: unknown key (known: line, width)");
+  EXPECT_THROW_MSG(read_style("[render]\nwidht = 800\n"),
+                   "p.toml:2: render.widht: unknown key (did you mean 'width'?)");
+  EXPECT_THROW_MSG(read_style("[render]\nwid = 800\n"),
+                   "p.toml:2: render.wid: unknown key (did you mean 'width'?)");
+  EXPECT_THROW_MSG(read_style("[render]\ncolour = 1\n"),
+                   "p.toml:2: render.colour: unknown key (known: line, width)");
   EXPECT_EQ(nearest_name("repetitons", {"repetitions", "seed"}), "repetitions");
   EXPECT_EQ(nearest_name("xyz", {"repetitions", "seed"}), "");
 }
 
 TEST(TomlSection, WrongTypesAndNonFiniteNumbersAreErrors) {
-  EXPECT_THROW_MSG(read_style("[render]\nwidth = \"800\"\n"), "p.toml:2: render.width: expected an integer");
-  EXPECT_THROW_MSG(read_style("[render]\nline = nan\n"), "p.toml:2: render.line: must be a finite number, not nan");
+  EXPECT_THROW_MSG(read_style("[render]\nwidth = \"800\"\n"),
+                   "p.toml:2: render.width: expected an integer");
+  EXPECT_THROW_MSG(read_style("[render]\nline = nan\n"),
+                   "p.toml:2: render.line: must be a finite number, not nan");
   EXPECT_THROW_MSG(read_style("render = 3\n"), "p.toml:1: render: expected a table [render]");
   EXPECT_EQ(test::thrown_message([] { read_style("[render\n"); }).substr(0, 9), "p.toml:1:");
 }
@@ -77,7 +84,8 @@ TEST(TomlSection, FileKnowsTheLineOfEveryKey) {
 
 TEST(TomlSection, ReadNamesAMissingFileOrAFolder) {
   test::TempDir dir;
-  EXPECT_THROW_MSG(TomlFile::read(dir / "none.toml", "protocol"), "cannot open protocol " + (dir / "none.toml") + ": no such file");
+  EXPECT_THROW_MSG(TomlFile::read(dir / "none.toml", "protocol"),
+                   "cannot open protocol " + (dir / "none.toml") + ": no such file");
   EXPECT_THROW_MSG(TomlFile::read(dir.path.string(), "protocol"),
                    "cannot open protocol " + dir.path.string() + ": it is a folder, not a file");
   std::ofstream(dir / "p.toml") << "[render]\nwidth = 32\n";

@@ -81,7 +81,8 @@ TEST(DataLog, BidsLayoutAndLongFormatRows) {
   natlab::test::TempDir dir;
   auto paths = participant_paths(dir.path.string(), "01");
   EXPECT_EQ(paths.ratings, (dir.path / "sub-01/beh/sub-01_task-naturalness_beh.tsv").string());
-  EXPECT_EQ(paths.events(2), (dir.path / "sub-01/beh/sub-01_task-naturalness_run-2_events.tsv").string());
+  EXPECT_EQ(paths.events(2),
+            (dir.path / "sub-01/beh/sub-01_task-naturalness_run-2_events.tsv").string());
   {
     RatingsFile f(paths.ratings);
     f.append(row(1, 1));
@@ -163,7 +164,8 @@ TEST(DataLog, KillAtAnyMomentLosesNoConfirmedRowAndDuplicatesNone) {
       EXPECT_EQ(std::count(l[i].begin(), l[i].end(), '\t'), 19) << "half-written row: " << l[i];
     }
     EXPECT_GE(static_cast<int>(trials.size()), confirmed) << "round " << round;
-    for (int k = 1; k <= confirmed; ++k) ASSERT_TRUE(trials.count(k)) << "confirmed trial " << k << " lost";
+    for (int k = 1; k <= confirmed; ++k)
+      ASSERT_TRUE(trials.count(k)) << "confirmed trial " << k << " lost";
     EXPECT_EQ(reopened.rows_for_session(1), static_cast<int>(trials.size()));
     killed_mid_session += confirmed > 0 && confirmed < 100000;
   }
@@ -211,7 +213,8 @@ TEST(DataLog, WriteErrorIsAClearErrorAndLeavesWholeRows) {
   close(pipefd[1]);
   std::string message;
   char buf[512];
-  for (ssize_t n; (n = read(pipefd[0], buf, sizeof buf)) > 0;) message.append(buf, static_cast<std::size_t>(n));
+  for (ssize_t n; (n = read(pipefd[0], buf, sizeof buf)) > 0;)
+    message.append(buf, static_cast<std::size_t>(n));
   close(pipefd[0]);
   int status = 0;
   waitpid(pid, &status, 0);
@@ -236,16 +239,18 @@ TEST(DataLog, WriteErrorIsAClearErrorAndLeavesWholeRows) {
 TEST(DataLog, SessionJsonIsWrittenAtomically) {
   const std::string payload(300000, 'x');
   int killed_before_rename = 0, round = 0;
-  for (; round < 200 && killed_before_rename < 10; ++round) {  // until 10 kills landed in the window
+  for (; round < 200 && killed_before_rename < 10;
+       ++round) {  // until 10 kills landed in the window
     natlab::test::TempDir dir;
     const std::string path = dir / "s.json";
     write_json_atomically(path, {{"version", 0}, {"payload", payload}});
-    int confirmed = kill_after(static_cast<useconds_t>(3000 + 900 * (round % 20)), [&](auto confirm) {
-      for (int v = 1; v <= 1000000; ++v) {
-        write_json_atomically(path, {{"version", v}, {"payload", payload}});
-        confirm(v);
-      }
-    });
+    int confirmed =
+        kill_after(static_cast<useconds_t>(3000 + 900 * (round % 20)), [&](auto confirm) {
+          for (int v = 1; v <= 1000000; ++v) {
+            write_json_atomically(path, {{"version", v}, {"payload", payload}});
+            confirm(v);
+          }
+        });
     ASSERT_GE(confirmed, 0);
 
     killed_before_rename += std::filesystem::exists(path + ".partial");
@@ -253,8 +258,9 @@ TEST(DataLog, SessionJsonIsWrittenAtomically) {
     ASSERT_NO_THROW(j = read_json(path)) << "round " << round;  // a torn file does not parse
     EXPECT_EQ(j["payload"], payload) << "round " << round;
     const int version = j["version"];
-    EXPECT_TRUE(version == confirmed || version == confirmed + 1) << "round " << round << ": file has version "
-                                                                 << version << ", last confirmed " << confirmed;
+    EXPECT_TRUE(version == confirmed || version == confirmed + 1)
+        << "round " << round << ": file has version " << version << ", last confirmed "
+        << confirmed;
   }
   // The kills must land between writing the temporary file and renaming it, or this test would
   // prove nothing.

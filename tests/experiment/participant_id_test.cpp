@@ -13,7 +13,8 @@ using namespace natlab::experiment;
 
 TEST(ParticipantId, LongerThan64CharactersIsAClearError) {
   EXPECT_NO_THROW(validate_participant_id(std::string(64, '7')));
-  EXPECT_THROW_MSG(validate_participant_id(std::string(300, 'a')), "participant ID is 300 characters long, at most 64 are allowed");
+  EXPECT_THROW_MSG(validate_participant_id(std::string(300, 'a')),
+                   "participant ID is 300 characters long, at most 64 are allowed");
   EXPECT_THROW_MSG(participant_paths("/tmp/data", std::string(65, 'b')),
                    "participant ID is 65 characters long, at most 64 are allowed");
 }

@@ -10,7 +10,7 @@ using namespace natlab::experiment;
 
 namespace {
 ScheduleSpec thesis() { return {45, 3, 3, 45}; }  // 15 stimuli × 3 categories, 3 repetitions
-}
+}  // namespace
 
 TEST(Schedule, EveryStimulusIsRatedRepetitionsTimes) {
   Schedule s = make_schedule(thesis(), 42);
@@ -22,7 +22,8 @@ TEST(Schedule, EveryStimulusIsRatedRepetitionsTimes) {
   }
   EXPECT_EQ(count.size(), 45u);
   for (auto [stimulus, n] : count) EXPECT_EQ(n, 3) << stimulus;
-  for (std::size_t i = 0; i < s.trials.size(); ++i) EXPECT_EQ(s.trials[i].number, static_cast<int>(i) + 1);
+  for (std::size_t i = 0; i < s.trials.size(); ++i)
+    EXPECT_EQ(s.trials[i].number, static_cast<int>(i) + 1);
   ASSERT_EQ(s.practice.size(), 3u);
   EXPECT_TRUE(s.practice[0].practice);
 }
@@ -32,7 +33,8 @@ TEST(Schedule, NoStimulusTwiceInARowForManySeeds) {
     for (ScheduleSpec spec : {thesis(), ScheduleSpec{2, 5, 0, 0}, ScheduleSpec{3, 3, 0, 0}}) {
       Schedule s = make_schedule(spec, seed);
       for (std::size_t i = 1; i < s.trials.size(); ++i)
-        ASSERT_NE(s.trials[i].stimulus, s.trials[i - 1].stimulus) << "seed " << seed << " trial " << i + 1;
+        ASSERT_NE(s.trials[i].stimulus, s.trials[i - 1].stimulus)
+            << "seed " << seed << " trial " << i + 1;
     }
   }
 }
@@ -60,7 +62,8 @@ TEST(Schedule, BreaksFallEveryNTrialsButNotAfterTheLast) {
   EXPECT_EQ(s.trials[40].block, 2);
   Schedule exact = make_schedule({45, 3, 0, 45}, 1);
   int n = 0;
-  for (const auto& t : exact.trials) n += break_after(t.number, static_cast<int>(exact.trials.size()), 45);
+  for (const auto& t : exact.trials)
+    n += break_after(t.number, static_cast<int>(exact.trials.size()), 45);
   EXPECT_EQ(n, 2);  // after 45 and 90, not after 135
 }
 

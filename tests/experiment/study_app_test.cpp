@@ -46,11 +46,13 @@ std::vector<std::map<std::string, std::string>> read_tsv(const std::string& path
   return rows;
 }
 
-// [stimuli.*] counts that match the categories of these manifest entries (a protocol for a small set).
+// [stimuli.*] counts that match the categories of these manifest entries (a protocol for a small
+// set).
 std::string counts_toml(const nlohmann::json& stimuli) {
   std::map<std::string, int> n{{"Gen", 0}, {"Orig", 0}, {"Bln", 0}};
   for (const auto& s : stimuli) n[s["category"].get<std::string>()]++;
-  return "\n[stimuli.gen]\ncount = " + std::to_string(n["Gen"]) + "\n[stimuli.orig]\ncount = " + std::to_string(n["Orig"]) +
+  return "\n[stimuli.gen]\ncount = " + std::to_string(n["Gen"]) +
+         "\n[stimuli.orig]\ncount = " + std::to_string(n["Orig"]) +
          "\n[stimuli.bln]\ncount = " + std::to_string(n["Bln"]) + "\n";
 }
 
@@ -59,19 +61,24 @@ class StudyApp : public ::testing::Test {
   static void SetUpTestSuite() {
     setenv("SDL_VIDEODRIVER", "offscreen", 1);
     stimuli_ = new natlab::test::TempDir();
-    auto r = run_natlab("stimuli build " + repo() + "/protocols/naturalness.toml --out " + stimuli_->path.string());
+    auto r = run_natlab("stimuli build " + repo() + "/protocols/naturalness.toml --out " +
+                        stimuli_->path.string());
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
   static void TearDownTestSuite() { delete stimuli_; }
 
-  std::string run(const std::string& protocol, const std::string& participant, const std::string& extra, int* code = nullptr,
+  std::string run(const std::string& protocol, const std::string& participant,
+                  const std::string& extra, int* code = nullptr,
                   const std::string& size = "160x90") {
-    auto r = run_natlab("run " + protocol + " --stimuli " + stimuli_->path.string() + " --participant " + participant + " --data " +
-                        data_.path.string() + " --windowed --size " + size + " " + extra + " </dev/null");
+    auto r = run_natlab("run " + protocol + " --stimuli " + stimuli_->path.string() +
+                        " --participant " + participant + " --data " + data_.path.string() +
+                        " --windowed --size " + size + " " + extra + " </dev/null");
     if (code) *code = r.exit_code;
     return r.output;
   }
-  std::string ratings(const std::string& p) { return natlab::experiment::participant_paths(data_.path.string(), p).ratings; }
+  std::string ratings(const std::string& p) {
+    return natlab::experiment::participant_paths(data_.path.string(), p).ratings;
+  }
   std::string short_protocol() { return natlab::test::fixture("experiment/short.toml"); }
 
   static natlab::test::TempDir* stimuli_;
@@ -102,7 +109,8 @@ TEST_F(StudyApp, SimulatedThesisSessionWrites135RatingsOfEveryStimulusThreeTimes
     int rating = std::stoi(r.at("rating"));
     EXPECT_GE(rating, 1);
     EXPECT_LE(rating, 5);
-    EXPECT_EQ(r.at("frames_shown"), "480");  // 2 plays × 240 frames, each refresh one frame at 60 Hz
+    EXPECT_EQ(r.at("frames_shown"),
+              "480");  // 2 plays × 240 frames, each refresh one frame at 60 Hz
     EXPECT_EQ(r.at("vsync"), "0");
     EXPECT_TRUE(r.at("response_device") == "key" || r.at("response_device") == "mouse");
     early += std::stoi(r.at("early_keys"));
@@ -136,11 +144,13 @@ TEST_F(StudyApp, SimulatedThesisSessionWrites135RatingsOfEveryStimulusThreeTimes
 }
 
 TEST_F(StudyApp, KilledSessionResumesWithExactlyTheRemainingTrials) {
-  std::string cmd = std::string(NATLAB_BINARY) + " run " + short_protocol() + " --stimuli " + stimuli_->path.string() +
-                    " --participant 07 --data " + data_.path.string() + " --windowed --size 160x90 --simulate 5 --fast";
+  std::string cmd = std::string(NATLAB_BINARY) + " run " + short_protocol() + " --stimuli " +
+                    stimuli_->path.string() + " --participant 07 --data " + data_.path.string() +
+                    " --windowed --size 160x90 --simulate 5 --fast";
   pid_t pid = fork();
   if (pid == 0) {
-    execl("/bin/sh", "sh", "-c", ("exec " + cmd + " >/dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
+    execl("/bin/sh", "sh", "-c", ("exec " + cmd + " >/dev/null 2>&1").c_str(),
+          static_cast<char*>(nullptr));
     _exit(127);
   }
   // Kill it hard once a handful of ratings are on disk.
@@ -157,24 +167,30 @@ TEST_F(StudyApp, KilledSessionResumesWithExactlyTheRemainingTrials) {
   int code = -1;
   std::string refused = run(short_protocol(), "07", "--simulate 5 --fast", &code);
   EXPECT_EQ(code, 1);
-  EXPECT_NE(refused.find("has an unfinished session 1 (" + std::to_string(before) + " of 45 trials rated): run again with --resume"),
+  EXPECT_NE(refused.find("has an unfinished session 1 (" + std::to_string(before) +
+                         " of 45 trials rated): run again with --resume"),
             std::string::npos)
       << refused;
 
   std::string out = run(short_protocol(), "07", "--simulate 5 --fast --resume", &code);
   ASSERT_EQ(code, 0) << out;
-  EXPECT_NE(out.find("(resumed): complete, 45 of 45 trials rated (" + std::to_string(45 - before) + " now)"), std::string::npos) << out;
+  EXPECT_NE(out.find("(resumed): complete, 45 of 45 trials rated (" + std::to_string(45 - before) +
+                     " now)"),
+            std::string::npos)
+      << out;
   auto rows = read_tsv(ratings("07"));
   ASSERT_EQ(rows.size(), 45u);
   std::set<std::string> stimuli;
   for (std::size_t i = 0; i < rows.size(); ++i) {
     EXPECT_EQ(rows[i].at("trial"), std::to_string(i + 1));
-    EXPECT_TRUE(stimuli.insert(rows[i].at("stimulus")).second) << "stimulus rated twice: " << rows[i].at("stimulus");
+    EXPECT_TRUE(stimuli.insert(rows[i].at("stimulus")).second)
+        << "stimulus rated twice: " << rows[i].at("stimulus");
   }
   // The order is the one the session started with.
   auto paths = natlab::experiment::participant_paths(data_.path.string(), "07");
   auto session = natlab::experiment::read_json(paths.session_json(1));
-  for (std::size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(session["schedule"]["trials"][i][2], rows[i].at("stimulus"));
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    EXPECT_EQ(session["schedule"]["trials"][i][2], rows[i].at("stimulus"));
   EXPECT_EQ(session["resumes"].size(), 1u);
 }
 
@@ -195,11 +211,13 @@ TEST_F(StudyApp, EndedSessionIsKeptAndANewSessionNeverOverwritesIt) {
 
 TEST_F(StudyApp, FullDiskStopsTheSessionAndKeepsEveryEarlierRating) {
   // A file-size limit makes writes fail like a full disk (EFBIG instead of ENOSPC).
-  auto r = run_natlab("run " + short_protocol() + " --stimuli " + stimuli_->path.string() + " --participant 09 --data " +
-                      data_.path.string() + " --windowed --size 160x90 --simulate 3 --fast </dev/null");
+  auto r = run_natlab("run " + short_protocol() + " --stimuli " + stimuli_->path.string() +
+                      " --participant 09 --data " + data_.path.string() +
+                      " --windowed --size 160x90 --simulate 3 --fast </dev/null");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  std::string sh = "ulimit -f 600; exec " + std::string(NATLAB_BINARY) + " run " + short_protocol() + " --stimuli " +
-                   stimuli_->path.string() + " --participant 10 --data " + data_.path.string() +
+  std::string sh = "ulimit -f 600; exec " + std::string(NATLAB_BINARY) + " run " +
+                   short_protocol() + " --stimuli " + stimuli_->path.string() +
+                   " --participant 10 --data " + data_.path.string() +
                    " --windowed --size 160x90 --simulate 3 --fast </dev/null 2>&1";
   FILE* p = popen(("bash -c '" + sh + "'").c_str(), "r");
   std::string out;
@@ -213,10 +231,12 @@ TEST_F(StudyApp, FullDiskStopsTheSessionAndKeepsEveryEarlierRating) {
   EXPECT_GT(rows.size(), 0u);
   EXPECT_LT(rows.size(), 45u);
   // Issue 13: the summary counts what is on disk, and the session JSON says why it stopped.
-  EXPECT_NE(out.find("write-error, " + std::to_string(rows.size()) + " of 45 trials rated (" + std::to_string(rows.size()) + " now)"),
+  EXPECT_NE(out.find("write-error, " + std::to_string(rows.size()) + " of 45 trials rated (" +
+                     std::to_string(rows.size()) + " now)"),
             std::string::npos)
       << out;
-  auto session = natlab::experiment::read_json(natlab::experiment::participant_paths(data_.path.string(), "10").session_json(1));
+  auto session = natlab::experiment::read_json(
+      natlab::experiment::participant_paths(data_.path.string(), "10").session_json(1));
   EXPECT_EQ(session["status"], "write-error");
   for (std::size_t i = 0; i < rows.size(); ++i) {
     EXPECT_EQ(rows[i].at("trial"), std::to_string(i + 1));
@@ -227,25 +247,29 @@ TEST_F(StudyApp, FullDiskStopsTheSessionAndKeepsEveryEarlierRating) {
 TEST_F(StudyApp, RatingScreenLooksAsExpected) {
   natlab::test::TempDir shots;
   int code = -1;
-  std::string out =
-      run(short_protocol(), "11", "--simulate 4 --fast --stop-after 1 --screenshots " + shots.path.string(), &code, "480x270");
+  std::string out = run(short_protocol(), "11",
+                        "--simulate 4 --fast --stop-after 1 --screenshots " + shots.path.string(),
+                        &code, "480x270");
   ASSERT_EQ(code, 3) << out;
   // The expected image was made by this code and checked by eye (docs/study-app.md shows it);
   // fonts and anti-aliasing may differ slightly between machines, layout and colours may not.
   natlab::Image got = natlab::read_png(shots / "rating.png");
-  natlab::Image want = natlab::read_png(natlab::test::fixture("experiment/rating_screen_480x270.png"));
+  natlab::Image want =
+      natlab::read_png(natlab::test::fixture("experiment/rating_screen_480x270.png"));
   ASSERT_EQ(got.width, want.width);
   ASSERT_EQ(got.height, want.height);
   // Of the pixels with ink in either image, how many disagree clearly? A blank screen, a moved
   // scale or missing text gives nearly 1; the same screen gives nearly 0.
   long ink = 0, mismatched = 0;
   for (std::size_t i = 0; i < got.rgba.size(); i += 4) {
-    int g = got.rgba[i] + got.rgba[i + 1] + got.rgba[i + 2], w = want.rgba[i] + want.rgba[i + 1] + want.rgba[i + 2];
+    int g = got.rgba[i] + got.rgba[i + 1] + got.rgba[i + 2],
+        w = want.rgba[i] + want.rgba[i + 1] + want.rgba[i + 2];
     if (g > 3 * 64 || w > 3 * 64) ++ink;
     if (std::abs(g - w) > 3 * 96) ++mismatched;
   }
   ASSERT_GT(ink, 1000);
-  EXPECT_LT(static_cast<double>(mismatched) / static_cast<double>(ink), 0.1) << mismatched << " of " << ink << " ink pixels differ";
+  EXPECT_LT(static_cast<double>(mismatched) / static_cast<double>(ink), 0.1)
+      << mismatched << " of " << ink << " ink pixels differ";
 }
 
 TEST_F(StudyApp, BadInputIsAClearErrorBeforeAnythingStarts) {
@@ -254,13 +278,16 @@ TEST_F(StudyApp, BadInputIsAClearErrorBeforeAnythingStarts) {
   int code = -1;
   std::string out = run(dir / "typo.toml", "01", "--simulate 1 --fast", &code);
   EXPECT_EQ(code, 1);
-  EXPECT_NE(out.find(dir / "typo.toml" + ":2: session.repetitons: unknown key"), std::string::npos) << out;
+  EXPECT_NE(out.find(dir / "typo.toml" + ":2: session.repetitons: unknown key"), std::string::npos)
+      << out;
   out = run(short_protocol(), "../x", "--simulate 1 --fast", &code);
   EXPECT_EQ(code, 1);
   EXPECT_NE(out.find("must be letters and digits only"), std::string::npos) << out;
-  auto missing = run_natlab("run " + short_protocol() + " --stimuli " + (dir / "nothing") + " --participant 01 --data " + (dir / "d"));
+  auto missing = run_natlab("run " + short_protocol() + " --stimuli " + (dir / "nothing") +
+                            " --participant 01 --data " + (dir / "d"));
   EXPECT_EQ(missing.exit_code, 1);
-  EXPECT_NE(missing.output.find("not a stimulus set (no manifest.json"), std::string::npos) << missing.output;
+  EXPECT_NE(missing.output.find("not a stimulus set (no manifest.json"), std::string::npos)
+      << missing.output;
 }
 
 TEST_F(StudyApp, PresentsRenderedVideosDecodedBeforeEachTrial) {
@@ -275,53 +302,69 @@ TEST_F(StudyApp, PresentsRenderedVideosDecodedBeforeEachTrial) {
     std::filesystem::copy_file(stimuli_->path / file, dir.path / file);
   }
   std::ofstream(dir / "manifest.json") << small.dump(1);
-  std::ofstream(dir / "video.toml") << "[render]\nwidth = 160\nheight = 90\n\n[session]\npresent = \"video\"\nrepetitions = 1\n"
-                                       "plays_per_trial = 1\npractice_trials = 0\nfixation_ms = 0\ninter_trial_interval_ms = 0\n"
-                                    << counts_toml(small["stimuli"]);
-  auto missing = run_natlab("run " + (dir / "video.toml") + " --stimuli " + dir.path.string() + " --participant 12 --data " +
-                            data_.path.string() + " --windowed --size 160x90 --simulate 1 --fast </dev/null");
+  std::ofstream(dir / "video.toml")
+      << "[render]\nwidth = 160\nheight = 90\n\n[session]\npresent = \"video\"\nrepetitions = 1\n"
+         "plays_per_trial = 1\npractice_trials = 0\nfixation_ms = 0\ninter_trial_interval_ms = 0\n"
+      << counts_toml(small["stimuli"]);
+  auto missing = run_natlab("run " + (dir / "video.toml") + " --stimuli " + dir.path.string() +
+                            " --participant 12 --data " + data_.path.string() +
+                            " --windowed --size 160x90 --simulate 1 --fast </dev/null");
   int code = missing.exit_code;
   std::string out = missing.output;
   EXPECT_EQ(code, 1);
-  EXPECT_NE(out.find("the protocol presents videos, but these are missing (make them with `natlab render`)"), std::string::npos) << out;
+  EXPECT_NE(
+      out.find(
+          "the protocol presents videos, but these are missing (make them with `natlab render`)"),
+      std::string::npos)
+      << out;
 
   auto rendered = run_natlab("render " + dir.path.string() + " --protocol " + (dir / "video.toml"));
   ASSERT_EQ(rendered.exit_code, 0) << rendered.output;
   natlab::test::TempDir data;
-  auto r = run_natlab("run " + (dir / "video.toml") + " --stimuli " + dir.path.string() + " --participant 12 --data " +
-                      data.path.string() + " --windowed --size 320x180 --simulate 1 --fast </dev/null");
+  auto r = run_natlab("run " + (dir / "video.toml") + " --stimuli " + dir.path.string() +
+                      " --participant 12 --data " + data.path.string() +
+                      " --windowed --size 320x180 --simulate 1 --fast </dev/null");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   auto rows = read_tsv(natlab::experiment::participant_paths(data.path.string(), "12").ratings);
   ASSERT_EQ(rows.size(), 3u);
-  for (const auto& row : rows) EXPECT_EQ(row.at("frames_shown"), "240");  // one video frame per refresh
+  for (const auto& row : rows)
+    EXPECT_EQ(row.at("frames_shown"), "240");  // one video frame per refresh
 
   // Issue 13: frames are held compactly (Y'CbCr 4:2:0, or luma alone for a grey picture: at most
   // 1.5 bytes a pixel, not RGBA's 4), and shown in the colours of the live drawing.
-  natlab::DecodedVideo v = natlab::decode_video(dir / (small["stimuli"][0]["id"].get<std::string>() + ".mp4"));
+  natlab::DecodedVideo v =
+      natlab::decode_video(dir / (small["stimuli"][0]["id"].get<std::string>() + ".mp4"));
   ASSERT_EQ(v.frames.size(), 240u);
   EXPECT_LE(v.bytes(), static_cast<std::size_t>(160 * 90 * 3 / 2) * 240);
   natlab::test::TempDir video_shots, live_shots, data2, data3;
-  for (auto [shots, data_dir, toml] : {std::tuple{&video_shots, &data2, std::string("video.toml")}, std::tuple{&live_shots, &data3, std::string("live.toml")}}) {
+  for (auto [shots, data_dir, toml] : {std::tuple{&video_shots, &data2, std::string("video.toml")},
+                                       std::tuple{&live_shots, &data3, std::string("live.toml")}}) {
     if (toml == "live.toml") {
       std::ifstream in(dir / "video.toml");
       std::string text((std::istreambuf_iterator<char>(in)), {});
       text.replace(text.find("present = \"video\""), 17, "present = \"live\"");
       std::ofstream(dir / "live.toml") << text;
     }
-    auto shot = run_natlab("run " + (dir / toml) + " --stimuli " + dir.path.string() + " --participant 12 --data " + data_dir->path.string() +
-                           " --windowed --size 160x90 --simulate 1 --fast --stop-after 1 --screenshots " + shots->path.string() + " </dev/null");
+    auto shot =
+        run_natlab("run " + (dir / toml) + " --stimuli " + dir.path.string() +
+                   " --participant 12 --data " + data_dir->path.string() +
+                   " --windowed --size 160x90 --simulate 1 --fast --stop-after 1 --screenshots " +
+                   shots->path.string() + " </dev/null");
     ASSERT_EQ(shot.exit_code, 3) << shot.output;
   }
-  natlab::Image got = natlab::read_png(video_shots / "stimulus.png"), want = natlab::read_png(live_shots / "stimulus.png");
+  natlab::Image got = natlab::read_png(video_shots / "stimulus.png"),
+                want = natlab::read_png(live_shots / "stimulus.png");
   ASSERT_EQ(got.rgba.size(), want.rgba.size());
   long ink = 0, mismatched = 0;
   for (std::size_t i = 0; i < got.rgba.size(); i += 4) {
-    int g = got.rgba[i] + got.rgba[i + 1] + got.rgba[i + 2], w = want.rgba[i] + want.rgba[i + 1] + want.rgba[i + 2];
+    int g = got.rgba[i] + got.rgba[i + 1] + got.rgba[i + 2],
+        w = want.rgba[i] + want.rgba[i + 1] + want.rgba[i + 2];
     if (g > 3 * 64 || w > 3 * 64) ++ink;
     if (std::abs(g - w) > 3 * 96) ++mismatched;
   }
   ASSERT_GT(ink, 50);
-  EXPECT_LT(static_cast<double>(mismatched) / static_cast<double>(ink), 0.15) << mismatched << " of " << ink << " ink pixels differ";
+  EXPECT_LT(static_cast<double>(mismatched) / static_cast<double>(ink), 0.15)
+      << mismatched << " of " << ink << " ink pixels differ";
 }
 
 // ---- issue 13: nothing a researcher does by mistake corrupts a session ---------------------
@@ -330,7 +373,8 @@ namespace {
 
 // A stimulus set with the first n stimuli of the suite's set (a session of n trials); returns
 // the path of a protocol for it (to/protocol.toml: the short protocol, with the set's counts).
-std::string copy_small_set(const std::filesystem::path& from, const std::filesystem::path& to, int n) {
+std::string copy_small_set(const std::filesystem::path& from, const std::filesystem::path& to,
+                           int n) {
   auto manifest = natlab::experiment::read_json((from / "manifest.json").string());
   nlohmann::json small = manifest;
   small["stimuli"] = nlohmann::json::array();
@@ -349,7 +393,8 @@ std::string copy_small_set(const std::filesystem::path& from, const std::filesys
 pid_t start(const std::string& cmd) {
   pid_t pid = fork();
   if (pid == 0) {
-    execl("/bin/sh", "sh", "-c", ("exec " + cmd + " </dev/null >/dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
+    execl("/bin/sh", "sh", "-c", ("exec " + cmd + " </dev/null >/dev/null 2>&1").c_str(),
+          static_cast<char*>(nullptr));
     _exit(127);
   }
   return pid;
@@ -369,8 +414,9 @@ std::string read_text(const std::string& path) {
 }  // namespace
 
 TEST_F(StudyApp, SecondProcessForTheSameParticipantIsLockedOutAndSignalsEndTheSessionCleanly) {
-  const std::string base = std::string(NATLAB_BINARY) + " run " + short_protocol() + " --stimuli " + stimuli_->path.string() +
-                           " --data " + data_.path.string() + " --windowed --size 160x90 --simulate 5 --fast --participant ";
+  const std::string base = std::string(NATLAB_BINARY) + " run " + short_protocol() + " --stimuli " +
+                           stimuli_->path.string() + " --data " + data_.path.string() +
+                           " --windowed --size 160x90 --simulate 5 --fast --participant ";
   // Each signal ends a session as "aborted", with its JSON written; the one holding the lock is
   // stopped (SIGSTOP) while a second process tries the same participant.
   int n = 20;
@@ -388,15 +434,21 @@ TEST_F(StudyApp, SecondProcessForTheSameParticipantIsLockedOutAndSignalsEndTheSe
       int code = -1;
       std::string out = run(short_protocol(), id, "--simulate 5 --fast --resume", &code);
       EXPECT_EQ(code, 1);
-      EXPECT_NE(out.find("this participant's data is in use by another natlab run (pid " + std::to_string(pid)), std::string::npos) << out;
-      EXPECT_EQ(read_tsv(ratings(id)).size(), before) << "the second process wrote into the first one's file";
+      EXPECT_NE(out.find("this participant's data is in use by another natlab run (pid " +
+                         std::to_string(pid)),
+                std::string::npos)
+          << out;
+      EXPECT_EQ(read_tsv(ratings(id)).size(), before)
+          << "the second process wrote into the first one's file";
     }
     kill(pid, sig);
     kill(pid, SIGCONT);
     EXPECT_EQ(exit_code_of(pid), 3) << "signal " << sig;
-    auto session = natlab::experiment::read_json(natlab::experiment::participant_paths(data_.path.string(), id).session_json(1));
+    auto session = natlab::experiment::read_json(
+        natlab::experiment::participant_paths(data_.path.string(), id).session_json(1));
     EXPECT_EQ(session["status"], "aborted") << "signal " << sig;
-    EXPECT_NE(session["message"].get<std::string>().find("ended by SIG"), std::string::npos) << session.dump();
+    EXPECT_NE(session["message"].get<std::string>().find("ended by SIG"), std::string::npos)
+        << session.dump();
   }
   // The SIGTERM'd session resumes and completes with every trial once.
   int code = -1;
@@ -412,23 +464,28 @@ TEST_F(StudyApp, SessionWithEveryTrialRatedIsCompleteAndItsParticipantIsNotReuse
   // Killed on the end screen: a one-trial set at real speed, SIGKILL once its rating is on disk.
   natlab::test::TempDir set;
   const std::string small_protocol = copy_small_set(stimuli_->path, set.path, 1);
-  const std::string one = std::string(NATLAB_BINARY) + " run " + small_protocol + " --stimuli " + set.path.string() + " --data " +
-                          data_.path.string() + " --windowed --size 160x90 --simulate 2 --participant 31";
+  const std::string one = std::string(NATLAB_BINARY) + " run " + small_protocol + " --stimuli " +
+                          set.path.string() + " --data " + data_.path.string() +
+                          " --windowed --size 160x90 --simulate 2 --participant 31";
   pid_t pid = start(one);
   for (int i = 0; i < 1500; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     if (std::filesystem::exists(ratings("31")) && read_tsv(ratings("31")).size() >= 1) break;
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the end screen waits 0.3-0.8 s for SPACE
+  std::this_thread::sleep_for(
+      std::chrono::milliseconds(100));  // the end screen waits 0.3-0.8 s for SPACE
   kill(pid, SIGKILL);
   exit_code_of(pid);
   ASSERT_EQ(read_tsv(ratings("31")).size(), 1u);
   auto paths = natlab::experiment::participant_paths(data_.path.string(), "31");
   EXPECT_EQ(natlab::experiment::read_json(paths.session_json(1))["status"], "complete");
-  auto r = run_natlab("run " + small_protocol + " --stimuli " + set.path.string() + " --data " + data_.path.string() +
-                      " --participant 31 --windowed --size 160x90 --simulate 2 --fast --resume </dev/null");
+  auto r = run_natlab(
+      "run " + small_protocol + " --stimuli " + set.path.string() + " --data " +
+      data_.path.string() +
+      " --participant 31 --windowed --size 160x90 --simulate 2 --fast --resume </dev/null");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("participant 31 has no unfinished session to resume"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("participant 31 has no unfinished session to resume"), std::string::npos)
+      << r.output;
 
   // Ending right after the last rating (as Escape + Y would) is complete too, exit 0.
   int code = -1;
@@ -438,7 +495,9 @@ TEST_F(StudyApp, SessionWithEveryTrialRatedIsCompleteAndItsParticipantIsNotReuse
   // Reusing a finished participant's label needs --new-session (a simulated run cannot be asked).
   out = run(short_protocol(), "32", "--simulate 2 --fast", &code);
   EXPECT_EQ(code, 1);
-  EXPECT_NE(out.find("participant 32 has already completed session 1: run with --new-session to start session 2"), std::string::npos)
+  EXPECT_NE(out.find("participant 32 has already completed session 1: run with --new-session to "
+                     "start session 2"),
+            std::string::npos)
       << out;
   EXPECT_EQ(read_tsv(ratings("32")).size(), 45u);
   out = run(short_protocol(), "32", "--simulate 2 --fast --new-session --stop-after 1", &code);
@@ -456,7 +515,9 @@ TEST_F(StudyApp, ResumingWithAnEditedProtocolIsRefusedWithTheDifference) {
   out = run(dir / "edited.toml", "33", "--simulate 3 --fast --resume", &code);
   EXPECT_EQ(code, 1);
   EXPECT_NE(out.find("differs from the protocol it started with"), std::string::npos) << out;
-  EXPECT_NE(out.find(": 'fixation_ms = 50' when the session started, now 'fixation_ms = 500'"), std::string::npos) << out;
+  EXPECT_NE(out.find(": 'fixation_ms = 50' when the session started, now 'fixation_ms = 500'"),
+            std::string::npos)
+      << out;
   EXPECT_EQ(read_tsv(ratings("33")).size(), 4u);
   out = run(short_protocol(), "33", "--simulate 3 --fast --resume", &code);
   EXPECT_EQ(code, 0) << out;
@@ -493,8 +554,9 @@ TEST_F(StudyApp, TornRowsAndTornEventLinesAreRepairedAndTheTrialAskedAgain) {
 
 TEST_F(StudyApp, TwoProcessesStartedTogetherForOneParticipantRunOneSession) {
   // Issue 13: two `--resume` runs at once turned 240 trials into 403 rows, both "complete".
-  const std::string cmd = std::string(NATLAB_BINARY) + " run " + short_protocol() + " --stimuli " + stimuli_->path.string() +
-                          " --data " + data_.path.string() + " --windowed --size 160x90 --simulate 6 --fast --participant 41";
+  const std::string cmd = std::string(NATLAB_BINARY) + " run " + short_protocol() + " --stimuli " +
+                          stimuli_->path.string() + " --data " + data_.path.string() +
+                          " --windowed --size 160x90 --simulate 6 --fast --participant 41";
   pid_t a = start(cmd), b = start(cmd);
   const int ca = exit_code_of(a), cb = exit_code_of(b);
   EXPECT_TRUE((ca == 0 && cb == 1) || (ca == 1 && cb == 0)) << ca << " " << cb;
@@ -516,13 +578,16 @@ TEST_F(StudyApp, SetThatIsNotTheProtocolsIsRefusedBeforeTheWindowOpens) {
   for (const auto& e : manifest["stimuli"])
     if (n[e["category"].get<std::string>()]++ < 2) {
       small["stimuli"].push_back(e);
-      std::filesystem::copy_file(stimuli_->path / e["file"].get<std::string>(), two.path / e["file"].get<std::string>());
+      std::filesystem::copy_file(stimuli_->path / e["file"].get<std::string>(),
+                                 two.path / e["file"].get<std::string>());
     }
   std::ofstream(two / "manifest.json") << small.dump(1);
-  auto r = run_natlab("run " + short_protocol() + " --stimuli " + two.path.string() + " --participant 51 --data " + data_.path.string() +
+  auto r = run_natlab("run " + short_protocol() + " --stimuli " + two.path.string() +
+                      " --participant 51 --data " + data_.path.string() +
                       " --windowed --size 160x90 --simulate 1 --fast </dev/null");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("the set has 2 Gen, 2 Orig, 2 Bln stimuli, but " + short_protocol() + " asks for 15 Gen, 15 Orig, 15 Bln"),
+  EXPECT_NE(r.output.find("the set has 2 Gen, 2 Orig, 2 Bln stimuli, but " + short_protocol() +
+                          " asks for 15 Gen, 15 Orig, 15 Bln"),
             std::string::npos)
       << r.output;
   EXPECT_FALSE(std::filesystem::exists(ratings("51"))) << "it started anyway";
@@ -530,35 +595,42 @@ TEST_F(StudyApp, SetThatIsNotTheProtocolsIsRefusedBeforeTheWindowOpens) {
   // A stimulus of 100 frames (the protocol's are 240), in a set whose counts the protocol gives.
   natlab::test::TempDir one;
   const std::string protocol = copy_small_set(stimuli_->path, one.path, 1);
-  const std::string id = manifest["stimuli"][0]["id"], file = (one.path / manifest["stimuli"][0]["file"].get<std::string>()).string();
+  const std::string id = manifest["stimuli"][0]["id"],
+                    file = (one.path / manifest["stimuli"][0]["file"].get<std::string>()).string();
   natlab::Motion m = natlab::load_motion_npy(file);
   m.frames = 100;
   m.xyz.resize(static_cast<std::size_t>(100) * m.joints * 3);
   natlab::save_motion_npy(file, m);
   auto run_one = [&] {
-    return run_natlab("run " + protocol + " --stimuli " + one.path.string() + " --participant 52 --data " + data_.path.string() +
+    return run_natlab("run " + protocol + " --stimuli " + one.path.string() +
+                      " --participant 52 --data " + data_.path.string() +
                       " --windowed --size 160x90 --simulate 1 --fast </dev/null");
   };
   r = run_one();
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("stimulus '" + id + "' (" + file + ") has 100 frames, but " + protocol + " asks for 240 ([stimuli] frames)"),
+  EXPECT_NE(r.output.find("stimulus '" + id + "' (" + file + ") has 100 frames, but " + protocol +
+                          " asks for 240 ([stimuli] frames)"),
             std::string::npos)
       << r.output;
   // A manifest of another version, or of another frame rate.
-  std::filesystem::copy_file(stimuli_->path / manifest["stimuli"][0]["file"].get<std::string>(), file,
-                             std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::copy_file(stimuli_->path / manifest["stimuli"][0]["file"].get<std::string>(),
+                             file, std::filesystem::copy_options::overwrite_existing);
   auto one_manifest = natlab::experiment::read_json(one / "manifest.json");
   one_manifest["version"] = 2;
   std::ofstream(one / "manifest.json") << one_manifest.dump(1);
   r = run_one();
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("manifest.json: stimulus set version 2, but this natlab reads version 1"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("manifest.json: stimulus set version 2, but this natlab reads version 1"),
+            std::string::npos)
+      << r.output;
   one_manifest["version"] = 1;
   one_manifest["fps"] = 30;
   std::ofstream(one / "manifest.json") << one_manifest.dump(1);
   r = run_one();
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("manifest.json: the set is at 30 fps, but " + protocol + " asks for 60 ([stimuli] fps)"), std::string::npos)
+  EXPECT_NE(r.output.find("manifest.json: the set is at 30 fps, but " + protocol +
+                          " asks for 60 ([stimuli] fps)"),
+            std::string::npos)
       << r.output;
   one_manifest["fps"] = 60;
   std::ofstream(one / "manifest.json") << one_manifest.dump(1);
@@ -570,15 +642,17 @@ TEST_F(StudyApp, CorruptOrWrongVideosAreFoundBeforeTheWindowOpens) {
   natlab::test::TempDir dir;
   copy_small_set(stimuli_->path, dir.path, 2);
   auto manifest = natlab::experiment::read_json(dir / "manifest.json");
-  std::ofstream(dir / "video.toml") << "[render]\nwidth = 160\nheight = 90\npreset = \"ultrafast\"\n\n[session]\npresent = \"video\"\n"
+  std::ofstream(dir / "video.toml") << "[render]\nwidth = 160\nheight = 90\npreset = "
+                                       "\"ultrafast\"\n\n[session]\npresent = \"video\"\n"
                                        "repetitions = 1\nplays_per_trial = 1\npractice_trials = 0\n"
                                     << counts_toml(manifest["stimuli"]);
   auto rendered = run_natlab("render " + dir.path.string() + " --protocol " + (dir / "video.toml"));
   ASSERT_EQ(rendered.exit_code, 0) << rendered.output;
   const std::string second = dir / (manifest["stimuli"][1]["id"].get<std::string>() + ".mp4");
   auto run_it = [&](const std::string& participant) {
-    return run_natlab("run " + (dir / "video.toml") + " --stimuli " + dir.path.string() + " --participant " + participant + " --data " +
-                      data_.path.string() + " --windowed --size 160x90 --simulate 1 --fast </dev/null");
+    return run_natlab("run " + (dir / "video.toml") + " --stimuli " + dir.path.string() +
+                      " --participant " + participant + " --data " + data_.path.string() +
+                      " --windowed --size 160x90 --simulate 1 --fast </dev/null");
   };
   // Cut short: fewer frames than the motion.
   const auto size = std::filesystem::file_size(second);
@@ -592,7 +666,8 @@ TEST_F(StudyApp, CorruptOrWrongVideosAreFoundBeforeTheWindowOpens) {
   std::ofstream(second, std::ios::trunc) << "not an mp4";
   r = run_it("54");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("stimulus '" + manifest["stimuli"][1]["id"].get<std::string>() + "': video " + second + " cannot be played"),
+  EXPECT_NE(r.output.find("stimulus '" + manifest["stimuli"][1]["id"].get<std::string>() +
+                          "': video " + second + " cannot be played"),
             std::string::npos)
       << r.output;
 }
@@ -602,9 +677,11 @@ namespace {
 // An instruction page of about `n` characters of capitals (wide glyphs: one such line is wider
 // than the largest texture a GL driver takes).
 std::string long_page(std::size_t n) {
-  const char* words[] = {"PLEASE", "WATCH", "EACH", "FIGURE", "MOVE", "AND", "RATE", "HOW", "NATURAL", "IT", "LOOKS"};
+  const char* words[] = {"PLEASE", "WATCH", "EACH",    "FIGURE", "MOVE", "AND",
+                         "RATE",   "HOW",   "NATURAL", "IT",     "LOOKS"};
   std::string s;
-  for (std::size_t i = 0; s.size() < n; ++i) s += std::string(s.empty() ? "" : " ") + words[i % std::size(words)];
+  for (std::size_t i = 0; s.size() < n; ++i)
+    s += std::string(s.empty() ? "" : " ") + words[i % std::size(words)];
   return s.substr(0, n);
 }
 
@@ -612,14 +689,17 @@ std::string long_page(std::size_t n) {
 
 TEST_F(StudyApp, LongInstructionPagesAreWrappedToTheScreen) {
   natlab::test::TempDir dir;
-  std::ofstream(dir / "long.toml") << "[session]\nrepetitions = 1\nplays_per_trial = 1\npractice_trials = 0\nfixation_ms = 0\n"
-                                      "inter_trial_interval_ms = 0\ninstructions = [\"" << long_page(800) << "\"]\n";
+  std::ofstream(dir / "long.toml")
+      << "[session]\nrepetitions = 1\nplays_per_trial = 1\npractice_trials = 0\nfixation_ms = 0\n"
+         "inter_trial_interval_ms = 0\ninstructions = [\""
+      << long_page(800) << "\"]\n";
   int n = 55;
   for (const std::string size : {"1920x1080", "160x90"}) {
     natlab::test::TempDir shots;
     int code = -1;
-    std::string out = run(dir / "long.toml", std::to_string(++n), "--simulate 1 --fast --stop-after 1 --screenshots " + shots.path.string(),
-                          &code, size);
+    std::string out =
+        run(dir / "long.toml", std::to_string(++n),
+            "--simulate 1 --fast --stop-after 1 --screenshots " + shots.path.string(), &code, size);
     ASSERT_EQ(code, 3) << size << ": " << out;
     natlab::Image page = natlab::read_png(shots / "instructions.png");
     // Ink (text) in some rows, several lines of it, and never in the outermost columns.
@@ -639,19 +719,26 @@ TEST_F(StudyApp, LongInstructionPagesAreWrappedToTheScreen) {
     EXPECT_GT(ink_rows, page.height / 5) << size << ": the page is not wrapped onto several lines";
   }
   // A page that cannot fit even at a smaller size is an error before the window opens.
-  std::ofstream(dir / "huge.toml") << "[session]\ninstructions = [\"" << long_page(20000) << "\"]\n";
+  std::ofstream(dir / "huge.toml")
+      << "[session]\ninstructions = [\"" << long_page(20000) << "\"]\n";
   int code = -1;
   std::string out = run(dir / "huge.toml", "58", "--simulate 1 --fast", &code);
   EXPECT_EQ(code, 1);
-  EXPECT_NE(out.find("instruction page 1 (20000 characters) does not fit on a 160x90 screen"), std::string::npos) << out;
+  EXPECT_NE(out.find("instruction page 1 (20000 characters) does not fit on a 160x90 screen"),
+            std::string::npos)
+      << out;
 }
 
 TEST_F(StudyApp, NoVisibleWindowAndNoSimulatedParticipantIsAnError) {
   // Under the offscreen driver nobody can see the window: it used to wait for keys forever.
-  auto r = natlab::test::run_shell("timeout 60 " + std::string(NATLAB_BINARY) + " run " + short_protocol() + " --stimuli " +
-                                   stimuli_->path.string() + " --participant 59 --data " + data_.path.string() +
+  auto r = natlab::test::run_shell("timeout 60 " + std::string(NATLAB_BINARY) + " run " +
+                                   short_protocol() + " --stimuli " + stimuli_->path.string() +
+                                   " --participant 59 --data " + data_.path.string() +
                                    " --windowed --size 160x90 </dev/null");
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("the SDL video driver 'offscreen' shows no window: no participant could see the session"), std::string::npos)
+  EXPECT_NE(
+      r.output.find(
+          "the SDL video driver 'offscreen' shows no window: no participant could see the session"),
+      std::string::npos)
       << r.output;
 }

@@ -49,7 +49,9 @@ std::string load_error(const std::string& path) {
   return test::thrown_message([&] { Model::load(path); });
 }
 
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
 
 }  // namespace
 
@@ -87,7 +89,9 @@ TEST(CorruptModel, NonFiniteWeightNamesTheTensor) {
   std::memcpy(record.data.data() + 4 * 7, &nan, 4);
   test::write_zip(p, members);
   const std::string e = load_error(p);
-  EXPECT_TRUE(e.starts_with("model '" + p + "': tensor 'model/out/weight' holds the non-finite value nan at [0, 0, 7]")) << e;
+  EXPECT_TRUE(e.starts_with(
+      "model '" + p + "': tensor 'model/out/weight' holds the non-finite value nan at [0, 0, 7]"))
+      << e;
 }
 
 TEST(CorruptModel, ConfigThatDoesNotFitTheWeightsIsAnError) {
@@ -112,9 +116,11 @@ TEST(CorruptModel, ConfigThatDoesNotFitTheWeightsIsAnError) {
   EXPECT_EQ(load_error(p), "model '" + p + "': meta: 'config' is missing");
   p = saved_tiny(dir, "type.pt");
   edit_meta(p, [](nlohmann::json& m) { m["config"]["latent"] = "eight"; });
-  EXPECT_EQ(load_error(p), "model '" + p + "': bad model config: 'latent' must be an integer, got \"eight\"");
+  EXPECT_EQ(load_error(p),
+            "model '" + p + "': bad model config: 'latent' must be an integer, got \"eight\"");
   edit_meta(p, [](nlohmann::json& m) { m["config"]["latent"] = 100000000; });
-  EXPECT_EQ(load_error(p), "model '" + p + "': model latent size must be 1 to 10000, got 100000000");
+  EXPECT_EQ(load_error(p),
+            "model '" + p + "': model latent size must be 1 to 10000, got 100000000");
 }
 
 TEST(CorruptModel, MetaOfTheWrongTypeIsAnErrorNamingTheKey) {
@@ -136,7 +142,8 @@ TEST(CorruptModel, MetaOfTheWrongTypeIsAnErrorNamingTheKey) {
     m["std"][2] = 1;
     m["info"]["epoch"] = "seven";
   });
-  EXPECT_EQ(load_error(p), "model '" + p + "': meta: info 'epoch' must be an integer, got \"seven\"");
+  EXPECT_EQ(load_error(p),
+            "model '" + p + "': meta: info 'epoch' must be an integer, got \"seven\"");
   edit_meta(p, [](nlohmann::json& m) {
     m["info"] = nlohmann::json::object();
     m["fps"] = "60";
@@ -152,9 +159,11 @@ TEST(CorruptModel, MetaOfTheWrongTypeIsAnErrorNamingTheKey) {
 TEST(CorruptModel, FolderAndFifoAreErrors) {
   test::TempDir dir;
   std::filesystem::create_directory(dir / "m.pt");
-  EXPECT_EQ(load_error(dir / "m.pt"), "cannot open model '" + (dir / "m.pt") + "': it is a folder, not a model file");
+  EXPECT_EQ(load_error(dir / "m.pt"),
+            "cannot open model '" + (dir / "m.pt") + "': it is a folder, not a model file");
   ASSERT_EQ(mkfifo((dir / "f.pt").c_str(), 0600), 0);
-  EXPECT_EQ(load_error(dir / "f.pt"), "cannot open model '" + (dir / "f.pt") + "': not a regular file");
+  EXPECT_EQ(load_error(dir / "f.pt"),
+            "cannot open model '" + (dir / "f.pt") + "': not a regular file");
 }
 
 TEST(CorruptModel, SkeletonMismatchSaysWhatDiffers) {
@@ -165,30 +174,37 @@ TEST(CorruptModel, SkeletonMismatchSaysWhatDiffers) {
   Dataset renamed = ok;
   renamed.skeleton.names[3] = "LeftAnkle";
   EXPECT_THROW_MSG(m.check_compatible(renamed),
-                   "model skeleton differs from the dataset's: joint 3 is 'LeftFoot' in the model, 'LeftAnkle' in the dataset");
+                   "model skeleton differs from the dataset's: joint 3 is 'LeftFoot' in the model, "
+                   "'LeftAnkle' in the dataset");
   Dataset reordered = ok;
   std::swap(reordered.skeleton.names[1], reordered.skeleton.names[5]);
   EXPECT_THROW_MSG(m.check_compatible(reordered),
-                   "model skeleton differs from the dataset's: the same joints in another order (joint 1 is 'LeftUpLeg' "
+                   "model skeleton differs from the dataset's: the same joints in another order "
+                   "(joint 1 is 'LeftUpLeg' "
                    "in the model, 'RightUpLeg' in the dataset)");
   Dataset reparented = ok;
   reparented.skeleton.parents[4] = 2;
   EXPECT_THROW_MSG(m.check_compatible(reparented),
-                   "model skeleton differs from the dataset's: the parent of 'LeftToeBase' is 'LeftFoot' in the model, "
+                   "model skeleton differs from the dataset's: the parent of 'LeftToeBase' is "
+                   "'LeftFoot' in the model, "
                    "'LeftLeg' in the dataset");
   Dataset fewer = ok;
   fewer.skeleton.names.pop_back();
   fewer.skeleton.parents.pop_back();
-  EXPECT_THROW_MSG(m.check_compatible(fewer), "model skeleton differs from the dataset's: the model has 21 joints, the dataset 20");
+  EXPECT_THROW_MSG(
+      m.check_compatible(fewer),
+      "model skeleton differs from the dataset's: the model has 21 joints, the dataset 20");
 }
 
 TEST(CorruptModel, TrainingSettingsOutOfRangeAreErrors) {
   TrainConfig t;
   EXPECT_NO_THROW(t.validate());
   t.learning_rate = -1;
-  EXPECT_THROW_MSG(t.validate(), "train: learning rate must be a positive number (at most 10), got -1");
+  EXPECT_THROW_MSG(t.validate(),
+                   "train: learning rate must be a positive number (at most 10), got -1");
   t.learning_rate = std::nan("");
-  EXPECT_THROW_MSG(t.validate(), "train: learning rate must be a positive number (at most 10), got nan");
+  EXPECT_THROW_MSG(t.validate(),
+                   "train: learning rate must be a positive number (at most 10), got nan");
   t = TrainConfig{};
   t.weight_decay = INFINITY;
   EXPECT_THROW_MSG(t.validate(), "train: weight decay must be >= 0, got inf");
@@ -203,7 +219,8 @@ TEST(CorruptModel, TrainingSettingsOutOfRangeAreErrors) {
   Dataset ds;
   t = TrainConfig{};
   t.learning_rate = -1;
-  EXPECT_THROW_MSG(train(ds, tiny(), t, dir / "m.pt"), "train: learning rate must be a positive number (at most 10), got -1");
+  EXPECT_THROW_MSG(train(ds, tiny(), t, dir / "m.pt"),
+                   "train: learning rate must be a positive number (at most 10), got -1");
 }
 
 namespace {
@@ -213,7 +230,8 @@ Dataset synthetic_dataset() {
   Dataset ds;
   const int n = 6;
   ds.clips.assign(static_cast<std::size_t>(n) * ds.clip_floats(), 0.1f);
-  for (std::size_t i = 0; i < ds.clips.size(); i += 7) ds.clips[i] = static_cast<float>(i % 13) * 0.01f;
+  for (std::size_t i = 0; i < ds.clips.size(); i += 7)
+    ds.clips[i] = static_cast<float>(i % 13) * 0.01f;
   ds.labels.assign(n, 0);
   ds.label_names = {"walk"};
   ds.is_test = {0, 0, 0, 0, 1, 1};
@@ -239,7 +257,8 @@ TEST(CorruptModel, TrainStopsWhenTheLossBecomesNonFinite) {
   t.augment = t.mirror = false;
   const std::string e = test::thrown_message([&] { train(ds, tiny(), t, dir / "m.pt"); });
   EXPECT_TRUE(e.starts_with("train: the loss became inf in epoch 1, batch 1 of 1") ||
-              e.starts_with("train: the loss became nan in epoch 1, batch 1 of 1")) << e;
+              e.starts_with("train: the loss became nan in epoch 1, batch 1 of 1"))
+      << e;
   EXPECT_TRUE(contains(e, "training stopped, nothing was written")) << e;
   EXPECT_FALSE(std::filesystem::exists(dir / "m.pt"));
 }
@@ -256,7 +275,9 @@ TEST(CorruptModel, ResumeFromAPointOutsideTheRunIsAnError) {
   edit_meta(last, [](nlohmann::json& m) { m["info"]["batch"] = 999; });
   t.epochs = 2;
   EXPECT_THROW_MSG(train(ds, tiny(), t, dir / "m.pt", last),
-                   "cannot resume from '" + last + "': it stopped at epoch 1, batch 999, which is not a point of this run (1 batches per epoch)");
+                   "cannot resume from '" + last +
+                       "': it stopped at epoch 1, batch 999, which is not a point of this run (1 "
+                       "batches per epoch)");
 }
 
 }  // namespace natlab

@@ -36,14 +36,17 @@ std::vector<float> random_values(std::size_t n, unsigned seed) {
 }
 
 std::string repo_dataset() {
-  return (std::filesystem::path(NATLAB_TEST_DATA).parent_path().parent_path() / "data" / "bandai-namco.npz").string();
+  return (std::filesystem::path(NATLAB_TEST_DATA).parent_path().parent_path() / "data" /
+          "bandai-namco.npz")
+      .string();
 }
 
 // A few real clips of the shipped dataset: `train` training and `test` test clips.
 Dataset small_real_dataset(int train, int test) {
   Dataset full = load_dataset(repo_dataset());
   Dataset ds = full;
-  ds.clips.clear(), ds.labels.clear(), ds.is_test.clear(), ds.origins.clear(), ds.provenance.clear();
+  ds.clips.clear(), ds.labels.clear(), ds.is_test.clear(), ds.origins.clear(),
+      ds.provenance.clear();
   auto take = [&](const std::vector<int>& idx, int count) {
     for (int k = 0; k < count && k < static_cast<int>(idx.size()); ++k) {
       // Spread over the whole split, so the subset is as varied as the data its statistics are of.
@@ -124,7 +127,8 @@ TEST(ModelTest, VelocityLossPenalisesJitterNotOffsets) {
 TEST(ModelTest, LinearUpsamplingDecoderAndOldConfigs) {
   ModelConfig linear;  // the default
   Model m(linear);
-  // k3 convolutions instead of k4 transposed ones: 48·64·(3−4) + 32·48·(3−4) + 32·32·(3−4) weights fewer.
+  // k3 convolutions instead of k4 transposed ones: 48·64·(3−4) + 32·48·(3−4) + 32·32·(3−4) weights
+  // fewer.
   EXPECT_EQ(m.parameter_count(), 681290 - 64 * 48 - 48 * 32 - 32 * 32);
   auto back = ModelConfig::from_json(linear.to_json());
   EXPECT_EQ(back.upsample, "linear");
@@ -135,7 +139,8 @@ TEST(ModelTest, LinearUpsamplingDecoderAndOldConfigs) {
   EXPECT_EQ(ModelConfig::from_json(old).upsample, "transposed");
   EXPECT_EQ(ModelConfig::from_json(old).velocity_weight, 0.0);
   linear.upsample = "nearest";
-  EXPECT_EQ(test::thrown_message([&] { linear.validate(); }), "model upsample must be \"transposed\" or \"linear\", got \"nearest\"");
+  EXPECT_EQ(test::thrown_message([&] { linear.validate(); }),
+            "model upsample must be \"transposed\" or \"linear\", got \"nearest\"");
 }
 
 TEST(ModelTest, AlphaSchedule) {
@@ -264,8 +269,8 @@ TEST(ModelTraining, ShortRealRunLowersTheLoss) {
   auto rows = read_log(log_path(out));
   ASSERT_EQ(rows.size(), 8u);
   EXPECT_LT(rows.back()[3], 0.85 * rows.front()[3]);  // train recon (12 varied real clips: slow)
-  EXPECT_LT(rows.back()[2], rows.front()[2]);        // train loss
-  EXPECT_TRUE(std::isfinite(rows.back()[5]));        // test recon (4 clips: too few to expect a drop)
+  EXPECT_LT(rows.back()[2], rows.front()[2]);         // train loss
+  EXPECT_TRUE(std::isfinite(rows.back()[5]));  // test recon (4 clips: too few to expect a drop)
   Model m = Model::load(out);
   EXPECT_EQ(m.info().at("dataset_fingerprint"), ds.fingerprint());
   EXPECT_TRUE(std::filesystem::exists(last_path(out)));
@@ -285,7 +290,8 @@ TEST(ModelTraining, ShortRealRunLowersTheLoss) {
   int class_clips = 0;
   double weighted = 0;
   for (const auto& [name, e] : ev.recon_mm_by_class) {
-    EXPECT_NE(std::find(ds.label_names.begin(), ds.label_names.end(), name), ds.label_names.end()) << name;
+    EXPECT_NE(std::find(ds.label_names.begin(), ds.label_names.end(), name), ds.label_names.end())
+        << name;
     class_clips += e.clips;
     weighted += e.clips * e.recon_mm;
   }
@@ -326,7 +332,8 @@ TEST(ModelTraining, ResumeContinuesExactly) {
   ASSERT_EQ(la.size(), 3u);
   ASSERT_EQ(lb.size(), 3u);
   for (std::size_t e = 0; e < 3; ++e)
-    for (std::size_t k = 0; k < 8; ++k) EXPECT_DOUBLE_EQ(la[e][k], lb[e][k]) << "epoch " << e << " column " << k;
+    for (std::size_t k = 0; k < 8; ++k)
+      EXPECT_DOUBLE_EQ(la[e][k], lb[e][k]) << "epoch " << e << " column " << k;
 }
 
 TEST(ModelTraining, ResumeRejectsAnotherDataset) {

@@ -25,20 +25,33 @@ TEST(ProtocolNumbers, NanAndInfAreErrorsNamingLineAndKey) {
 
 TEST(ProtocolNumbers, ProtocolThatIsAFolderIsAnError) {
   test::TempDir dir;
-  EXPECT_THROW_MSG(load_protocol(dir.path.string()), "cannot open protocol " + dir.path.string() + ": it is a folder, not a file");
+  EXPECT_THROW_MSG(load_protocol(dir.path.string()),
+                   "cannot open protocol " + dir.path.string() + ": it is a folder, not a file");
 }
 
 TEST(ProtocolNumbers, TooManyOrigNamesTheProtocolLineAndKey) {
   Dataset ds = build_dataset({test::fixture("bvh/bandai-namco")}, {});
-  Protocol p = parse_protocol("name = \"x\"\n[stimuli.gen]\ncount = 0\n[stimuli.orig]\ncount = 500\n[stimuli.bln]\ncount = 0\n",
-                              "study.toml");
+  Protocol p = parse_protocol(
+      "name = \"x\"\n[stimuli.gen]\ncount = 0\n[stimuli.orig]\ncount = 500\n[stimuli.bln]\ncount = "
+      "0\n",
+      "study.toml");
   EXPECT_EQ(p.where("stimuli.orig.count"), "study.toml:5: stimuli.orig.count: ");
   EXPECT_EQ(p.where("stimuli.bln.weight"), "");
-  const std::string e = test::thrown_message([&] { build_stimulus_set(p, {&ds, "d", nullptr, ""}, 1); });
-  EXPECT_TRUE(e.starts_with("study.toml:5: stimuli.orig.count: asked for 500 Orig clips but the dataset's test split has only ")) << e;
-  p = parse_protocol("[stimuli.gen]\ncount = 0\n[stimuli.orig]\nclasses = [\"flying\"]\n", "study.toml");
-  EXPECT_TRUE(test::thrown_message([&] { build_stimulus_set(p, {&ds, "d", nullptr, ""}, 1); })
-                  .starts_with("study.toml:4: stimuli.orig.classes: the dataset has no class 'flying' (it has "));
+  const std::string e = test::thrown_message([&] {
+    build_stimulus_set(p, {&ds, "d", nullptr, ""}, 1);
+  });
+  EXPECT_TRUE(
+      e.starts_with("study.toml:5: stimuli.orig.count: asked for 500 Orig clips but the dataset's "
+                    "test split has only "))
+      << e;
+  p = parse_protocol("[stimuli.gen]\ncount = 0\n[stimuli.orig]\nclasses = [\"flying\"]\n",
+                     "study.toml");
+  EXPECT_TRUE(
+      test::thrown_message([&] {
+        build_stimulus_set(p, {&ds, "d", nullptr, ""}, 1);
+      })
+          .starts_with(
+              "study.toml:4: stimuli.orig.classes: the dataset has no class 'flying' (it has "));
 }
 
 }  // namespace natlab

@@ -55,7 +55,9 @@ Dataset small_dataset(int test) {
     ds.clips.insert(ds.clips.end(), c, c + full.clip_floats());
     ds.labels.push_back(full.labels[static_cast<std::size_t>(i)]);
     ds.is_test.push_back(full.is_test[static_cast<std::size_t>(i)]);
-    for (int k = 0; k < 3; ++k) ds.origins.push_back(full.origins[static_cast<std::size_t>(i) * 3 + static_cast<std::size_t>(k)]);
+    for (int k = 0; k < 3; ++k)
+      ds.origins.push_back(
+          full.origins[static_cast<std::size_t>(i) * 3 + static_cast<std::size_t>(k)]);
     ds.provenance.push_back(full.provenance[static_cast<std::size_t>(i)]);
   };
   for (int i : full.indices(true))
@@ -94,19 +96,28 @@ TEST(Protocol, ShippedProtocolIsTheThesisStudy) {
 }
 
 TEST(Protocol, ErrorsNameFileLineAndKey) {
-  EXPECT_EQ(error_of("[render]\nwidth = 1280\nbone_widht = 3\n"), "study.toml:3: render.bone_widht: unknown key (did you mean 'bone_width'?)");
-  EXPECT_EQ(error_of("[stimuli.orig]\ncount = \"15\"\n"), "study.toml:2: stimuli.orig.count: expected an integer");
+  EXPECT_EQ(error_of("[render]\nwidth = 1280\nbone_widht = 3\n"),
+            "study.toml:3: render.bone_widht: unknown key (did you mean 'bone_width'?)");
+  EXPECT_EQ(error_of("[stimuli.orig]\ncount = \"15\"\n"),
+            "study.toml:2: stimuli.orig.count: expected an integer");
   EXPECT_EQ(error_of("\n[render.camera]\nfollow = \"head\"\n"),
             "study.toml:3: render.camera.follow: must be one of root, fixed, not 'head'");
-  EXPECT_EQ(error_of("[render]\nheight = 721\n"), "study.toml:2: render.height: must be even (yuv420p video), not 721");
-  EXPECT_EQ(error_of("[stimuli.bln]\nweight = 1.5\n"), "study.toml:2: stimuli.bln.weight: must be in [0, 1], not 1.5");
-  EXPECT_EQ(error_of("[render]\nfigure = \"white\"\n").rfind("study.toml:2: render.figure: colour", 0), 0u);
+  EXPECT_EQ(error_of("[render]\nheight = 721\n"),
+            "study.toml:2: render.height: must be even (yuv420p video), not 721");
+  EXPECT_EQ(error_of("[stimuli.bln]\nweight = 1.5\n"),
+            "study.toml:2: stimuli.bln.weight: must be in [0, 1], not 1.5");
+  EXPECT_EQ(
+      error_of("[render]\nfigure = \"white\"\n").rfind("study.toml:2: render.figure: colour", 0),
+      0u);
   EXPECT_EQ(error_of("stimuli = 3\n"), "study.toml:1: stimuli: expected a table [stimuli]");
-  EXPECT_EQ(error_of("[render]\nshadow = 1\n"), "study.toml:2: render.shadow: expected true or false");
+  EXPECT_EQ(error_of("[render]\nshadow = 1\n"),
+            "study.toml:2: render.shadow: expected true or false");
   // The renderer's own range, with the protocol's line (issue 10: the two can no longer disagree).
-  EXPECT_EQ(error_of("[render]\nwidth = 1280\nbone_width = 250\n"), "study.toml:3: render.bone_width: must be in (0, 200], not 250");
+  EXPECT_EQ(error_of("[render]\nwidth = 1280\nbone_width = 250\n"),
+            "study.toml:3: render.bone_width: must be in (0, 200], not 250");
   EXPECT_EQ(error_of("[render]\ncrf = 60\n"), "study.toml:2: render.crf: must be 0..51, not 60");
-  EXPECT_EQ(error_of("[render.camera]\n\nfov = 0.5\n"), "study.toml:3: render.camera.fov: must be in [1, 150], not 0.5");
+  EXPECT_EQ(error_of("[render.camera]\n\nfov = 0.5\n"),
+            "study.toml:3: render.camera.fov: must be in [1, 150], not 0.5");
   EXPECT_EQ(error_of("[render\n").rfind("study.toml:1: ", 0), 0u);  // TOML syntax errors too
   EXPECT_EQ(error_of("version = 2\n"), "study.toml:1: version: must be 1..1, not 2");
   EXPECT_EQ(error_of("[session]\nanything = 1\n"), "no error");  // the study app's part
@@ -161,11 +172,12 @@ TEST(StimulusSet, ManifestCountsProvenanceAndHiddenCategories) {
   EXPECT_EQ(m["format"], "natlab-stimulus-set");
   EXPECT_EQ(m["version"], 1);
   EXPECT_EQ(m["stimuli"].size(), 10u);
-  for (const char* key : {"planted_foot_speed_m_per_s", "high_frequency_share", "root_jitter_m_per_s2", "bone_length_cv",
-                          "frozen_frames"})
+  for (const char* key : {"planted_foot_speed_m_per_s", "high_frequency_share",
+                          "root_jitter_m_per_s2", "bone_length_cv", "frozen_frames"})
     EXPECT_TRUE(m["stimuli"][0]["cues"].contains(key)) << key;
   ASSERT_TRUE(m.contains("spread_mm"));
-  EXPECT_GT(m["spread_mm"]["Orig"].get<double>(), 20.0);  // distinct real clips differ by centimetres
+  EXPECT_GT(m["spread_mm"]["Orig"].get<double>(),
+            20.0);  // distinct real clips differ by centimetres
   EXPECT_GT(m["spread_mm"]["Bln"].get<double>(), 0.0);
   std::vector<const Motion*> origs;
   for (const auto& s : set.stimuli)
@@ -183,7 +195,8 @@ TEST(StimulusSet, BlnIsTheBlendOfItsSourcesDecoded) {
     for (std::size_t i = 0; i < blend.size(); ++i) blend[i] = 0.5f * a[i] + 0.5f * b[i];
     Motion expected = decode_motion(blend.data(), 240, 60.0, RootState{});
     ASSERT_EQ(expected.xyz.size(), s.motion.xyz.size());
-    for (std::size_t i = 0; i < expected.xyz.size(); ++i) ASSERT_FLOAT_EQ(expected.xyz[i], s.motion.xyz[i]) << i;
+    for (std::size_t i = 0; i < expected.xyz.size(); ++i)
+      ASSERT_FLOAT_EQ(expected.xyz[i], s.motion.xyz[i]) << i;
   }
 }
 
@@ -192,7 +205,8 @@ TEST(StimulusSet, SameSeedSameSetOtherSeedOtherSet) {
   StimulusSet a = build_stimulus_set(no_gen(), src, 11), b = build_stimulus_set(no_gen(), src, 11),
               c = build_stimulus_set(no_gen(), src, 12);
   EXPECT_EQ(a.manifest().dump(), b.manifest().dump());
-  for (std::size_t i = 0; i < a.stimuli.size(); ++i) EXPECT_EQ(a.stimuli[i].motion.xyz, b.stimuli[i].motion.xyz);
+  for (std::size_t i = 0; i < a.stimuli.size(); ++i)
+    EXPECT_EQ(a.stimuli[i].motion.xyz, b.stimuli[i].motion.xyz);
   EXPECT_NE(a.manifest().dump(), c.manifest().dump());
 }
 
@@ -206,9 +220,13 @@ TEST(StimulusSet, TooManyOrigSaysHowManyThereAre) {
     FAIL();
   } catch (const Error& e) {
     const std::string what = e.what();
-    EXPECT_NE(what.find("asked for " + std::to_string(clean + 1) + " Orig clips"), std::string::npos) << what;
-    EXPECT_NE(what.find("has only " + std::to_string(clean) + " clean clips"), std::string::npos) << what;
-    EXPECT_NE(what.find("of " + std::to_string(test_clips) + " test clips"), std::string::npos) << what;
+    EXPECT_NE(what.find("asked for " + std::to_string(clean + 1) + " Orig clips"),
+              std::string::npos)
+        << what;
+    EXPECT_NE(what.find("has only " + std::to_string(clean) + " clean clips"), std::string::npos)
+        << what;
+    EXPECT_NE(what.find("of " + std::to_string(test_clips) + " test clips"), std::string::npos)
+        << what;
   }
   Protocol p = no_gen(2, 0);
   p.stimuli.orig_classes = {"no-such-class"};
@@ -229,7 +247,8 @@ TEST(StimulusSet, OrigNeverShowsPaddedOrFrozenFrames) {
   float* frozen = ds.clips.data() + static_cast<std::size_t>(test[7]) * ds.clip_floats();
   for (int f = 0; f < 30; ++f)
     for (int k = 0; k < ds.dims; ++k)
-      frozen[static_cast<std::size_t>(f * ds.dims + k)] = k < 63 ? frozen[static_cast<std::size_t>(30 * ds.dims + k)] : 0.0f;
+      frozen[static_cast<std::size_t>(f * ds.dims + k)] =
+          k < 63 ? frozen[static_cast<std::size_t>(30 * ds.dims + k)] : 0.0f;
   EXPECT_EQ(measure_cues(decode_motion(frozen, ds.window, ds.fps, RootState{})).frozen_frames, 31);
   const std::set<int> excluded{test[1], test[4], test[7]};
   // All 7 clean clips, blended in 6 pairs: none of the excluded three appears anywhere.
@@ -253,14 +272,16 @@ TEST(StimulusSet, OrigNeverShowsPaddedOrFrozenFrames) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()),
-              "asked for 8 Orig clips but the dataset's test split has only 7 clean clips (not padded, no frozen frames), of 10 test clips");
+              "asked for 8 Orig clips but the dataset's test split has only 7 clean clips (not "
+              "padded, no frozen frames), of 10 test clips");
   }
 }
 
 TEST(StimulusSet, DescribeCuesPrintsMediansFrozenFramesAndSpread) {
   StimulusSet set = build_stimulus_set(no_gen(5, 3), {&dataset(), "d", nullptr, ""}, 9);
   const std::string text = describe_cues(set);
-  for (const char* word : {"planted foot m/s", ">8 Hz share", "root jitter", "bone length CV", "frozen frames", "spread mm", "Orig", "Bln"})
+  for (const char* word : {"planted foot m/s", ">8 Hz share", "root jitter", "bone length CV",
+                           "frozen frames", "spread mm", "Orig", "Bln"})
     EXPECT_NE(text.find(word), std::string::npos) << word << "\n" << text;
   EXPECT_EQ(text.find("Gen"), std::string::npos) << text;  // no Gen stimuli, no row
   auto spread = category_spread(set);
@@ -274,10 +295,11 @@ TEST(StimulusSet, DescribeCuesPrintsMediansFrozenFramesAndSpread) {
 TEST(StimulusSet, CuesSeeSlidingFeetAndStretchingBones) {
   Motion m(60.0, 60, 21);
   for (int f = 0; f < 60; ++f)
-    for (int j = 0; j < 21; ++j) m.set(f, j, {0.5 * f / 60.0, j == joint::LeftFoot ? 0.0 : 0.05 * j + 0.02, 0});
+    for (int j = 0; j < 21; ++j)
+      m.set(f, j, {0.5 * f / 60.0, j == joint::LeftFoot ? 0.0 : 0.05 * j + 0.02, 0});
   NaturalnessCues c = measure_cues(m);
   EXPECT_NEAR(c.planted_foot_speed, 0.5, 1e-5);  // every foot joint slides at 0.5 m/s on the floor
-  EXPECT_NEAR(c.mean_jerk, 0.0, 0.05);  // float32 rounding, amplified by fps³
+  EXPECT_NEAR(c.mean_jerk, 0.0, 0.05);           // float32 rounding, amplified by fps³
   for (int f = 0; f < 60; ++f) m.set(f, joint::Head, {0.5 * f / 60.0, 0.6 + 0.2 * (f % 2), 0});
   EXPECT_GT(measure_cues(m).bone_length_cv_max, 0.1);
 }
@@ -285,9 +307,11 @@ TEST(StimulusSet, CuesSeeSlidingFeetAndStretchingBones) {
 TEST(StimulusSet, CliBuildsWritesMotionFilesAndPrintsMedians) {
   test::TempDir dir;
   {
-    std::ofstream(dir / "p.toml") << "[stimuli.gen]\ncount = 0\n[stimuli.orig]\ncount = 3\n[stimuli.bln]\ncount = 2\n";
+    std::ofstream(dir / "p.toml")
+        << "[stimuli.gen]\ncount = 0\n[stimuli.orig]\ncount = 3\n[stimuli.bln]\ncount = 2\n";
   }
-  auto r = test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "set") + " --seed 5");
+  auto r = test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "set") +
+                            " --seed 5");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("Orig"), std::string::npos);
   EXPECT_NE(r.output.find("planted foot m/s"), std::string::npos) << r.output;
@@ -306,26 +330,36 @@ TEST(StimulusSet, CliBuildsWritesMotionFilesAndPrintsMedians) {
 TEST(Protocol, FootLockIsOffByDefaultTrueOrATable) {
   EXPECT_FALSE(parse_protocol("", "p.toml").stimuli.foot_lock);
   EXPECT_TRUE(load_protocol(paths::home() + "/protocols/naturalness.toml").stimuli.foot_lock);
-  EXPECT_EQ(load_protocol(paths::home() + "/protocols/naturalness.toml").stimuli.gen_sampling, "prior");
-  EXPECT_EQ(parse_protocol("[stimuli.gen]\nsampling = \"aggregate\"\n", "p.toml").stimuli.gen_sampling, "aggregate");
+  EXPECT_EQ(load_protocol(paths::home() + "/protocols/naturalness.toml").stimuli.gen_sampling,
+            "prior");
+  EXPECT_EQ(
+      parse_protocol("[stimuli.gen]\nsampling = \"aggregate\"\n", "p.toml").stimuli.gen_sampling,
+      "aggregate");
   EXPECT_TRUE(parse_protocol("[stimuli]\nfoot_lock = true\n", "p.toml").stimuli.foot_lock);
-  Protocol t = parse_protocol("[stimuli.foot_lock]\ncontact_speed = 0.8\nroot_correction = false\n", "p.toml");
+  Protocol t = parse_protocol("[stimuli.foot_lock]\ncontact_speed = 0.8\nroot_correction = false\n",
+                              "p.toml");
   EXPECT_TRUE(t.stimuli.foot_lock);
   EXPECT_DOUBLE_EQ(t.stimuli.foot_lock_options.contact_speed, 0.8);
   EXPECT_FALSE(t.stimuli.foot_lock_options.root_correction);
   EXPECT_EQ(t.stimuli.foot_lock_options.blend_frames, FootLockOptions{}.blend_frames);
-  EXPECT_FALSE(parse_protocol("[stimuli.foot_lock]\nenabled = false\n", "p.toml").stimuli.foot_lock);
-  EXPECT_EQ(error_of("[stimuli]\nfoot_lock = 1\n"), "study.toml:2: stimuli.foot_lock: expected true, false or a table [stimuli.foot_lock]");
-  EXPECT_EQ(error_of("[stimuli.foot_lock]\nblend = 3\n"), "study.toml:2: stimuli.foot_lock.blend: unknown key (did you mean 'blend_frames'?)");
-  EXPECT_EQ(error_of("[stimuli.foot_lock]\ncontact_speed = 0\n"), "study.toml:2: stimuli.foot_lock.contact_speed: must be in (0, 100], not 0");
+  EXPECT_FALSE(
+      parse_protocol("[stimuli.foot_lock]\nenabled = false\n", "p.toml").stimuli.foot_lock);
+  EXPECT_EQ(error_of("[stimuli]\nfoot_lock = 1\n"),
+            "study.toml:2: stimuli.foot_lock: expected true, false or a table [stimuli.foot_lock]");
+  EXPECT_EQ(error_of("[stimuli.foot_lock]\nblend = 3\n"),
+            "study.toml:2: stimuli.foot_lock.blend: unknown key (did you mean 'blend_frames'?)");
+  EXPECT_EQ(error_of("[stimuli.foot_lock]\ncontact_speed = 0\n"),
+            "study.toml:2: stimuli.foot_lock.contact_speed: must be in (0, 100], not 0");
 }
 
 TEST(StimulusSet, FootLockIsAppliedToEveryStimulusAndRecorded) {
   test::TempDir dir;
   {
-    std::ofstream(dir / "p.toml") << "[stimuli]\nfoot_lock = true\n[stimuli.gen]\ncount = 4\n[stimuli.orig]\ncount = 3\n[stimuli.bln]\ncount = 2\n";
+    std::ofstream(dir / "p.toml") << "[stimuli]\nfoot_lock = true\n[stimuli.gen]\ncount = "
+                                     "4\n[stimuli.orig]\ncount = 3\n[stimuli.bln]\ncount = 2\n";
   }
-  auto r = test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "set") + " --seed 3");
+  auto r = test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "set") +
+                            " --seed 3");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::ifstream in(dir / "set/manifest.json");
   nlohmann::json m = nlohmann::json::parse(in);
@@ -337,7 +371,8 @@ TEST(StimulusSet, FootLockIsAppliedToEveryStimulusAndRecorded) {
     ASSERT_TRUE(s.contains("foot_lock")) << s["id"];
     EXPECT_EQ(s["foot_lock"]["options"], m["foot_lock"]["options"]);
     EXPECT_TRUE(s["foot_lock"]["report"].contains("mean_correction_m"));
-    double before = s["foot_lock"]["cues_unlocked"]["planted_foot_speed_m_per_s"], after = s["cues"]["planted_foot_speed_m_per_s"];
+    double before = s["foot_lock"]["cues_unlocked"]["planted_foot_speed_m_per_s"],
+           after = s["cues"]["planted_foot_speed_m_per_s"];
     if (s["category"] == "Gen") {
       EXPECT_LE(after, before + 1e-9) << s["id"];
       gen_before.push_back(before), gen_after.push_back(after);
@@ -345,7 +380,8 @@ TEST(StimulusSet, FootLockIsAppliedToEveryStimulusAndRecorded) {
   }
   ASSERT_EQ(gen_before.size(), 4u);
   double sum_before = 0, sum_after = 0;
-  for (std::size_t i = 0; i < gen_before.size(); ++i) sum_before += gen_before[i], sum_after += gen_after[i];
+  for (std::size_t i = 0; i < gen_before.size(); ++i)
+    sum_before += gen_before[i], sum_after += gen_after[i];
   EXPECT_LE(sum_after, sum_before);
   if (sum_before > 0.1 * 4) {
     EXPECT_LT(sum_after, 0.8 * sum_before);  // feet that slide visibly: a clear fall
@@ -366,32 +402,42 @@ std::string slurp(const std::string& path) {
 
 TEST(StimulusSet, CliNeedsForceForASetOrAFolderThatIsNotEmpty) {
   test::TempDir dir;
-  std::ofstream(dir / "p.toml") << "[stimuli.gen]\ncount = 0\n[stimuli.orig]\ncount = 3\n[stimuli.bln]\ncount = 2\n";
+  std::ofstream(dir / "p.toml")
+      << "[stimuli.gen]\ncount = 0\n[stimuli.orig]\ncount = 3\n[stimuli.bln]\ncount = 2\n";
   std::filesystem::create_directory(dir / "other");
   std::ofstream(dir / "other/notes.txt") << "mine";
   auto r = test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "other"));
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("natlab: error: --out " + (dir / "other") + " is not empty; choose an empty or new folder, or pass "
+  EXPECT_NE(r.output.find("natlab: error: --out " + (dir / "other") +
+                          " is not empty; choose an empty or new folder, or pass "
                           "--force to write into it"),
             std::string::npos)
       << r.output;
-  ASSERT_EQ(test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "set") + " --seed 5").exit_code, 0);
+  ASSERT_EQ(test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "set") +
+                             " --seed 5")
+                .exit_code,
+            0);
   const std::string manifest = slurp(dir / "set/manifest.json");
-  r = test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "set") + " --seed 6");
+  r = test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "set") +
+                       " --seed 6");
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("natlab: error: --out " + (dir / "set") + " holds a stimulus set; pass --force to replace it"),
+  EXPECT_NE(r.output.find("natlab: error: --out " + (dir / "set") +
+                          " holds a stimulus set; pass --force to replace it"),
             std::string::npos)
       << r.output;
   EXPECT_EQ(slurp(dir / "set/manifest.json"), manifest);
-  r = test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "set") + " --seed 6 --force");
+  r = test::run_natlab("stimuli build " + (dir / "p.toml") + " --out " + (dir / "set") +
+                       " --seed 6 --force");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(slurp(dir / "set/manifest.json"), manifest);
   // Its own copy of the protocol may be the protocol it is rebuilt from.
-  r = test::run_natlab("stimuli build " + (dir / "set/protocol.toml") + " --out " + (dir / "set") + " --seed 7 --force");
+  r = test::run_natlab("stimuli build " + (dir / "set/protocol.toml") + " --out " + (dir / "set") +
+                       " --seed 7 --force");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(slurp(dir / "set/protocol.toml"), slurp(dir / "p.toml"));
   std::size_t npy = 0;
-  for (const auto& e : std::filesystem::directory_iterator(dir / "set")) npy += e.path().extension() == ".npy";
+  for (const auto& e : std::filesystem::directory_iterator(dir / "set"))
+    npy += e.path().extension() == ".npy";
   EXPECT_EQ(npy, 5u);  // the earlier sets' files went
 }
 
@@ -403,14 +449,19 @@ TEST(StimulusSet, RebuildRemovesOnlyTheFilesItMadeInsideItsFolder) {
   const std::string out = dir / "set";
   write_stimulus_set(build_stimulus_set(no_gen(3, 1), src, 1), out);
   EXPECT_THROW_MSG(write_stimulus_set(build_stimulus_set(no_gen(3, 1), src, 2), out),
-                   "--out " + out + " holds a stimulus set; pass --force to replace it (only the files its manifest names are removed)");
-  // A tampered manifest names files outside the folder, a link out of it and a file it did not make.
+                   "--out " + out +
+                       " holds a stimulus set; pass --force to replace it (only the files its "
+                       "manifest names are removed)");
+  // A tampered manifest names files outside the folder, a link out of it and a file it did not
+  // make.
   fs::create_directories(dir / "outside");
-  for (const char* f : {"outside/victim.npy", "outside/victim.mp4", "outside/linked.npy"}) std::ofstream(dir / f) << "precious";
+  for (const char* f : {"outside/victim.npy", "outside/victim.mp4", "outside/linked.npy"})
+    std::ofstream(dir / f) << "precious";
   fs::create_directory_symlink(dir / "outside", dir / "set/escape");
   std::ofstream(dir / "set/notes.txt") << "mine";
   nlohmann::json m = nlohmann::json::parse(slurp(out + "/manifest.json"));
-  const std::string kept = m["stimuli"][3]["file"];  // a real file of the set that the tampered manifest no longer names
+  const std::string kept =
+      m["stimuli"][3]["file"];  // a real file of the set that the tampered manifest no longer names
   m["stimuli"][0]["file"] = dir / "outside/victim.npy";
   m["stimuli"][0]["video"] = "../outside/victim.mp4";
   m["stimuli"][1]["file"] = "escape/linked.npy";
@@ -421,10 +472,12 @@ TEST(StimulusSet, RebuildRemovesOnlyTheFilesItMadeInsideItsFolder) {
   std::ofstream(out + "/" + own) << "a video of the earlier set";
   StimulusSet next = build_stimulus_set(no_gen(3, 1), src, 2);
   write_stimulus_set(next, out, /*force=*/true);
-  for (const char* f : {"outside/victim.npy", "outside/victim.mp4", "outside/linked.npy"}) EXPECT_EQ(slurp(dir / f), "precious") << f;
+  for (const char* f : {"outside/victim.npy", "outside/victim.mp4", "outside/linked.npy"})
+    EXPECT_EQ(slurp(dir / f), "precious") << f;
   EXPECT_EQ(slurp(dir / "set/notes.txt"), "mine");
   EXPECT_TRUE(fs::exists(out + "/" + kept));
-  EXPECT_FALSE(fs::exists(out + "/" + own));  // the earlier set's video: named by its manifest, inside
+  EXPECT_FALSE(
+      fs::exists(out + "/" + own));  // the earlier set's video: named by its manifest, inside
   for (const auto& s : next.stimuli) EXPECT_TRUE(fs::exists(out + "/" + s.id + ".npy"));
   EXPECT_EQ(nlohmann::json::parse(slurp(out + "/manifest.json"))["stimuli"].size(), 4u);
 }
@@ -439,16 +492,21 @@ TEST(StimulusSet, FigureAndRenderNeverReplaceTheirInputs) {
   fs::create_symlink(dir / "motions/a.npy", dir / "a.png");  // a figure "file" that is the motion
   auto r = test::run_natlab("figure " + (dir / "motions/a.npy") + " --out " + (dir / "a.png"));
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("natlab: error: --out " + (dir / "a.png") + " is the motion input"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("natlab: error: --out " + (dir / "a.png") + " is the motion input"),
+            std::string::npos)
+      << r.output;
   EXPECT_EQ(slurp(dir / "motions/a.npy"), motion);
   fs::create_directory(dir / "motions/a.png");  // where render's still would go
   r = test::run_natlab("render " + (dir / "motions") + " --format png");
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("natlab: error: the still " + (dir / "motions/a.png") + " exists and is a folder"), std::string::npos)
+  EXPECT_NE(r.output.find("natlab: error: the still " + (dir / "motions/a.png") +
+                          " exists and is a folder"),
+            std::string::npos)
       << r.output;
   r = test::run_natlab("figure " + (dir / "motions/a.npy") + " --poses 3 --out " + (dir / "f.svg"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const auto& e : fs::directory_iterator(dir.path)) EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos);
+  for (const auto& e : fs::directory_iterator(dir.path))
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos);
 }
 
 }  // namespace

@@ -67,7 +67,8 @@ TEST(Bvh, ParsesHierarchyChannelsAndFrames) {
 
 TEST(Bvh, AcceptsTabsCrlfLeadingDotAndGluedColons) {
   std::string text = kSmall;
-  for (std::size_t p = 0; (p = text.find('\n', p)) != std::string::npos; p += 2) text.replace(p, 1, "\r\n");
+  for (std::size_t p = 0; (p = text.find('\n', p)) != std::string::npos; p += 2)
+    text.replace(p, 1, "\r\n");
   for (std::size_t p = 0; (p = text.find("  ", p)) != std::string::npos;) text.replace(p, 2, "\t");
   text = replace(text, "Frame Time: 0.0333333", "Frame Time:\t.0083333");
   text = replace(text, "Frames: 2", "Frames:2");
@@ -78,15 +79,18 @@ TEST(Bvh, AcceptsTabsCrlfLeadingDotAndGluedColons) {
 }
 
 TEST(Bvh, RejectsNonBvhFile) {
-  EXPECT_EQ(error_of("{\"json\": true}"), "x.bvh:1: not a BVH file: expected 'HIERARCHY', found '{\"json\":'");
+  EXPECT_EQ(error_of("{\"json\": true}"),
+            "x.bvh:1: not a BVH file: expected 'HIERARCHY', found '{\"json\":'");
   EXPECT_EQ(error_of(""), "x.bvh:1: unexpected end of file, expected HIERARCHY");
 }
 
 TEST(Bvh, RejectsTruncatedFile) {
   std::string text = kSmall;
   text.resize(text.find("4 5 6"));
-  EXPECT_EQ(error_of(text), "x.bvh:19: file ends after 1 of the 2 frames that 'Frames:' declares (truncated?)");
-  EXPECT_EQ(error_of(text.substr(0, text.find("MOTION") - 3)), "x.bvh:14: unexpected end of file, expected '}'");
+  EXPECT_EQ(error_of(text),
+            "x.bvh:19: file ends after 1 of the 2 frames that 'Frames:' declares (truncated?)");
+  EXPECT_EQ(error_of(text.substr(0, text.find("MOTION") - 3)),
+            "x.bvh:14: unexpected end of file, expected '}'");
 }
 
 TEST(Bvh, RejectsFrameCountThatDisagreesWithData) {
@@ -104,18 +108,26 @@ TEST(Bvh, RejectsRowWithWrongNumberOfValues) {
 }
 
 TEST(Bvh, RejectsNanAndGarbageValues) {
-  EXPECT_EQ(error_of(replace(kSmall, "1 2 3 0", "1 nan 3 0")), "x.bvh:19: frame 1: value 2 is not a finite number: 'nan'");
-  EXPECT_EQ(error_of(replace(kSmall, "1 2 3 0", "1 2 inf 0")), "x.bvh:19: frame 1: value 3 is not a finite number: 'inf'");
-  EXPECT_EQ(error_of(replace(kSmall, "1 2 3 0", "1 2 3x 0")), "x.bvh:19: frame 1: value 3 is not a finite number: '3x'");
-  EXPECT_EQ(error_of(replace(kSmall, "OFFSET 0 10 0", "OFFSET 0 ten 0")), "x.bvh:8: expected OFFSET y, found 'ten'");
+  EXPECT_EQ(error_of(replace(kSmall, "1 2 3 0", "1 nan 3 0")),
+            "x.bvh:19: frame 1: value 2 is not a finite number: 'nan'");
+  EXPECT_EQ(error_of(replace(kSmall, "1 2 3 0", "1 2 inf 0")),
+            "x.bvh:19: frame 1: value 3 is not a finite number: 'inf'");
+  EXPECT_EQ(error_of(replace(kSmall, "1 2 3 0", "1 2 3x 0")),
+            "x.bvh:19: frame 1: value 3 is not a finite number: '3x'");
+  EXPECT_EQ(error_of(replace(kSmall, "OFFSET 0 10 0", "OFFSET 0 ten 0")),
+            "x.bvh:8: expected OFFSET y, found 'ten'");
 }
 
 TEST(Bvh, RejectsUnknownChannelAndBadCounts) {
-  EXPECT_EQ(error_of(replace(kSmall, "Xrotation Zrotation Yrotation", "Wrotation Zrotation Yrotation")),
-            "x.bvh:9: unknown channel 'Wrotation' for joint 'Chest' (expected X/Y/Z position or rotation)");
-  EXPECT_EQ(error_of(replace(kSmall, "CHANNELS 3", "CHANNELS 7")), "x.bvh:9: channel count must be 0 to 6, found '7'");
-  EXPECT_EQ(error_of(replace(kSmall, "Xrotation Zrotation Yrotation", "Xrotation Xrotation Yrotation")),
-            "x.bvh:9: channel 'Xrotation' listed twice");
+  EXPECT_EQ(
+      error_of(replace(kSmall, "Xrotation Zrotation Yrotation", "Wrotation Zrotation Yrotation")),
+      "x.bvh:9: unknown channel 'Wrotation' for joint 'Chest' (expected X/Y/Z position or "
+      "rotation)");
+  EXPECT_EQ(error_of(replace(kSmall, "CHANNELS 3", "CHANNELS 7")),
+            "x.bvh:9: channel count must be 0 to 6, found '7'");
+  EXPECT_EQ(
+      error_of(replace(kSmall, "Xrotation Zrotation Yrotation", "Xrotation Xrotation Yrotation")),
+      "x.bvh:9: channel 'Xrotation' listed twice");
   EXPECT_EQ(error_of(replace(kSmall, "Frame Time: 0.0333333", "Frame Time: -1")),
             "x.bvh:18: frame time must be a positive number of seconds, found '-1'");
 }
@@ -123,11 +135,13 @@ TEST(Bvh, RejectsUnknownChannelAndBadCounts) {
 TEST(Bvh, RejectsStructuralErrors) {
   EXPECT_EQ(error_of(replace(kSmall, "  JOINT Chest", "  BONE Chest")),
             "x.bvh:6: expected 'JOINT', 'End Site' or '}', found 'BONE'");
-  EXPECT_EQ(error_of(replace(kSmall, "MOTION", "MOTIONS")), "x.bvh:16: expected 'MOTION' or 'ROOT', found 'MOTIONS'");
+  EXPECT_EQ(error_of(replace(kSmall, "MOTION", "MOTIONS")),
+            "x.bvh:16: expected 'MOTION' or 'ROOT', found 'MOTIONS'");
 }
 
 TEST(Bvh, LoadsRealFixturesOfBothRigs) {
-  BvhClip bandai = load_bvh(test::fixture("bvh/bandai-namco/dataset-1/dataset-1_walk_normal_001.bvh"));
+  BvhClip bandai =
+      load_bvh(test::fixture("bvh/bandai-namco/dataset-1/dataset-1_walk_normal_001.bvh"));
   EXPECT_EQ(bandai.joints.front().name, "joint_Root");
   EXPECT_NEAR(bandai.fps(), 30.0, 1e-3);
   EXPECT_EQ(bandai.channels_per_frame, 22 * 6);
@@ -174,13 +188,16 @@ TEST(Bvh, CountsLinesEndedByCarriageReturnOnly) {
   EXPECT_EQ(c.frames, 2);
   EXPECT_DOUBLE_EQ(c.frame(1)[8], 15.0);
   std::string truncated = text.substr(0, text.find("4 5 6"));
-  EXPECT_EQ(error_of(truncated), "x.bvh:19: file ends after 1 of the 2 frames that 'Frames:' declares (truncated?)");
-  EXPECT_EQ(error_of(replace(text, "1 2 3 0", "1 nan 3 0")), "x.bvh:19: frame 1: value 2 is not a finite number: 'nan'");
+  EXPECT_EQ(error_of(truncated),
+            "x.bvh:19: file ends after 1 of the 2 frames that 'Frames:' declares (truncated?)");
+  EXPECT_EQ(error_of(replace(text, "1 2 3 0", "1 nan 3 0")),
+            "x.bvh:19: frame 1: value 2 is not a finite number: 'nan'");
 }
 
 TEST(Bvh, FolderOrFifoIsAClearError) {
   test::TempDir dir;
-  EXPECT_THROW_MSG(load_bvh(dir.path.string()), "cannot open " + dir.path.string() + ": it is a folder, not a BVH file");
+  EXPECT_THROW_MSG(load_bvh(dir.path.string()),
+                   "cannot open " + dir.path.string() + ": it is a folder, not a BVH file");
   const std::string fifo = dir / "take.bvh";
   ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
   EXPECT_THROW_MSG(load_bvh(fifo), "cannot open " + fifo + ": not a regular file");

@@ -11,7 +11,8 @@ using natlab::test::run_natlab;
 
 TEST(DatasetCli, BuildsFromFixturesAndPrintsInfo) {
   natlab::test::TempDir dir;
-  auto r = run_natlab("dataset build " + natlab::test::fixture("bvh/bandai-namco") + " --out " + (dir / "d.npz"));
+  auto r = run_natlab("dataset build " + natlab::test::fixture("bvh/bandai-namco") + " --out " +
+                      (dir / "d.npz"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("13 clips of 240 frames × 66 channels"), std::string::npos) << r.output;
   auto info = run_natlab("dataset info " + (dir / "d.npz"));
@@ -23,12 +24,14 @@ TEST(DatasetCli, BuildsFromFixturesAndPrintsInfo) {
 TEST(DatasetCli, ImportsTheCmuTakeWithAJointMapFile) {
   natlab::test::TempDir dir;
   std::string fix = natlab::test::fixture("bvh/cmu-cc-rig");
-  auto r = run_natlab("dataset build " + fix + "/002_03.bvh --joint-map " + fix + "/cc-rig.toml --label folder --out " + (dir / "c.npz"));
+  auto r = run_natlab("dataset build " + fix + "/002_03.bvh --joint-map " + fix +
+                      "/cc-rig.toml --label folder --out " + (dir / "c.npz"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("1 clips of 240 frames"), std::string::npos) << r.output;
   auto bad = run_natlab("dataset build " + fix + "/002_03.bvh --out " + (dir / "c.npz"));
   EXPECT_EQ(bad.exit_code, 1);
-  EXPECT_NE(bad.output.find("no built-in joint map fits this rig"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("no built-in joint map fits this rig"), std::string::npos)
+      << bad.output;
 }
 
 TEST(DatasetCli, BadInputExitsNonZeroWithTheFileAndLine) {
@@ -36,7 +39,9 @@ TEST(DatasetCli, BadInputExitsNonZeroWithTheFileAndLine) {
   std::ofstream(dir / "broken.bvh") << "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 zero\n";
   auto r = run_natlab("dataset build " + (dir / "broken.bvh") + " --out " + (dir / "x.npz"));
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("natlab: error: " + (dir / "broken.bvh") + ":4: expected OFFSET z, found 'zero'"), std::string::npos)
+  EXPECT_NE(r.output.find("natlab: error: " + (dir / "broken.bvh") +
+                          ":4: expected OFFSET z, found 'zero'"),
+            std::string::npos)
       << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.npz"));
   auto help = run_natlab("dataset build --help");
@@ -49,33 +54,44 @@ TEST(DatasetCli, BadInputExitsNonZeroWithTheFileAndLine) {
 TEST(DatasetCli, OutNeverReplacesAnInputOrANonRegularFile) {
   natlab::test::TempDir dir;
   namespace fs = std::filesystem;
-  const std::string take = natlab::test::fixture("bvh/cmu-cc-rig/002_03.bvh"), map = natlab::test::fixture("bvh/cmu-cc-rig/cc-rig.toml");
+  const std::string take = natlab::test::fixture("bvh/cmu-cc-rig/002_03.bvh"),
+                    map = natlab::test::fixture("bvh/cmu-cc-rig/cc-rig.toml");
   fs::create_directory(dir / "takes");
   fs::copy_file(take, dir / "takes/002_03.bvh");
   fs::copy_file(map, dir / "map.toml");
   auto before = fs::file_size(dir / "takes/002_03.bvh");
-  auto r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") + " --label folder --out " +
-                      (dir / "takes/002_03.bvh"));
+  auto r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") +
+                      " --label folder --out " + (dir / "takes/002_03.bvh"));
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("natlab: error: --out " + (dir / "takes/002_03.bvh") + " is the BVH input"), std::string::npos) << r.output;
+  EXPECT_NE(
+      r.output.find("natlab: error: --out " + (dir / "takes/002_03.bvh") + " is the BVH input"),
+      std::string::npos)
+      << r.output;
   EXPECT_EQ(fs::file_size(dir / "takes/002_03.bvh"), before);
-  r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") + " --out " + (dir / "map.toml"));
+  r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") +
+                 " --out " + (dir / "map.toml"));
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("is the --joint-map input"), std::string::npos) << r.output;
-  r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") + " --out /dev/full");
+  r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") +
+                 " --out /dev/full");
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("--out /dev/full exists and is a device, not a regular file"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--out /dev/full exists and is a device, not a regular file"),
+            std::string::npos)
+      << r.output;
   EXPECT_TRUE(fs::is_character_file("/dev/full"));
   ASSERT_EQ(mkfifo((dir / "fifo").c_str(), 0600), 0);
-  r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") + " --out " + (dir / "fifo"));
+  r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") +
+                 " --out " + (dir / "fifo"));
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("exists and is a fifo"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::is_fifo(dir / "fifo"));
-  r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") + " --out " + (dir / "takes"));
+  r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") +
+                 " --out " + (dir / "takes"));
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("is the BVH input"), std::string::npos) << r.output;
   fs::create_directory(dir / "d.npz");
-  r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") + " --out " + (dir / "d.npz"));
+  r = run_natlab("dataset build " + (dir / "takes") + " --joint-map " + (dir / "map.toml") +
+                 " --out " + (dir / "d.npz"));
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("exists and is a folder"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::is_directory(dir / "d.npz"));
@@ -86,10 +102,11 @@ TEST(DatasetCli, SeedIsAWholeNumberBelow2To64) {
   natlab::test::TempDir dir;
   const std::string fix = natlab::test::fixture("bvh/cmu-cc-rig");
   for (const char* seed : {"-1", "18446744073709551616", "1.5", "0x10"}) {
-    auto r = run_natlab("dataset build " + fix + "/002_03.bvh --joint-map " + fix + "/cc-rig.toml --label folder --seed " +
-                        seed + " --out " + (dir / "c.npz"));
+    auto r = run_natlab("dataset build " + fix + "/002_03.bvh --joint-map " + fix +
+                        "/cc-rig.toml --label folder --seed " + seed + " --out " + (dir / "c.npz"));
     EXPECT_NE(r.exit_code, 0) << seed;
-    EXPECT_NE(r.output.find("--seed: a seed is a whole number 0..2^64-1"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("--seed: a seed is a whole number 0..2^64-1"), std::string::npos)
+        << r.output;
     EXPECT_FALSE(std::filesystem::exists(dir / "c.npz"));
   }
 }

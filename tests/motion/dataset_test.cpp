@@ -27,7 +27,8 @@ double max_clip_error(const Dataset& ds, const std::vector<std::string>& roots, 
     if (!takes.count(prov.source)) {
       std::string path;
       for (const auto& r : roots)
-        if (std::filesystem::exists(r + "/" + ds.sources[static_cast<std::size_t>(prov.source)])) path = r + "/" + ds.sources[static_cast<std::size_t>(prov.source)];
+        if (std::filesystem::exists(r + "/" + ds.sources[static_cast<std::size_t>(prov.source)]))
+          path = r + "/" + ds.sources[static_cast<std::size_t>(prov.source)];
       takes[prov.source] = import_bvh(path);
     }
     const Motion& take = takes[prov.source];
@@ -35,7 +36,8 @@ double max_clip_error(const Dataset& ds, const std::vector<std::string>& roots, 
     std::vector<int> idx = make_windows(take.frames, {ds.window, 120})[0].frame_indices;
     for (int t = 0; t < ds.window; ++t) {
       int f = prov.padded ? idx[static_cast<std::size_t>(t)] : prov.start + t;
-      for (int j = 0; j < 21; ++j) worst = std::max(worst, (decoded.position(t, j) - take.position(f, j)).norm());
+      for (int j = 0; j < 21; ++j)
+        worst = std::max(worst, (decoded.position(t, j) - take.position(f, j)).norm());
     }
   }
   return worst;
@@ -49,20 +51,23 @@ void check_split(const Dataset& ds, double fraction) {
     int take = ds.provenance[static_cast<std::size_t>(i)].source;
     int side = ds.is_test[static_cast<std::size_t>(i)];
     auto [it, fresh] = take_side.emplace(take, side);
-    ASSERT_TRUE(fresh || it->second == side) << "take " << ds.sources[static_cast<std::size_t>(take)] << " is on both sides";
+    ASSERT_TRUE(fresh || it->second == side)
+        << "take " << ds.sources[static_cast<std::size_t>(take)] << " is on both sides";
     take_label[take] = ds.labels[static_cast<std::size_t>(i)];
   }
   std::map<int, int> total, test;
   for (auto [take, label] : take_label) total[label]++, test[label] += take_side[take];
   for (auto [label, n] : total)
-    EXPECT_EQ(test[label], static_cast<int>(std::floor(fraction * n + 0.5))) << ds.label_names[static_cast<std::size_t>(label)];
+    EXPECT_EQ(test[label], static_cast<int>(std::floor(fraction * n + 0.5)))
+        << ds.label_names[static_cast<std::size_t>(label)];
 }
 
 }  // namespace
 
 TEST(Dataset, FixtureTakesGiveTheWindowsOfTheRuleAndLabelsFromTheirJson) {
   Dataset ds = build_dataset({fixtures()}, {});
-  EXPECT_EQ(ds.label_names, (std::vector<std::string>{"bow", "kick", "run", "walk", "wave-both-hands"}));
+  EXPECT_EQ(ds.label_names,
+            (std::vector<std::string>{"bow", "kick", "run", "walk", "wave-both-hands"}));
   ASSERT_EQ(ds.sources.size(), 6u);
   std::map<int, int> per_take;
   for (const auto& p : ds.provenance) per_take[p.source]++;
@@ -85,7 +90,8 @@ TEST(Dataset, SplitIsSeededAndStratified) {
   std::vector<std::int32_t> labels;
   for (int c = 0; c < 4; ++c)
     for (int k = 0; k < 5 + 10 * c; ++k) labels.push_back(c);  // 5, 15, 25, 35 clips
-  auto a = stratified_split(labels, 0.1, 7), b = stratified_split(labels, 0.1, 7), c = stratified_split(labels, 0.1, 8);
+  auto a = stratified_split(labels, 0.1, 7), b = stratified_split(labels, 0.1, 7),
+       c = stratified_split(labels, 0.1, 8);
   EXPECT_EQ(a, b);
   EXPECT_NE(a, c);
   std::map<int, int> test;
@@ -133,7 +139,8 @@ TEST(Dataset, TimeReversedClipPlaysBackwards) {
   ASSERT_EQ(rev.size(), 240u * 66u);
   // Pose shapes: reversed frame t has the body-local pose of forward frame 239 - t.
   for (int t = 0; t < 240; t += 30)
-    for (int d = 0; d < 63; ++d) ASSERT_NEAR(rev[static_cast<std::size_t>(t * 66 + d)], ds.clip(0)[(239 - t) * 66 + d], 1e-4);
+    for (int d = 0; d < 63; ++d)
+      ASSERT_NEAR(rev[static_cast<std::size_t>(t * 66 + d)], ds.clip(0)[(239 - t) * 66 + d], 1e-4);
   // The root walks the other way: forward speed flips sign.
   EXPECT_NEAR(rev[100 * 66 + 64], -ds.clip(0)[138 * 66 + 64], 2e-3);
 }
@@ -150,11 +157,14 @@ TEST(Dataset, LoadErrorsSayWhatIsWrong) {
   };
   EXPECT_EQ(message(dir / "none.npz"), "cannot open " + (dir / "none.npz") + ": no such file");
   std::ofstream(dir / "junk.npz") << "not a zip";
-  EXPECT_EQ(message(dir / "junk.npz"), "cannot open " + (dir / "junk.npz") + ": not an .npz archive");
+  EXPECT_EQ(message(dir / "junk.npz"),
+            "cannot open " + (dir / "junk.npz") + ": not an .npz archive");
   npz::Archive a;
   a.text_members["meta.json"] = R"({"format": "natlab-dataset", "version": 9})";
   npz::save(dir / "v9.npz", a, false);
-  EXPECT_EQ(message(dir / "v9.npz"), dir / "v9.npz" + ": dataset format version 9 is not supported (this natlab reads version 1)");
+  EXPECT_EQ(
+      message(dir / "v9.npz"),
+      dir / "v9.npz" + ": dataset format version 9 is not supported (this natlab reads version 1)");
 }
 
 TEST(Dataset, UnknownLabelRuleAndMissingInputAreErrors) {
@@ -187,9 +197,14 @@ TEST(Dataset, ShippedDefaultDatasetIsTheBandaiBuild) {
   EXPECT_EQ(ds.label_names.size(), 24u);
   check_split(ds, 0.1);
   EXPECT_EQ(ds.build.value("split_by", std::string()), "take");
-  EXPECT_EQ(ReferenceSkeleton::from_json(ds.build.at("reference_skeleton")).bone_length, standard_reference().bone_length);
+  EXPECT_EQ(ReferenceSkeleton::from_json(ds.build.at("reference_skeleton")).bone_length,
+            standard_reference().bone_length);
   NATLAB_REQUIRE_SHARED_DATA();
-  EXPECT_LT(max_clip_error(ds, {test::shared_data() + "/bandai-namco", test::shared_data() + "/bandai-namco-extra"}, 29), 1e-3);
+  EXPECT_LT(
+      max_clip_error(
+          ds, {test::shared_data() + "/bandai-namco", test::shared_data() + "/bandai-namco-extra"},
+          29),
+      1e-3);
 }
 
 TEST(Dataset, SplitByClipIsTheThesisRule) {
@@ -198,20 +213,26 @@ TEST(Dataset, SplitByClipIsTheThesisRule) {
   Dataset ds = build_dataset({fixtures()}, by_clip);
   std::map<int, int> total, test;
   for (int i = 0; i < ds.size(); ++i)
-    total[ds.labels[static_cast<std::size_t>(i)]]++, test[ds.labels[static_cast<std::size_t>(i)]] += ds.is_test[static_cast<std::size_t>(i)];
+    total[ds.labels[static_cast<std::size_t>(i)]]++,
+        test[ds.labels[static_cast<std::size_t>(i)]] += ds.is_test[static_cast<std::size_t>(i)];
   for (auto [label, n] : total) EXPECT_EQ(test[label], static_cast<int>(std::floor(0.1 * n + 0.5)));
   by_clip.split_by = "takes";
-  EXPECT_EQ(test::thrown_message([&] { build_dataset({fixtures()}, by_clip); }), "unknown split rule 'takes' (expected take or clip)");
+  EXPECT_EQ(test::thrown_message([&] { build_dataset({fixtures()}, by_clip); }),
+            "unknown split rule 'takes' (expected take or clip)");
 }
 
 TEST(Dataset, MirroredClipSwapsSidesAndMirrorsThePath) {
   Dataset ds = build_dataset({fixtures()}, {});
   const float* clip = ds.clip(0);
   std::vector<float> m = mirrored_clip(clip, ds.window);
-  EXPECT_EQ(mirrored_clip(m.data(), ds.window), std::vector<float>(clip, clip + ds.clip_floats()));  // twice: itself
+  EXPECT_EQ(mirrored_clip(m.data(), ds.window),
+            std::vector<float>(clip, clip + ds.clip_floats()));  // twice: itself
   Motion a = decode_motion(clip, ds.window, ds.fps), b = decode_motion(m.data(), ds.window, ds.fps);
-  const int pairs[][2] = {{joint::Hips, joint::Hips}, {joint::LeftFoot, joint::RightFoot}, {joint::LeftHand, joint::RightHand},
-                          {joint::Head, joint::Head}, {joint::RightToeBase, joint::LeftToeBase}};
+  const int pairs[][2] = {{joint::Hips, joint::Hips},
+                          {joint::LeftFoot, joint::RightFoot},
+                          {joint::LeftHand, joint::RightHand},
+                          {joint::Head, joint::Head},
+                          {joint::RightToeBase, joint::LeftToeBase}};
   for (int t = 0; t < ds.window; t += 7)
     for (auto [j, k] : pairs) {
       Vec3 p = a.position(t, j), q = b.position(t, k);

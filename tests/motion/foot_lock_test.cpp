@@ -34,11 +34,12 @@ Vec3 knee_of(const Vec3& hip, const Vec3& ankle) {
 void upper_body(Motion& m, int f, const Vec3& hips) {
   auto put = [&](int j, double x, double y, double z = 0) { m.set(f, j, hips + Vec3{x, y, z}); };
   put(joint::Hips, 0, 0);
-  put(joint::Spine, 0, 0.1), put(joint::Spine1, 0, 0.25), put(joint::Neck1, 0, 0.5), put(joint::Head, 0, 0.65);
-  put(joint::LeftShoulder, 0.05, 0.45), put(joint::LeftArm, 0.18, 0.45), put(joint::LeftForeArm, 0.2, 0.2),
-      put(joint::LeftHand, 0.2, 0.0);
-  put(joint::RightShoulder, -0.05, 0.45), put(joint::RightArm, -0.18, 0.45), put(joint::RightForeArm, -0.2, 0.2),
-      put(joint::RightHand, -0.2, 0.0);
+  put(joint::Spine, 0, 0.1), put(joint::Spine1, 0, 0.25), put(joint::Neck1, 0, 0.5),
+      put(joint::Head, 0, 0.65);
+  put(joint::LeftShoulder, 0.05, 0.45), put(joint::LeftArm, 0.18, 0.45),
+      put(joint::LeftForeArm, 0.2, 0.2), put(joint::LeftHand, 0.2, 0.0);
+  put(joint::RightShoulder, -0.05, 0.45), put(joint::RightArm, -0.18, 0.45),
+      put(joint::RightForeArm, -0.2, 0.2), put(joint::RightHand, -0.2, 0.0);
 }
 
 void leg(Motion& m, int f, int side, const Vec3& hips, const Vec3& ankle) {
@@ -60,7 +61,8 @@ Motion walk(double slide, int frames = 240) {
     Vec3 hips{0, 0.95, v * f / kFps};
     upper_body(m, f, hips);
     for (int side = 0; side < 2; ++side) {
-      int shifted = f + side * kPeriod / 2, t = shifted % kPeriod, f0 = f - t;  // f0: this stride's plant frame
+      int shifted = f + side * kPeriod / 2, t = shifted % kPeriod,
+          f0 = f - t;  // f0: this stride's plant frame
       double plant = v * f0 / kFps + 0.3, z, y = 0.08;
       if (t < kStance) {
         z = plant + slide * t / kFps;
@@ -98,13 +100,16 @@ double planted_foot_speed(const Motion& m) {
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
-double bone(const Motion& m, int f, int a, int b) { return (m.position(f, a) - m.position(f, b)).norm(); }
+double bone(const Motion& m, int f, int a, int b) {
+  return (m.position(f, a) - m.position(f, b)).norm();
+}
 
 void expect_leg_bones_kept(const Motion& before, const Motion& after) {
   for (int f = 0; f < before.frames; ++f)
     for (int up : {joint::LeftUpLeg, joint::RightUpLeg}) {
       ASSERT_NEAR(bone(after, f, up, joint::Hips), bone(before, f, up, joint::Hips), 1e-4) << f;
-      for (int j = up; j < up + 3; ++j) ASSERT_NEAR(bone(after, f, j, j + 1), bone(before, f, j, j + 1), 1e-4) << f << " " << j;
+      for (int j = up; j < up + 3; ++j)
+        ASSERT_NEAR(bone(after, f, j, j + 1), bone(before, f, j, j + 1), 1e-4) << f << " " << j;
     }
 }
 
@@ -114,7 +119,9 @@ std::vector<int> far_from_contact(const FootContacts& c, int foot, int margin) {
   std::vector<int> out;
   for (int f = 0; f < static_cast<int>(v.size()); ++f) {
     bool near = false;
-    for (int g = std::max(0, f - margin); g <= std::min(static_cast<int>(v.size()) - 1, f + margin); ++g) near = near || v[static_cast<std::size_t>(g)];
+    for (int g = std::max(0, f - margin); g <= std::min(static_cast<int>(v.size()) - 1, f + margin);
+         ++g)
+      near = near || v[static_cast<std::size_t>(g)];
     if (!near) out.push_back(f);
   }
   return out;
@@ -125,27 +132,31 @@ double max_planted_step(const Motion& m, const FootContacts& c) {
   double worst = 0;
   for (int foot = 0; foot < 2; ++foot)
     for (int f = 1; f < m.frames; ++f)
-      if (c.contact[static_cast<std::size_t>(foot)][static_cast<std::size_t>(f - 1)] && c.contact[static_cast<std::size_t>(foot)][static_cast<std::size_t>(f)])
+      if (c.contact[static_cast<std::size_t>(foot)][static_cast<std::size_t>(f - 1)] &&
+          c.contact[static_cast<std::size_t>(foot)][static_cast<std::size_t>(f)])
         worst = std::max(worst, horizontal_step(m, f, foot ? joint::RightFoot : joint::LeftFoot));
   return worst;
 }
 
 double max_diff(const Motion& a, const Motion& b) {
   double d = 0;
-  for (std::size_t i = 0; i < a.xyz.size(); ++i) d = std::max(d, std::abs(double(a.xyz[i]) - b.xyz[i]));
+  for (std::size_t i = 0; i < a.xyz.size(); ++i)
+    d = std::max(d, std::abs(double(a.xyz[i]) - b.xyz[i]));
   return d;
 }
 
 TEST(FootLock, DetectsTheStanceOfASyntheticWalk) {
   FootContacts c = detect_foot_contacts(walk(0.2));
   for (int foot = 0; foot < 2; ++foot) {
-    EXPECT_EQ(c.runs(foot), 4 + foot) << foot;  // the right foot's first stance is cut by the clip's start
-    EXPECT_GT(c.frames(foot), 110) << foot;  // 4 × 36 stance frames, less the 2 at each end where the
+    EXPECT_EQ(c.runs(foot), 4 + foot)
+        << foot;  // the right foot's first stance is cut by the clip's start
+    EXPECT_GT(c.frames(foot), 110)
+        << foot;  // 4 × 36 stance frames, less the 2 at each end where the
     EXPECT_LT(c.frames(foot), 150) << foot;  // smoothed speed already sees the swing
   }
-  EXPECT_TRUE(c.contact[0][10]);    // left stance
-  EXPECT_FALSE(c.contact[0][48]);   // left swing
-  EXPECT_TRUE(c.contact[1][48]);    // right stance
+  EXPECT_TRUE(c.contact[0][10]);   // left stance
+  EXPECT_FALSE(c.contact[0][48]);  // left swing
+  EXPECT_TRUE(c.contact[1][48]);   // right stance
 }
 
 TEST(FootLock, RootCorrectionStopsASlidingWalk) {
@@ -154,20 +165,26 @@ TEST(FootLock, RootCorrectionStopsASlidingWalk) {
   EXPECT_NEAR(before, 0.2, 0.02);
   FootLockResult r = lock_feet(m);
   const double after = planted_foot_speed(r.motion);
-  std::printf("synthetic walk sliding at 0.2 m/s: planted-foot speed %.4f -> %.4f m/s; mean correction %.4f m\n", before,
-              after, r.report.mean_correction);
+  std::printf(
+      "synthetic walk sliding at 0.2 m/s: planted-foot speed %.4f -> %.4f m/s; mean correction "
+      "%.4f m\n",
+      before, after, r.report.mean_correction);
   EXPECT_LT(after, 0.005);
   FootContacts c = detect_foot_contacts(m);
   EXPECT_LT(max_planted_step(r.motion, c), 1e-3);
   expect_leg_bones_kept(m, r.motion);
   // Far from contacts only the root offset applies: the pose relative to the Hips is unchanged.
-  auto rel = [](const Motion& x, int f, int j) { return x.position(f, j) - x.position(f, joint::Hips); };
+  auto rel = [](const Motion& x, int f, int j) {
+    return x.position(f, j) - x.position(f, joint::Hips);
+  };
   for (int foot = 0; foot < 2; ++foot)
     for (int f : far_from_contact(c, foot, FootLockOptions{}.blend_frames + 1))
-      for (int j = (foot ? joint::RightLeg : joint::LeftLeg); j <= (foot ? joint::RightToeBase : joint::LeftToeBase); ++j)
+      for (int j = (foot ? joint::RightLeg : joint::LeftLeg);
+           j <= (foot ? joint::RightToeBase : joint::LeftToeBase); ++j)
         ASSERT_LT((rel(r.motion, f, j) - rel(m, f, j)).norm(), 1e-5) << f << " " << j;
   for (int f = 0; f < m.frames; ++f)
-    for (int j = joint::Spine; j < joint::count; ++j) ASSERT_LT((rel(r.motion, f, j) - rel(m, f, j)).norm(), 1e-5);
+    for (int j = joint::Spine; j < joint::count; ++j)
+      ASSERT_LT((rel(r.motion, f, j) - rel(m, f, j)).norm(), 1e-5);
   EXPECT_GT(r.report.root_offset_max, 0.3);  // 0.2 m/s for about 4 s of planted feet
   EXPECT_EQ(r.report.contact_frames[0], c.frames(0));
   EXPECT_EQ(r.report.out_of_reach_frames, 0);
@@ -176,7 +193,9 @@ TEST(FootLock, RootCorrectionStopsASlidingWalk) {
 double root_acceleration_rms(const Motion& m) {  // m/s², the Hips
   double sum = 0;
   for (int f = 1; f + 1 < m.frames; ++f) {
-    Vec3 a = (m.position(f + 1, joint::Hips) - m.position(f, joint::Hips) * 2.0 + m.position(f - 1, joint::Hips)) * (m.fps * m.fps);
+    Vec3 a = (m.position(f + 1, joint::Hips) - m.position(f, joint::Hips) * 2.0 +
+              m.position(f - 1, joint::Hips)) *
+             (m.fps * m.fps);
     sum += a.dot(a);
   }
   return std::sqrt(sum / (m.frames - 2));
@@ -188,15 +207,20 @@ TEST(FootLock, JitteryFeetDoNotShakeTheBody) {
   for (int f = 0; f < m.frames; ++f)
     for (int foot = 0; foot < 2; ++foot) {  // ±3 mm of horizontal jitter per frame, foot as a whole
       state = state * 1103515245u + 12345u;
-      Vec3 d{0.003 * (((state >> 8) % 2001) / 1000.0 - 1.0), 0, 0.003 * (((state >> 16) % 2001) / 1000.0 - 1.0)};
-      for (int j : {foot ? joint::RightFoot : joint::LeftFoot, foot ? joint::RightToeBase : joint::LeftToeBase})
+      Vec3 d{0.003 * (((state >> 8) % 2001) / 1000.0 - 1.0), 0,
+             0.003 * (((state >> 16) % 2001) / 1000.0 - 1.0)};
+      for (int j : {foot ? joint::RightFoot : joint::LeftFoot,
+                    foot ? joint::RightToeBase : joint::LeftToeBase})
         m.set(f, j, m.position(f, j) + d);
     }
   FootLockOptions raw;
   raw.root_smoothing = 0;
-  const double smooth = root_acceleration_rms(lock_feet(m).motion), rough = root_acceleration_rms(lock_feet(m, raw).motion);
-  std::printf("jittery sliding walk: root acceleration RMS %.2f m/s² unlocked, %.2f locked, %.2f without root smoothing\n",
-              root_acceleration_rms(m), smooth, rough);
+  const double smooth = root_acceleration_rms(lock_feet(m).motion),
+               rough = root_acceleration_rms(lock_feet(m, raw).motion);
+  std::printf(
+      "jittery sliding walk: root acceleration RMS %.2f m/s² unlocked, %.2f locked, %.2f without "
+      "root smoothing\n",
+      root_acceleration_rms(m), smooth, rough);
   EXPECT_LT(smooth, 0.3 * rough);
   EXPECT_LT(planted_foot_speed(lock_feet(m).motion), 0.01);  // the leg IK takes up the jitter
 }
@@ -211,11 +235,13 @@ TEST(FootLock, LegIkAloneStopsASlidingWalk) {
   EXPECT_LT(max_planted_step(r.motion, c), 1e-3);
   expect_leg_bones_kept(m, r.motion);
   EXPECT_EQ(r.report.root_offset_max, 0.0);
-  EXPECT_NEAR(r.report.foot_correction_max, 0.2 * (kStance + 1) / kFps, 0.03);  // a whole stance of slide
+  EXPECT_NEAR(r.report.foot_correction_max, 0.2 * (kStance + 1) / kFps,
+              0.03);  // a whole stance of slide
   EXPECT_EQ(r.report.out_of_reach_frames, 0);
   for (int foot = 0; foot < 2; ++foot)
     for (int f : far_from_contact(c, foot, o.blend_frames + 1))
-      for (int j = (foot ? joint::RightLeg : joint::LeftLeg); j <= (foot ? joint::RightToeBase : joint::LeftToeBase); ++j)
+      for (int j = (foot ? joint::RightLeg : joint::LeftLeg);
+           j <= (foot ? joint::RightToeBase : joint::LeftToeBase); ++j)
         ASSERT_EQ(r.motion.position(f, j).z, m.position(f, j).z) << f << " " << j;
   for (int f = 0; f < m.frames; ++f)
     for (int j : {0, 1, 5, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20})
@@ -224,7 +250,8 @@ TEST(FootLock, LegIkAloneStopsASlidingWalk) {
   double swing = 0, locked = 0;
   for (int f = 1; f < m.frames; ++f)
     for (int j : {joint::LeftFoot, joint::RightFoot})
-      swing = std::max(swing, horizontal_step(m, f, j)), locked = std::max(locked, horizontal_step(r.motion, f, j));
+      swing = std::max(swing, horizontal_step(m, f, j)),
+      locked = std::max(locked, horizontal_step(r.motion, f, j));
   EXPECT_LT(locked, 2 * swing);
 }
 
@@ -232,7 +259,8 @@ TEST(FootLock, AClipWithoutContactIsUnchanged) {
   Motion m = walk(0.0, 60);
   const Motion pose = walk(0.0, 1);
   for (int f = 0; f < m.frames; ++f)  // the same pose, gliding at 1 m/s: no foot is ever slow
-    for (int j = 0; j < m.joints; ++j) m.set(f, j, pose.position(0, j) + Vec3{0, 0, 1.0 * f / kFps});
+    for (int j = 0; j < m.joints; ++j)
+      m.set(f, j, pose.position(0, j) + Vec3{0, 0, 1.0 * f / kFps});
   FootLockResult r = lock_feet(m);
   EXPECT_EQ(r.motion.xyz, m.xyz);
   EXPECT_EQ(r.report.contact_frames[0] + r.report.contact_frames[1], 0);
@@ -308,8 +336,8 @@ TEST(FootLock, OptionsAndReportAsJson) {
   EXPECT_EQ(j["root_correction"], true);
   EXPECT_EQ(j["root_smoothing"], 3.0);
   nlohmann::json rep = lock_feet(walk(0.2)).report.to_json();
-  for (const char* k : {"contact_frames", "contact_runs", "mean_correction_m", "max_correction_m", "root_offset_max_m",
-                        "foot_correction_max_m", "out_of_reach_frames"})
+  for (const char* k : {"contact_frames", "contact_runs", "mean_correction_m", "max_correction_m",
+                        "root_offset_max_m", "foot_correction_max_m", "out_of_reach_frames"})
     EXPECT_TRUE(rep.contains(k)) << k;
   EXPECT_GT(rep["contact_frames"]["left"].get<int>(), 0);
   o.contact_speed = 0;
@@ -322,13 +350,16 @@ double pose_change(const Motion& a, const Motion& b) {
   double sum = 0;
   for (int f = 0; f < a.frames; ++f)
     for (int j = 0; j < a.joints; ++j)
-      sum += ((a.position(f, j) - a.position(f, joint::Hips)) - (b.position(f, j) - b.position(f, joint::Hips))).norm();
+      sum += ((a.position(f, j) - a.position(f, joint::Hips)) -
+              (b.position(f, j) - b.position(f, joint::Hips)))
+                 .norm();
   return sum / (static_cast<double>(a.frames) * a.joints);
 }
 
 TEST(FootLock, ARealTakeBarelyChanges) {
   NATLAB_REQUIRE_SHARED_DATA();
-  const std::string path = test::shared_data() + "/bandai-namco/dataset-1/dataset-1_walk_normal_001.bvh";
+  const std::string path =
+      test::shared_data() + "/bandai-namco/dataset-1/dataset-1_walk_normal_001.bvh";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent";
   const Motion m = import_bvh(path);
   double travelled = 0;
@@ -338,12 +369,16 @@ TEST(FootLock, ARealTakeBarelyChanges) {
   ik_only.root_correction = false;
   FootLockResult k = lock_feet(m, ik_only);
   const double before = planted_foot_speed(m), after = planted_foot_speed(r.motion);
-  std::printf("%s: %d frames, hips travel %.2f m; planted-foot speed %.4f m/s -> %.4f (default) / %.4f (leg IK only)\n"
-              "  default: pose change %.2f mm, root offset max %.0f mm, foot correction max %.1f mm, contact frames %d/%d\n"
-              "  leg IK only: mean correction %.2f mm, max %.1f mm\n",
-              std::filesystem::path(path).filename().c_str(), m.frames, travelled, before, after, planted_foot_speed(k.motion),
-              1e3 * pose_change(m, r.motion), 1e3 * r.report.root_offset_max, 1e3 * r.report.foot_correction_max,
-              r.report.contact_frames[0], r.report.contact_frames[1], 1e3 * k.report.mean_correction, 1e3 * k.report.max_correction);
+  std::printf(
+      "%s: %d frames, hips travel %.2f m; planted-foot speed %.4f m/s -> %.4f (default) / %.4f "
+      "(leg IK only)\n"
+      "  default: pose change %.2f mm, root offset max %.0f mm, foot correction max %.1f mm, "
+      "contact frames %d/%d\n"
+      "  leg IK only: mean correction %.2f mm, max %.1f mm\n",
+      std::filesystem::path(path).filename().c_str(), m.frames, travelled, before, after,
+      planted_foot_speed(k.motion), 1e3 * pose_change(m, r.motion), 1e3 * r.report.root_offset_max,
+      1e3 * r.report.foot_correction_max, r.report.contact_frames[0], r.report.contact_frames[1],
+      1e3 * k.report.mean_correction, 1e3 * k.report.max_correction);
   EXPECT_LE(after, before);
   EXPECT_GT(r.report.contact_frames[0], m.frames / 4);
   expect_leg_bones_kept(m, r.motion);

@@ -15,13 +15,14 @@ namespace {
 
 const char* kArm =
     "HIERARCHY\n"
-    "ROOT Root\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    "ROOT Root\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation "
+    "Yrotation\n"
     " JOINT Elbow\n {\n  OFFSET 0 10 0\n  CHANNELS 3 Xrotation Yrotation Zrotation\n"
     "  End Site\n  {\n   OFFSET 0 5 0\n  }\n }\n}\n"
     "MOTION\nFrames: 3\nFrame Time: 0.5\n"
-    "0 0 0 0 0 0 0 0 0\n"        // rest pose
-    "1 2 3 90 0 0 0 0 0\n"       // root moved and turned 90° about Z
-    "0 0 0 90 0 0 90 0 0\n";     // and the elbow bent 90° about its X
+    "0 0 0 0 0 0 0 0 0\n"     // rest pose
+    "1 2 3 90 0 0 0 0 0\n"    // root moved and turned 90° about Z
+    "0 0 0 90 0 0 90 0 0\n";  // and the elbow bent 90° about its X
 
 void expect_at(const Motion& m, int f, int j, std::array<double, 3> want) {
   const float* p = m.at(f, j);
@@ -111,7 +112,8 @@ TEST(ForwardKinematics, ChannelOrderIsIntrinsicInFileOrder) {
 }
 
 TEST(ForwardKinematics, AgreesWithQuaternionComputationOnRealTakes) {
-  for (const char* name : {"bvh/bandai-namco/dataset-1/dataset-1_kick_normal_001.bvh", "bvh/cmu-cc-rig/002_03.bvh"}) {
+  for (const char* name :
+       {"bvh/bandai-namco/dataset-1/dataset-1_kick_normal_001.bvh", "bvh/cmu-cc-rig/002_03.bvh"}) {
     BvhClip clip = load_bvh(test::fixture(name));
     Motion m = forward_kinematics(clip);
     double worst = 0;
@@ -119,7 +121,8 @@ TEST(ForwardKinematics, AgreesWithQuaternionComputationOnRealTakes) {
       for (int j = 0; j < m.joints; ++j) {
         Quat q{1, 0, 0, 0};
         auto p = quat_position(clip, f, j, q);
-        for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(p[static_cast<std::size_t>(c)] - m.at(f, j)[c]));
+        for (int c = 0; c < 3; ++c)
+          worst = std::max(worst, std::abs(p[static_cast<std::size_t>(c)] - m.at(f, j)[c]));
       }
     EXPECT_LT(worst, 1e-3) << name << " (file units, cm)";  // float32 storage of ~500 cm values
   }

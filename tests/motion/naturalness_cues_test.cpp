@@ -58,7 +58,8 @@ Motion still(int frames) {
 }
 
 bool is_foot(int j) {
-  return j == joint::LeftFoot || j == joint::LeftToeBase || j == joint::RightFoot || j == joint::RightToeBase;
+  return j == joint::LeftFoot || j == joint::LeftToeBase || j == joint::RightFoot ||
+         j == joint::RightToeBase;
 }
 
 // Every joint sways by a little smooth noise, as a person standing still does (~0.2 mm/frame).
@@ -79,7 +80,8 @@ TEST(NaturalnessCues, PlantedFootStillThenSwingingHasMedianSpeedZero) {
     return Vec3{0, 0.15 * std::sin(M_PI * s), 1.5 * (f - 80) / 60.0};
   });
   int swing_near_floor = 0;
-  for (int f = 81; f + 1 < m.frames; ++f) swing_near_floor += m.at(f, joint::LeftFoot)[1] <= 0.06 + 0.02;
+  for (int f = 81; f + 1 < m.frames; ++f)
+    swing_near_floor += m.at(f, joint::LeftFoot)[1] <= 0.06 + 0.02;
   ASSERT_GT(swing_near_floor, 0);  // the old mean over near-floor frames would count these
   NaturalnessCues c = measure_cues(m);
   EXPECT_EQ(c.planted_foot_speed, 0.0);
@@ -115,7 +117,9 @@ TEST(NaturalnessCues, HighFrequencyShareSeparatesSmoothMotionFromJitter) {
     return posed(240, [=](int f, int j) {
       if (j != joint::LeftHand) return Vec3{};
       const double t = f / 60.0;
-      return Vec3{amp_a * std::sin(2 * M_PI * hz_a * t) + amp_b * std::sin(2 * M_PI * hz_b * t + 0.3), 0, 0};
+      return Vec3{
+          amp_a * std::sin(2 * M_PI * hz_a * t) + amp_b * std::sin(2 * M_PI * hz_b * t + 0.3), 0,
+          0};
     });
   };
   const double slow = measure_cues(wave(2, 0.05, 2, 0)).high_frequency_share;
@@ -144,9 +148,12 @@ TEST(NaturalnessCues, RootJitterIsTheRmsOfTheHipsAcceleration) {
   // Constant velocity: no acceleration.
   Motion v = posed(60, [](int f, int) { return Vec3{1.0 * f / 60.0, 0, 0}; });
   EXPECT_NEAR(measure_cues(v).root_jitter, 0.0, 0.01);
-  // Hips bobbing up and down: y = A sin(w t) has RMS acceleration A w² / sqrt(2) over whole periods.
+  // Hips bobbing up and down: y = A sin(w t) has RMS acceleration A w² / sqrt(2) over whole
+  // periods.
   const double A = 0.01, w = 2 * M_PI * 2;
-  Motion bob = posed(601, [=](int f, int j) { return Vec3{0, j == joint::Hips ? A * std::sin(w * f / 60.0) : 0.0, 0}; });
+  Motion bob = posed(601, [=](int f, int j) {
+    return Vec3{0, j == joint::Hips ? A * std::sin(w * f / 60.0) : 0.0, 0};
+  });
   EXPECT_NEAR(measure_cues(bob).root_jitter, A * w * w / std::sqrt(2.0), 0.01);
 }
 
@@ -191,8 +198,9 @@ TEST(NaturalnessCues, BoneLengthsAndJerkAsBefore) {
 
 TEST(NaturalnessCues, JsonNamesAndErrors) {
   nlohmann::json j = measure_cues(posed(240, sway)).to_json();
-  for (const char* key : {"planted_foot_speed_m_per_s", "planted_fraction", "high_frequency_share", "root_jitter_m_per_s2",
-                          "bone_length_cv", "bone_length_cv_max", "mean_jerk_m_per_s3", "frozen_frames"})
+  for (const char* key : {"planted_foot_speed_m_per_s", "planted_fraction", "high_frequency_share",
+                          "root_jitter_m_per_s2", "bone_length_cv", "bone_length_cv_max",
+                          "mean_jerk_m_per_s3", "frozen_frames"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j.size(), 8u);
   EXPECT_TRUE(j["frozen_frames"].is_number_integer());
@@ -235,7 +243,8 @@ TEST(NaturalnessCues, PairwiseDistanceIsMeasuredInTheBodyFrame) {
 
 TEST(NaturalnessCues, RealTakesLookReal) {
   const std::string root = test::shared_data().empty() ? "" : test::shared_data() + "/bandai-namco";
-  if (root.empty() || !std::filesystem::is_directory(root)) GTEST_SKIP() << "../shared/data/bandai-namco is absent";
+  if (root.empty() || !std::filesystem::is_directory(root))
+    GTEST_SKIP() << "../shared/data/bandai-namco is absent";
   // One take where the person stands and gestures: feet planted, smooth, never frozen.
   NaturalnessCues bow = measure_cues(import_bvh(root + "/dataset-1/dataset-1_bow_normal_001.bvh"));
   EXPECT_LT(bow.planted_foot_speed, 0.03);
@@ -243,7 +252,8 @@ TEST(NaturalnessCues, RealTakesLookReal) {
   EXPECT_EQ(bow.frozen_frames, 0);
   EXPECT_LT(bow.root_jitter, 1.5);
   // A walk: the ankle rolls heel to toe within 2 cm of the floor, a few cm/s (measured 0.04).
-  NaturalnessCues walk = measure_cues(import_bvh(root + "/dataset-1/dataset-1_walk_normal_001.bvh"));
+  NaturalnessCues walk =
+      measure_cues(import_bvh(root + "/dataset-1/dataset-1_walk_normal_001.bvh"));
   EXPECT_LT(walk.planted_foot_speed, 0.06);
   EXPECT_LT(walk.high_frequency_share, 0.03);
   EXPECT_EQ(walk.frozen_frames, 0);
@@ -263,6 +273,6 @@ TEST(NaturalnessCues, RealTakesLookReal) {
   };
   EXPECT_LT(median(planted), 0.03);
   EXPECT_LT(median(high), 0.03);
-  std::cout << planted.size() << " takes: median planted-foot speed " << median(planted) << " m/s, high-frequency share "
-            << median(high) << "\n";
+  std::cout << planted.size() << " takes: median planted-foot speed " << median(planted)
+            << " m/s, high-frequency share " << median(high) << "\n";
 }

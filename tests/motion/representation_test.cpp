@@ -15,11 +15,14 @@ namespace {
 double max_distance(const Motion& a, const Motion& b) {
   double worst = 0;
   for (int f = 0; f < a.frames; ++f)
-    for (int j = 0; j < a.joints; ++j) worst = std::max(worst, (a.position(f, j) - b.position(f, j)).norm());
+    for (int j = 0; j < a.joints; ++j)
+      worst = std::max(worst, (a.position(f, j) - b.position(f, j)).norm());
   return worst;
 }
 
-Motion walk() { return import_bvh(test::fixture("bvh/bandai-namco/dataset-2/dataset-2_walk_normal_001.bvh")); }
+Motion walk() {
+  return import_bvh(test::fixture("bvh/bandai-namco/dataset-2/dataset-2_walk_normal_001.bvh"));
+}
 
 }  // namespace
 
@@ -44,7 +47,8 @@ TEST(Representation, LocalChannelsIgnoreWhereTheBodyIsAndWhichWayItFaces) {
       moved.set(f, j, {c * p.x + s * p.z + 3.0, p.y, -s * p.x + c * p.z - 2.0});
     }
   EncodedMotion e1 = encode_motion(m), e2 = encode_motion(moved);
-  for (std::size_t i = 0; i < e1.frames.size(); ++i) ASSERT_NEAR(e1.frames[i], e2.frames[i], 2e-5) << "channel " << i % 66;
+  for (std::size_t i = 0; i < e1.frames.size(); ++i)
+    ASSERT_NEAR(e1.frames[i], e2.frames[i], 2e-5) << "channel " << i % 66;
   EXPECT_NEAR(std::remainder(e2.start.heading - e1.start.heading - a, 2 * M_PI), 0.0, 1e-6);
 }
 

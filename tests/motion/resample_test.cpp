@@ -18,8 +18,8 @@ TEST(Resample, ThirtyToSixtyInterpolatesBetweenFrames) {
   Motion out = resample(ramp(30, 31), 60);
   ASSERT_EQ(out.frames, 61);  // 1 s span at 60 fps
   EXPECT_DOUBLE_EQ(out.fps, 60);
-  EXPECT_FLOAT_EQ(out.at(10, 0)[1], 5.0f);   // source frame 5
-  EXPECT_FLOAT_EQ(out.at(11, 0)[1], 5.5f);   // halfway to frame 6
+  EXPECT_FLOAT_EQ(out.at(10, 0)[1], 5.0f);  // source frame 5
+  EXPECT_FLOAT_EQ(out.at(11, 0)[1], 5.5f);  // halfway to frame 6
   for (int f = 0; f < out.frames; ++f) EXPECT_NEAR(out.at(f, 0)[0], f / 60.0, 1e-6);
 }
 

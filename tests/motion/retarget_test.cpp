@@ -20,7 +20,9 @@ namespace {
   return ::testing::AssertionFailure() << "'" << text << "' does not start with '" << prefix << "'";
 }
 
-double bone_length(const Motion& m, int f, int a, int b) { return (m.position(f, a) - m.position(f, b)).norm(); }
+double bone_length(const Motion& m, int f, int a, int b) {
+  return (m.position(f, a) - m.position(f, b)).norm();
+}
 
 void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 
@@ -37,7 +39,8 @@ TEST(Retarget, BandaiTakeBecomesStandardSkeletonInMetresYUp) {
   EXPECT_NEAR(m.position(0, joint::Hips).y, 0.9, 0.15);
   // Rigid bones: the thigh keeps its length over the take.
   double first = bone_length(m, 0, joint::LeftUpLeg, joint::LeftLeg);
-  for (int f = 0; f < m.frames; f += 10) EXPECT_NEAR(bone_length(m, f, joint::LeftUpLeg, joint::LeftLeg), first, 1e-4);
+  for (int f = 0; f < m.frames; f += 10)
+    EXPECT_NEAR(bone_length(m, f, joint::LeftUpLeg, joint::LeftLeg), first, 1e-4);
   EXPECT_GT(first, 0.3);
 }
 
@@ -45,10 +48,14 @@ TEST(Retarget, DetectsBuiltInMapsAndNamesMissingJoints) {
   BvhClip clip = load_bvh(test::fixture("bvh/bandai-namco/dataset-1/dataset-1_bow_normal_001.bvh"));
   ASSERT_NE(detect_joint_map(clip.skeleton()), nullptr);
   EXPECT_EQ(detect_joint_map(clip.skeleton())->name, "bandai-namco");
-  EXPECT_TRUE(starts_with(test::thrown_message([&] { check_joint_map(builtin_joint_map("cmu"), clip.skeleton(), "bow.bvh"); }),
-                          "bow.bvh: joint map 'cmu' names joints the file does not have: LeftUpLeg (for LeftUpLeg), LeftLeg ("));
-  EXPECT_THROW_MSG(builtin_joint_map("vicon"),
-                   "unknown joint map 'vicon' (built-in maps: bandai-namco, cmu; or give a .toml map file)");
+  EXPECT_TRUE(starts_with(test::thrown_message([&] {
+                            check_joint_map(builtin_joint_map("cmu"), clip.skeleton(), "bow.bvh");
+                          }),
+                          "bow.bvh: joint map 'cmu' names joints the file does not have: LeftUpLeg "
+                          "(for LeftUpLeg), LeftLeg ("));
+  EXPECT_THROW_MSG(
+      builtin_joint_map("vicon"),
+      "unknown joint map 'vicon' (built-in maps: bandai-namco, cmu; or give a .toml map file)");
 }
 
 TEST(Retarget, CmuCharacterCreatorTakeImportsWithAJointMapFile) {
@@ -61,15 +68,19 @@ TEST(Retarget, CmuCharacterCreatorTakeImportsWithAJointMapFile) {
   const auto& ref = standard_reference();
   for (int f = 0; f < m.frames; f += 5)
     for (auto [child, parent] : standard_skeleton().bones())
-      ASSERT_NEAR((m.position(f, child) - m.position(f, parent)).norm(), ref.bone_length[static_cast<std::size_t>(child)], 1e-5);
-  double height = m.position(0, joint::Head).y - std::min(m.position(0, joint::LeftToeBase).y, m.position(0, joint::RightToeBase).y);
+      ASSERT_NEAR((m.position(f, child) - m.position(f, parent)).norm(),
+                  ref.bone_length[static_cast<std::size_t>(child)], 1e-5);
+  double height = m.position(0, joint::Head).y - std::min(m.position(0, joint::LeftToeBase).y,
+                                                          m.position(0, joint::RightToeBase).y);
   EXPECT_GT(height, 1.1);  // a jogging pose of a 1.6 m character
   EXPECT_LT(height, 1.6);
 }
 
 TEST(Retarget, UnmappedRigIsAClearError) {
-  EXPECT_TRUE(starts_with(test::thrown_message([] { import_bvh(test::fixture("bvh/cmu-cc-rig/002_03.bvh")); }),
-                          test::fixture("bvh/cmu-cc-rig/002_03.bvh") + ": no built-in joint map fits this rig (joints like 'RL_BoneRoot')"));
+  EXPECT_TRUE(starts_with(
+      test::thrown_message([] { import_bvh(test::fixture("bvh/cmu-cc-rig/002_03.bvh")); }),
+      test::fixture("bvh/cmu-cc-rig/002_03.bvh") +
+          ": no built-in joint map fits this rig (joints like 'RL_BoneRoot')"));
 }
 
 TEST(Retarget, JointMapFileErrorsNameFileLineAndKey) {
@@ -96,11 +107,14 @@ TEST(Retarget, JointMapFileErrorsNameFileLineAndKey) {
   write(path, "up = \"x\"\n");
   EXPECT_THROW_MSG(load_joint_map(path), path + ":1: up: must be one of y, z, not 'x'");
   write(path, "[joints]\nHips = \"a\"\nLeftUpleg = \"b\"\n");
-  EXPECT_THROW_MSG(load_joint_map(path), path + ":3: joints.LeftUpleg: unknown key (did you mean 'LeftUpLeg'?)");
+  EXPECT_THROW_MSG(load_joint_map(path),
+                   path + ":3: joints.LeftUpleg: unknown key (did you mean 'LeftUpLeg'?)");
   write(path, "[joints]\nHips = \"a\"\nLeftKnee = \"b\"\n");
-  EXPECT_TRUE(starts_with(test::thrown_message([&] { load_joint_map(path); }), path + ":3: joints.LeftKnee: unknown key (known: Head, Hips,"));
+  EXPECT_TRUE(starts_with(test::thrown_message([&] { load_joint_map(path); }),
+                          path + ":3: joints.LeftKnee: unknown key (known: Head, Hips,"));
   write(path, "[joints]\nHips = \"a\"\n");
-  EXPECT_TRUE(starts_with(test::thrown_message([&] { load_joint_map(path); }), path + ": [joints] lacks standard joints: LeftUpLeg, LeftLeg"));
+  EXPECT_TRUE(starts_with(test::thrown_message([&] { load_joint_map(path); }),
+                          path + ": [joints] lacks standard joints: LeftUpLeg, LeftLeg"));
   write(path, "name = \"x\"\nscale = [\n");
   EXPECT_TRUE(starts_with(test::thrown_message([&] { load_joint_map(path); }), path + ":2: "));
 
@@ -113,7 +127,8 @@ TEST(Retarget, JointMapFileErrorsNameFileLineAndKey) {
   options.joint_map = load_joint_map(path);
   EXPECT_THROW_MSG(import_bvh(test::fixture("bvh/cmu-cc-rig/002_03.bvh"), options),
                    test::fixture("bvh/cmu-cc-rig/002_03.bvh") +
-                       ": joint map 'character-creator' names joints the file does not have: CC_Base_Skull (for Head), CC_Base_L_Palm (for LeftHand)");
+                       ": joint map 'character-creator' names joints the file does not have: "
+                       "CC_Base_Skull (for Head), CC_Base_L_Palm (for LeftHand)");
 }
 
 TEST(Retarget, ZUpSourcesAreTurnedYUp) {

@@ -34,7 +34,10 @@ TEST(Windowing, ShortTakesArePaddedByTurningBackAtEachEndNeverStandingStill) {
   EXPECT_EQ(p[239], 159);
   // No two neighbouring window frames show the same take frame: nothing freezes.
   for (int frames : {2, 3, 7, 100, 239})
-    for (std::size_t i = 1; i < 240; ++i) ASSERT_NE(make_windows(frames)[0].frame_indices[i], make_windows(frames)[0].frame_indices[i - 1]) << frames;
+    for (std::size_t i = 1; i < 240; ++i)
+      ASSERT_NE(make_windows(frames)[0].frame_indices[i],
+                make_windows(frames)[0].frame_indices[i - 1])
+          << frames;
   // A single frame is all a one-frame take has.
   EXPECT_EQ(make_windows(1, {4, 2})[0].frame_indices, (std::vector<int>{0, 0, 0, 0}));
 }

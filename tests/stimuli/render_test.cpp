@@ -23,12 +23,12 @@ namespace {
 Motion t_pose(int frames = 1) {
   Motion m(60.0, frames, joint::count);
   const Vec3 p[joint::count] = {
-      {0, 0.95, 0},                                                   // Hips
-      {0.1, 0.9, 0},   {0.1, 0.5, 0},   {0.1, 0.08, 0},  {0.1, 0.02, 0.12},   // left leg
-      {-0.1, 0.9, 0},  {-0.1, 0.5, 0},  {-0.1, 0.08, 0}, {-0.1, 0.02, 0.12},  // right leg
-      {0, 1.1, 0},     {0, 1.3, 0},     {0, 1.5, 0},     {0, 1.65, 0},        // spine, neck, head
-      {0.05, 1.45, 0}, {0.2, 1.45, 0},  {0.48, 1.45, 0}, {0.72, 1.45, 0},     // left arm
-      {-0.05, 1.45, 0}, {-0.2, 1.45, 0}, {-0.48, 1.45, 0}, {-0.72, 1.45, 0},  // right arm
+      {0, 0.95, 0},                                                             // Hips
+      {0.1, 0.9, 0},    {0.1, 0.5, 0},   {0.1, 0.08, 0},   {0.1, 0.02, 0.12},   // left leg
+      {-0.1, 0.9, 0},   {-0.1, 0.5, 0},  {-0.1, 0.08, 0},  {-0.1, 0.02, 0.12},  // right leg
+      {0, 1.1, 0},      {0, 1.3, 0},     {0, 1.5, 0},      {0, 1.65, 0},        // spine, neck, head
+      {0.05, 1.45, 0},  {0.2, 1.45, 0},  {0.48, 1.45, 0},  {0.72, 1.45, 0},     // left arm
+      {-0.05, 1.45, 0}, {-0.2, 1.45, 0}, {-0.48, 1.45, 0}, {-0.72, 1.45, 0},    // right arm
   };
   for (int f = 0; f < frames; ++f)
     for (int j = 0; j < joint::count; ++j) m.set(f, j, p[j] + Vec3{0.01 * f, 0, 0});
@@ -63,10 +63,12 @@ double segment_distance(double px, double py, std::array<double, 2> a, std::arra
 }
 
 // Distance from pixel centre (x, y) to the drawn figure's outline, negative inside.
-double figure_distance(const Motion& m, const CameraFrame& cam, const RenderStyle& s, double x, double y) {
+double figure_distance(const Motion& m, const CameraFrame& cam, const RenderStyle& s, double x,
+                       double y) {
   double best = 1e9;
   for (auto [c, p] : standard_skeleton().bones()) {
-    auto a = cam.to_pixel(m.position(0, p), s.width, s.height), b = cam.to_pixel(m.position(0, c), s.width, s.height);
+    auto a = cam.to_pixel(m.position(0, p), s.width, s.height),
+         b = cam.to_pixel(m.position(0, c), s.width, s.height);
     best = std::min(best, segment_distance(x, y, a, b) - s.bone_width_px / 2);
   }
   if (s.head_marker) {
@@ -86,7 +88,8 @@ int grey(const Image& img, int x, int y) { return img.pixel(x, y)[1]; }
 struct Comparison {
   long inside = 0, outside = 0, band = 0, wrong = 0, band_off = 0;
 };
-Comparison compare_with_hand_computed(const Image& img, const Motion& m, const CameraOptions& cam, const RenderStyle& s) {
+Comparison compare_with_hand_computed(const Image& img, const Motion& m, const CameraOptions& cam,
+                                      const RenderStyle& s) {
   CameraFrame cf = camera_frame(cam, m, 0, static_cast<double>(s.width) / s.height);
   Comparison c;
   for (int y = 0; y < img.height; ++y)
@@ -136,7 +139,8 @@ TEST(Render, BentJointsHaveNoSeamsOrRims) {
   m.set(0, joint::LeftLeg, {0.22, 0.5, 0});
   RenderStyle s = small_style();
   s.bone_width_px = 12;
-  Comparison c = compare_with_hand_computed(render_frame(m, 0, front_ortho(), s), m, front_ortho(), s);
+  Comparison c =
+      compare_with_hand_computed(render_frame(m, 0, front_ortho(), s), m, front_ortho(), s);
   EXPECT_GT(c.band, 600);
   EXPECT_EQ(c.wrong, 0);
   EXPECT_EQ(c.band_off, 0);
@@ -182,7 +186,8 @@ TEST(Render, AntiAliasedEdgesHaveIntermediateGreys) {
   tilted.set(0, joint::LeftHand, {0.65, 1.8, 0});
   Image img = render_frame(tilted, 0, front_ortho(), s);
   long partial = 0;
-  for (std::size_t i = 0; i < img.rgba.size(); i += 4) partial += (img.rgba[i] > 20 && img.rgba[i] < 235);
+  for (std::size_t i = 0; i < img.rgba.size(); i += 4)
+    partial += (img.rgba[i] > 20 && img.rgba[i] < 235);
   EXPECT_GT(partial, 40);
   // Along the diagonal forearm's upper edge, every column crossing the edge has a pixel strictly
   // between background and figure colour (a staircase would jump from 0 to 255).
@@ -206,7 +211,8 @@ TEST(Render, AntiAliasedEdgesHaveIntermediateGreys) {
   s.samples = 4;
   Image msaa = render_frame(tilted, 0, front_ortho(), s);
   int max_diff = 0;
-  for (std::size_t i = 0; i < img.rgba.size(); ++i) max_diff = std::max(max_diff, std::abs(int(img.rgba[i]) - int(msaa.rgba[i])));
+  for (std::size_t i = 0; i < img.rgba.size(); ++i)
+    max_diff = std::max(max_diff, std::abs(int(img.rgba[i]) - int(msaa.rgba[i])));
   EXPECT_LE(max_diff, 2);
 }
 
@@ -221,7 +227,8 @@ TEST(Render, ColoursAndHeadMarker) {
   EXPECT_EQ(bg[1], 0x40);
   EXPECT_EQ(bg[2], 0x60);
   int head_row = static_cast<int>((0.5 - (1.65 - 0.9) / 2.0) * 240);
-  const std::uint8_t* head = img.pixel(160 + 8, head_row);  // inside the 20 px disc, outside the 8 px neck
+  const std::uint8_t* head =
+      img.pixel(160 + 8, head_row);  // inside the 20 px disc, outside the 8 px neck
   EXPECT_EQ(head[0], 0xff);
   EXPECT_EQ(head[1], 0xcc);
   EXPECT_EQ(head[2], 0x00);
@@ -240,7 +247,8 @@ TEST(Render, FloorAndShadowAreOffByDefaultAndDrawnWhenAsked) {
   cam.distance = 4;
   auto count_grey = [](const Image& img) {
     long n = 0;
-    for (std::size_t i = 0; i < img.rgba.size(); i += 4) n += (img.rgba[i] > 100 && img.rgba[i] < 160);
+    for (std::size_t i = 0; i < img.rgba.size(); i += 4)
+      n += (img.rgba[i] > 100 && img.rgba[i] < 160);
     return n;
   };
   Image plain = render_frame(m, 0, cam, s);
@@ -260,11 +268,13 @@ TEST(Render, CameraFollowsTheRootOrStaysFixed) {
   Motion m = t_pose(40);  // moves 0.39 m along +X
   CameraOptions cam = front_ortho();
   CameraFrame first = camera_frame(cam, m, 0, 4.0 / 3), last = camera_frame(cam, m, 39, 4.0 / 3);
-  EXPECT_NEAR(first.to_pixel(m.position(0, 0), 320, 240)[0], last.to_pixel(m.position(39, 0), 320, 240)[0], 1e-6);
+  EXPECT_NEAR(first.to_pixel(m.position(0, 0), 320, 240)[0],
+              last.to_pixel(m.position(39, 0), 320, 240)[0], 1e-6);
   cam.follow = CameraFollow::fixed;
   first = camera_frame(cam, m, 0, 4.0 / 3), last = camera_frame(cam, m, 39, 4.0 / 3);
-  EXPECT_NEAR(last.to_pixel(m.position(39, 0), 320, 240)[0] - first.to_pixel(m.position(0, 0), 320, 240)[0],
-              0.39 / 2.0 * 240, 1e-3);
+  EXPECT_NEAR(
+      last.to_pixel(m.position(39, 0), 320, 240)[0] - first.to_pixel(m.position(0, 0), 320, 240)[0],
+      0.39 / 2.0 * 240, 1e-3);
   // Azimuth 90: the camera stands on +X looking towards −X, so +Z is on the image's left.
   cam.azimuth_deg = 90;
   CameraFrame side = camera_frame(cam, m, 0, 4.0 / 3);
@@ -282,7 +292,8 @@ TEST(Render, RejectsImpossibleStyles) {
 
 TEST(Render, PngRoundTripAndRealMotion) {
   test::TempDir dir;
-  Motion walk = import_bvh(test::fixture("bvh/bandai-namco/dataset-1/dataset-1_walk_normal_001.bvh"));
+  Motion walk =
+      import_bvh(test::fixture("bvh/bandai-namco/dataset-1/dataset-1_walk_normal_001.bvh"));
   RenderStyle s;
   s.width = 640, s.height = 360;
   Image img = render_frame(walk, walk.frames / 2, CameraOptions{}, s);
@@ -296,17 +307,21 @@ TEST(Render, PngRoundTripAndRealMotion) {
   int top = 360, bottom = -1, left = 640, right = -1;
   for (int y = 0; y < 360; ++y)
     for (int x = 0; x < 640; ++x)
-      if (img.pixel(x, y)[0] > 128) top = std::min(top, y), bottom = std::max(bottom, y), left = std::min(left, x), right = std::max(right, x);
+      if (img.pixel(x, y)[0] > 128)
+        top = std::min(top, y), bottom = std::max(bottom, y), left = std::min(left, x),
+        right = std::max(right, x);
   EXPECT_GT(bottom - top, 180);
   EXPECT_LT(bottom - top, 280);
   EXPECT_GT(bottom - top, right - left);
   EXPECT_NEAR((left + right) / 2.0, 320, 60);
-  if (const char* keep = std::getenv("NATLAB_KEEP_RENDER")) write_png(std::string(keep) + "/walk.png", img);
+  if (const char* keep = std::getenv("NATLAB_KEEP_RENDER"))
+    write_png(std::string(keep) + "/walk.png", img);
 }
 
 TEST(Figure, StroboscopicAndRotoscopicFilesAreValidImages) {
   test::TempDir dir;
-  Motion walk = import_bvh(test::fixture("bvh/bandai-namco/dataset-1/dataset-1_walk_normal_001.bvh"));
+  Motion walk =
+      import_bvh(test::fixture("bvh/bandai-namco/dataset-1/dataset-1_walk_normal_001.bvh"));
   FigureOptions o;
   write_figure(walk, dir / "strobe.png", o);
   Image strobe = read_png(dir / "strobe.png");
@@ -321,7 +336,8 @@ TEST(Figure, StroboscopicAndRotoscopicFilesAreValidImages) {
   Image roto = read_png(dir / "roto.png");
   // Lighter early, darker late: both a light grey and black appear.
   bool light = false, dark = false;
-  for (std::size_t i = 0; i < roto.rgba.size(); i += 4) light |= (roto.rgba[i] > 180 && roto.rgba[i] < 230), dark |= roto.rgba[i] < 30;
+  for (std::size_t i = 0; i < roto.rgba.size(); i += 4)
+    light |= (roto.rgba[i] > 180 && roto.rgba[i] < 230), dark |= roto.rgba[i] < 30;
   EXPECT_TRUE(light);
   EXPECT_TRUE(dark);
   EXPECT_THROW(write_figure(walk, dir / "x.jpg", o), Error);

@@ -51,7 +51,8 @@ TEST(Video, MotionVideoHasOneFramePerMotionFrame) {
   VideoOptions v;
   v.preset = "ultrafast";
   int reported = 0;
-  render_motion_video(swaying_figure(240), dir / "m.mp4", CameraOptions{}, s, v, [&](int done, int) { reported = done; });
+  render_motion_video(swaying_figure(240), dir / "m.mp4", CameraOptions{}, s, v,
+                      [&](int done, int) { reported = done; });
   EXPECT_EQ(reported, 240);
   VideoInfo info = probe_video(dir / "m.mp4");
   EXPECT_EQ(info.frames, 240);
@@ -127,7 +128,8 @@ TEST(Video, RenderThatFailsHalfWayRemovesItsFile) {
     existed = existed || std::filesystem::exists(path);
     if (done == 5) throw Error("stopped after 5 frames");
   };
-  EXPECT_THROW_MSG(render_motion_video(swaying_figure(20), path, {}, s, v, stop_after_5), "stopped after 5 frames");
+  EXPECT_THROW_MSG(render_motion_video(swaying_figure(20), path, {}, s, v, stop_after_5),
+                   "stopped after 5 frames");
   EXPECT_TRUE(existed);
   EXPECT_FALSE(std::filesystem::exists(path));
 }

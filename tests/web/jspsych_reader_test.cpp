@@ -13,7 +13,8 @@ using natlab::test::TempDir;
 
 namespace {
 
-// jsPsych trials as natlab-study.js writes them: an instruction page, a practice and two main trials.
+// jsPsych trials as natlab-study.js writes them: an instruction page, a practice and two main
+// trials.
 const char* kParticipant = R"([
  {"trial_type":"html-keyboard-response","trial_index":3,"stimulus":"<div>Press SPACE, please</div>","participant":"p1","session":1,"source":"online"},
  {"trial_type":"natlab-rating","trial_index":4,"phase":"practice","trial":0,"stimulus":"aa","category":"Gen","repetition":1,"rating":2,"participant":"p1","session":1,"source":"online"},
@@ -42,8 +43,10 @@ TEST(JsPsychReader, TakesTheMainRatingTrialsOfJsonData) {
 TEST(JsPsychReader, ReadsJatosResultFilesOfManyRuns) {
   // JATOS's "Export results" file: the result data of each run, one after another.
   std::string p2 = kParticipant;
-  for (std::size_t at = p2.find("\"p1\""); at != std::string::npos; at = p2.find("\"p1\"", at)) p2.replace(at, 4, "\"p2\"");
-  an::RatingTable t = an::parse_jspsych(std::string(kParticipant) + "\n" + p2 + "\n", "jatos_results.txt", true);
+  for (std::size_t at = p2.find("\"p1\""); at != std::string::npos; at = p2.find("\"p1\"", at))
+    p2.replace(at, 4, "\"p2\"");
+  an::RatingTable t =
+      an::parse_jspsych(std::string(kParticipant) + "\n" + p2 + "\n", "jatos_results.txt", true);
   ASSERT_EQ(t.rows.size(), 4u);
   EXPECT_EQ(t.rows[0].participant, "p1");
   EXPECT_EQ(t.rows[3].participant, "p2");
@@ -51,7 +54,8 @@ TEST(JsPsychReader, ReadsJatosResultFilesOfManyRuns) {
 
 TEST(JsPsychReader, ReadsJsPsychCsvWithQuotedLineBreaks) {
   const std::string csv =
-      "\xEF\xBB\xBFtrial_type,trial_index,stimulus,phase,category,repetition,rating,participant,session,source\r\n"
+      "\xEF\xBB\xBFtrial_type,trial_index,stimulus,phase,category,repetition,rating,participant,"
+      "session,source\r\n"
       "html-keyboard-response,0,\"<p>Line one,\nline \"\"two\"\"</p>\",,,,,p3,1,online\r\n"
       "natlab-rating,1,bb,main,Orig,1,5,p3,1,online\r\n"
       "natlab-rating,2,aa,main,Gen,1,,p3,1,online\r\n"
@@ -67,13 +71,17 @@ TEST(JsPsychReader, ReadsJsPsychCsvWithQuotedLineBreaks) {
 TEST(JsPsychReader, BadDataIsAClearError) {
   std::string bad = kParticipant;
   bad.replace(bad.find("\"rating\":4"), 10, "\"rating\":\"x\"");
-  EXPECT_THROW_MSG(an::parse_jspsych(bad, "p1.json", true), "p1.json: trial 3: rating 'x' is not a number (use n/a for no response)");
+  EXPECT_THROW_MSG(an::parse_jspsych(bad, "p1.json", true),
+                   "p1.json: trial 3: rating 'x' is not a number (use n/a for no response)");
   bad = kParticipant;
   bad.replace(bad.find("\"rating\":4"), 10, "\"rating\":9");
   EXPECT_THROW_MSG(an::parse_jspsych(bad, "p1.json", true),
-                   "p1.json: trial 3: rating '9' is not a whole number on the 1–5 scale (give the scale with --scale MIN,MAX, or "
+                   "p1.json: trial 3: rating '9' is not a whole number on the 1–5 scale (give the "
+                   "scale with --scale MIN,MAX, or "
                    "leave such rows out with --exclude-out-of-scale)");
-  EXPECT_NE(natlab::test::thrown_message([] { an::parse_jspsych("[{\"trial_type\": ", "cut.json", true); }).find("cut.json: not jsPsych data"),
+  EXPECT_NE(natlab::test::thrown_message([] {
+              an::parse_jspsych("[{\"trial_type\": ", "cut.json", true);
+            }).find("cut.json: not jsPsych data"),
             std::string::npos);
 }
 
@@ -81,10 +89,13 @@ TEST(JsPsychReader, LabAndOnlineDataTogetherWithASource) {
   TempDir dir;
   std::filesystem::create_directories(dir.path / "lab/sub-L1/beh");
   std::ofstream(dir / "lab/sub-L1/beh/sub-L1_task-naturalness_beh.tsv")
-      << "participant\tsession\ttrial\tstimulus\tcategory\trepetition\trating\nL1\t1\t1\taa\tGen\t1\t2\nL1\t1\t2\tbb\tOrig\t1\t5\n";
+      << "participant\tsession\ttrial\tstimulus\tcategory\trepetition\trating\nL1\t1\t1\taa\tGen\t1"
+         "\t2\nL1\t1\t2\tbb\tOrig\t1\t5\n";
   // The lab app's JSON files beside its tables are not jsPsych data: passed over.
-  std::ofstream(dir / "lab/sub-L1/beh/sub-L1_task-naturalness_run-1_session.json") << "{\"status\": \"complete\"}\n";
-  std::ofstream(dir / "lab/sub-L1/beh/sub-L1_task-naturalness_beh.json") << "{\"rating\": {\"Description\": \"1-5\"}}\n";
+  std::ofstream(dir / "lab/sub-L1/beh/sub-L1_task-naturalness_run-1_session.json")
+      << "{\"status\": \"complete\"}\n";
+  std::ofstream(dir / "lab/sub-L1/beh/sub-L1_task-naturalness_beh.json")
+      << "{\"rating\": {\"Description\": \"1-5\"}}\n";
   std::filesystem::create_directories(dir.path / "online");
   std::ofstream(dir / "online/natlab-naturalness-p1-session1.json") << kParticipant;
   an::RatingTable t = an::read_ratings({dir / "lab", dir / "online"});
@@ -101,5 +112,8 @@ TEST(JsPsychReader, LabAndOnlineDataTogetherWithASource) {
   EXPECT_EQ(t.rows[2].group, "online");
   // The same data given twice is refused, as for tables.
   std::ofstream(dir / "online/copy.json") << kParticipant;
-  EXPECT_NE(natlab::test::thrown_message([&] { an::read_ratings({dir / "online"}); }).find("has the same contents as"), std::string::npos);
+  EXPECT_NE(natlab::test::thrown_message([&] {
+              an::read_ratings({dir / "online"});
+            }).find("has the same contents as"),
+            std::string::npos);
 }
