@@ -18,6 +18,9 @@ add_library(natlab_analysis STATIC
   power.cpp
   ratings.cpp
   report.cpp
+  report_files.cpp
+  report_render.cpp
+  results_json.cpp
   statistics.cpp
   studentized_range.cpp
   study.cpp
