@@ -652,8 +652,7 @@ LinearMixedModel fit_lmm(const RatingTable& table, const std::vector<std::string
   }
 
   // lme4's mkLmerDevfun starts a model of intercepts only at theta = sqrt(v / v_e): v the variance
-  // of the group means (R's var(ave(y, f))) of each grouping factor, v_e = var(y) - sum(v) when >
-  // 0.
+  // of the group means (R's var(ave(y, f))) of each grouping factor, v_e = var(y) - sum(v) when > 0.
   if (!options.random_slopes) {
     std::vector<double> v;
     for (const auto& t : pr.terms) {

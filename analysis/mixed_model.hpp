@@ -49,8 +49,8 @@ struct LmmVarianceComponent {
   double sdcor = 0;        // standard deviation or correlation
 };
 
-struct LmmFTest {  // lmerTest::anova(m): type III (for one factor the same as type I),
-                   // Satterthwaite
+struct
+    LmmFTest {  // lmerTest::anova(m): type III (for one factor the same as type I), Satterthwaite
   double sum_sq = 0, mean_sq = 0, num_df = 0, den_df = 0, f = 0, p = 0;
 };
 

@@ -225,8 +225,8 @@ class LaplaceObjective {
       if (max_grad < 1e-10) break;
       if (!H_.factor()) return false;
       H_.solve(gK, gG, sK, sG);
-      if (max_grad < 1e-5) {  // f is convex in u: from here Newton converges quadratically, f
-                              // changes by rounding
+      if (max_grad <
+          1e-5) {  // f is convex in u: from here Newton converges quadratically, f changes by rounding
         uK_ -= sK;
         uG_ -= sG;
         if (max_grad < 1e-8) break;
@@ -255,8 +255,7 @@ class LaplaceObjective {
     grad = VectorXd::Zero(p);
     const int iS = n_theta_ + n_beta_, iP = iS + 1;
     const int iK = k_is_stimulus_ ? iS : iP, iG = k_is_stimulus_ ? iP : iS;
-    // Blocks of C = H^-1: C_KK = M^-1, C_KG = -M^-1 B D_G^-1, diag C_GG = 1/D_G + diag(B' M^-1
-    // B)/D_G^2.
+    // Blocks of C = H^-1: C_KK = M^-1, C_KG = -M^-1 B D_G^-1, diag C_GG = 1/D_G + diag(B' M^-1 B)/D_G^2.
     const MatrixXd Minv = H_.llt.solve(MatrixXd::Identity(nK_, nK_));
     const MatrixXd Y = Minv * H_.B;
     VectorXd cGG(nG_);

@@ -90,8 +90,7 @@ double power_mc_se(double p, long n);
 inline constexpr const char* power_format = "natlab-power-results";
 inline constexpr int power_version = 1;
 nlohmann::json to_json(const PowerResult& r);
-// Writes power.json, power.csv, power.svg and power.png into dir (created if needed); returns the
-// paths.
+// Writes power.json, power.csv, power.svg and power.png into dir (created if needed); returns the paths.
 std::vector<std::string> write_power_report(const PowerResult& r, const std::string& dir);
 
 }  // namespace natlab::analysis

@@ -433,8 +433,7 @@ RatingTable read_ratings(const std::vector<std::string>& paths, const ReadOption
     const bool json = ext == ".json" || ext == ".txt";
     if (json || (sep == ',' && looks_like_jspsych_csv(first_line(text)))) {
       if (from_scan && json) {
-        // A folder's JSON that is not a jsPsych array (the study app's session and sidecar files)
-        // is passed over.
+        // A folder's JSON that is not a jsPsych array (the study app's session and sidecar files) is passed over.
         const auto start = text.find_first_not_of(" \t\r\n");
         if (start == std::string::npos || text[start] != '[') return;
       }

@@ -62,11 +62,10 @@ RatingTable parse_jspsych(const std::string& text, const std::string& name, bool
 // Files are read as named (.csv comma-separated, .json and JATOS's .txt as jsPsych data, anything
 // else tab-separated; a .csv with jsPsych's trial_type and trial_index columns as jsPsych data);
 // folders are scanned recursively for *.tsv, *.csv and *.json (a .json that is not jsPsych data,
-// e.g. the study app's session files, is passed over), in sorted order, skipping *_events.tsv and,
-// with a note in RatingTable::skipped, files whose header lacks a required column. Throws
-// natlab::Error, also for a file named twice, two files with the same contents, and (where the
-// files have session and repetition columns) a (participant, session, stimulus, repetition) rated
-// twice.
+// e.g. the study app's session files, is passed over), in sorted order, skipping *_events.tsv and, with a
+// note in RatingTable::skipped, files whose header lacks a required column. Throws natlab::Error,
+// also for a file named twice, two files with the same contents, and (where the files have
+// session and repetition columns) a (participant, session, stimulus, repetition) rated twice.
 RatingTable read_ratings(const std::vector<std::string>& paths, const ReadOptions& options = {});
 
 }  // namespace natlab::analysis

@@ -173,8 +173,7 @@ void ordinal_section(const StudyResults& r, Heading& heading, Para& para, Table&
        format_fixed(m.log_likelihood, 2) + ".");
   std::string words;
   for (const auto& c : o.contrasts) {
-    // Say it with the level that is rated higher as the subject's comparison: "A were less likely
-    // than B".
+    // Say it with the level that is rated higher as the subject's comparison: "A were less likely than B".
     const bool higher = c.estimate > 0;
     const std::string ors = "odds ratio " + format_fixed(c.odds_ratio, 2) + ", " + ci + " [" +
                             format_fixed(c.or_lower, 2) + ", " + format_fixed(c.or_upper, 2) +

@@ -34,8 +34,8 @@ std::vector<ReportBlock> report_document(const StudyResults& r);
 std::string render_markdown(const std::vector<ReportBlock>& doc);
 std::string render_html(const std::vector<ReportBlock>& doc);
 
-// Writes every file into `dir` (created if needed); returns the paths written. Throws
-// natlab::Error. The files write_report may write into its folder.
+// Writes every file into `dir` (created if needed); returns the paths written. Throws natlab::Error.
+// The files write_report may write into its folder.
 std::vector<std::string> report_file_names();
 std::vector<std::string> write_report(const StudyResults& r, const std::filesystem::path& dir);
 

@@ -30,8 +30,7 @@ double mean_of(const std::vector<double>& x) {
 }
 
 double f_upper(double f, double df1, double df2) {
-  // No F distribution for df <= 0 (e.g. a Huynh-Feldt epsilon below 0 with 2 participants): NaN, as
-  // R's pf.
+  // No F distribution for df <= 0 (e.g. a Huynh-Feldt epsilon below 0 with 2 participants): NaN, as R's pf.
   if (!(df1 > 0) || !(df2 > 0)) return std::numeric_limits<double>::quiet_NaN();
   if (!(f >= 0) || std::isinf(f))
     return std::isinf(f) ? 0.0 : std::numeric_limits<double>::quiet_NaN();

@@ -4,9 +4,8 @@
 // q = (max - min) / s for k independent N(mu, sigma^2) means and an independent estimate s of sigma
 // with df degrees of freedom (s^2 * df / sigma^2 ~ chi^2(df)); df = infinity means sigma is known.
 // Equivalents of R's ptukey/qtukey (with nranges = 1), computed by adaptive Gauss-Kronrod
-// quadrature from Boost.Math over Boost.Math's normal and chi-squared distributions; upper tails
-// are integrated directly rather than taken as 1 - cdf, so small p-values keep their relative
-// accuracy.
+// quadrature from Boost.Math over Boost.Math's normal and chi-squared distributions; upper tails are
+// integrated directly rather than taken as 1 - cdf, so small p-values keep their relative accuracy.
 #include <limits>
 
 namespace natlab::analysis {

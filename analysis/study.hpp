@@ -80,8 +80,7 @@ struct StudyResults {
 };
 
 // Throws natlab::Error (an unknown level, fewer than 2 levels, too few observations, ratings
-// that do not vary within any level, a manifest that lists none of the rated stimuli). Without
-// `cues` the results say so in a note.
+// that do not vary within any level, a manifest that lists none of the rated stimuli). Without `cues` the results say so in a note.
 StudyResults analyze_study(const RatingTable& table, const StudyConfig& config,
                            const CueManifest* cues = nullptr);
 

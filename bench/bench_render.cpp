@@ -1,9 +1,9 @@
 // Usage: bench_render [x264 preset] [MSAA samples]   (samples default: RenderStyle's, 0)
 // Stick-figure rendering and H.264 encoding speed: the same 240-frame motion (test clip 0 of the
 // default dataset) at 1280x720 and 1920x1080, frames per second for rendering only (draw +
-// MSAA resolve if samples > 0 + read-back), x264 encoding only (colour conversion + x264 + muxing,
-// the floor of the cost) and both as `natlab render` does them (pipelined on two threads). Compare
-// with scripts/bench_render_matplotlib.py, the field's usual matplotlib + ffmpeg way.
+// MSAA resolve if samples > 0 + read-back), x264 encoding only (colour conversion + x264 + muxing, the floor
+// of the cost) and both as `natlab render` does them (pipelined on two threads).
+// Compare with scripts/bench_render_matplotlib.py, the field's usual matplotlib + ffmpeg way.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>

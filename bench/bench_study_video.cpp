@@ -1,6 +1,6 @@
-// Usage: bench_study_video [NATLAB] [WIDTHxHEIGHT]   (NATLAB: the natlab program, default the
-// build's) The study app with present = "video" at 1080p, in real time: a stimulus set of 4 stimuli
-// (1 Gen, 2 Orig, 1 Bln) rendered to 1920x1080 MP4s, then a simulated session of 8 trials (every
+// Usage: bench_study_video [NATLAB] [WIDTHxHEIGHT]   (NATLAB: the natlab program, default the build's)
+// The study app with present = "video" at 1080p, in real time: a stimulus set of 4 stimuli (1 Gen,
+// 2 Orig, 1 Bln) rendered to 1920x1080 MP4s, then a simulated session of 8 trials (every
 // stimulus twice, played once; inter-trial interval 1000 ms, fixation 500 ms) under the
 // offscreen driver unless DISPLAY is set. Prints, per trial, the time from the rating of the
 // previous trial to this trial's stimulus onset (the protocol asks for 1.5 s) and the frames
@@ -26,8 +26,7 @@ double seconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-// Runs `cmd` with sh; returns the exit status, its peak RSS (KiB, descendants included) and wall
-// time.
+// Runs `cmd` with sh; returns the exit status, its peak RSS (KiB, descendants included) and wall time.
 struct Ran {
   int status = -1;
   long max_rss_kib = 0;

@@ -48,8 +48,7 @@ std::optional<UnfinishedSession> find_unfinished_session(const ParticipantPaths&
 // Sessions of the participant with every trial rated.
 std::vector<int> completed_sessions(const ParticipantPaths& paths, const RatingsFile& ratings);
 // "" when the texts are equal, else the first differing lines, for a refusal to resume a
-// session with an edited protocol ("line 3: 'repetitions = 3' when the session started, now
-// 'repetitions = 2'").
+// session with an edited protocol ("line 3: 'repetitions = 3' when the session started, now 'repetitions = 2'").
 std::string protocol_difference(const std::string& started_with, const std::string& now);
 int next_session_number(const ParticipantPaths& paths, const RatingsFile& ratings);
 

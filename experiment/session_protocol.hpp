@@ -20,8 +20,8 @@ struct RatingScale {
 // [session.online]: only the online version of the study (`natlab export web`,
 // docs/online-study.md) reads these; the lab app ignores them.
 struct OnlineOptions {
-  std::string completion_url;  // the end screen goes on to this URL (e.g. Prolific's completion
-                               // link); "": none
+  std::string
+      completion_url;  // the end screen goes on to this URL (e.g. Prolific's completion link); "": none
   std::string
       save_url;  // the data is POSTed here (static target); "": offered for download at the end
 };

@@ -124,8 +124,7 @@ struct CheckedSet {
 
 // The stimulus set as `natlab run` checks it (experiment/stimulus_list.cpp), from the manifest
 // alone: format, version, frame rate, counts per category, frames per stimulus; then every video
-// exists, is an MP4 with the stimulus's frames at the set's frame rate, and all have one size and
-// codec.
+// exists, is an MP4 with the stimulus's frames at the set's frame rate, and all have one size and codec.
 CheckedSet check_set(const std::string& dir, const SetNeeds& needs, const std::string& protocol) {
   const std::string manifest_path = (fs::path(dir) / "manifest.json").string();
   std::error_code ec;

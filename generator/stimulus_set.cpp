@@ -217,8 +217,7 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
     }
   }
 
-  // Foot lock (issue 9, stimuli.foot_lock): the same step on every category; cues are measured
-  // after it.
+  // Foot lock (issue 9, stimuli.foot_lock): the same step on every category; cues are measured after it.
   if (p.foot_lock)
     for (Stimulus& s : out) {
       FootLockResult locked = lock_feet(s.motion, p.foot_lock_options);

@@ -2,8 +2,8 @@
 // The joint-position representation of SPEC §1 (D = 66 per frame):
 //   channels 0..62  joint positions in the body-local frame: floor-plane (XZ) translation of
 //                   the root and its facing about Y removed; heights kept (joint-major x,y,z);
-//   channel  63, 64 root velocity along local x and z (metres per frame, in the frame-t body
-//   frame); channel  65     angular velocity about Y (radians per frame).
+//   channel  63, 64 root velocity along local x and z (metres per frame, in the frame-t body frame);
+//   channel  65     angular velocity about Y (radians per frame).
 // Facing comes from the hips and shoulders (across-body vector × up), Gaussian-smoothed in time.
 // decode() integrates the velocities back into a global trajectory and is the exact inverse
 // of encode() given the start state that encode() reports.

@@ -1,8 +1,8 @@
 #pragma once
 // A headless OpenGL 3.3 core context (EGL on Mesa's surfaceless platform: no X server, no GPU
-// needed) with a framebuffer (multisampled when asked for; the renderer anti-aliases itself) that
-// is read back as RGBA8 images. This is what `natlab render` and the tests use; the study app has
-// its own on-screen context and uses the same StickFigureRenderer.
+// needed) with a framebuffer (multisampled when asked for; the renderer anti-aliases itself) that is read back as RGBA8 images.
+// This is what `natlab render` and the tests use; the study app has its own on-screen context and
+// uses the same StickFigureRenderer.
 //
 // A context is current on the thread that created it; create one per rendering thread.
 #include <cstdint>

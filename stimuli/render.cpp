@@ -61,10 +61,10 @@ void RenderStyle::validate() const {
 // (a uniform array; ~21 for the standard skeleton), takes the smallest distance minus radius
 // (the union of the capsules) and only the capsule that attains it (the first on ties) writes the
 // pixel. Pixels fully inside a capsule skip that search (full coverage is the layer's colour
-// whoever writes it), so it runs only in the 1 px band along the outline. So where bones overlap at
-// a joint the outline is exactly that of their union: no seams, no brighter or darker rims where
-// the anti-aliasing bands of two bones meet. Layers are blended over what is below with
-// premultiplied alpha (GL_ONE, GL_ONE_MINUS_SRC_ALPHA), which keeps the framebuffer's alpha at 1.
+// whoever writes it), so it runs only in the 1 px band along the outline. So where bones overlap at a joint the outline is exactly that of their union: no seams,
+// no brighter or darker rims where the anti-aliasing bands of two bones meet. Layers are blended
+// over what is below with premultiplied alpha (GL_ONE, GL_ONE_MINUS_SRC_ALPHA), which keeps the
+// framebuffer's alpha at 1.
 
 namespace {
 

@@ -29,8 +29,7 @@ struct RReference {
 
 RReference strong() {
   // tests/data/analysis/strong.tsv, read in R as in make_datasets.R:
-  //   d <- read.delim("strong.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <-
-  //   factor(d$category)
+  //   d <- read.delim("strong.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
   // summary(aov(rating ~ category, d)): Df, Sum Sq, Mean Sq, F, p
   // eta2 = SSb/SSt, omega2 = (SSb - dfb*MSw)/(SSt + MSw)
   // TukeyHSD(aov): rows Gen-Bln Orig-Bln Orig-Gen ; diff, lwr, upr, p adj
@@ -40,10 +39,9 @@ RReference strong() {
   // m <- tapply(rating, list(participant, category), mean); friedman.test(m)
   // long <- data.frame(y = c(m), s = factor(row(m)), c = factor(col(m)))
   // summary(aov(y ~ c + Error(s/c), long)): SS cond, SS error, df cond, df error, F, p
-  // sp <- anova(lm(m ~ 1), X = ~1, test = "Spherical"); by hand with C <- contr.poly(k), S <- t(C)
-  // %*% cov(m) %*% C:
-  //   gg = sum(diag(S))^2 / (d * sum(S^2)), hf = ((n + 1) * d * gg - 2) / (d * (n - d * gg)), n =
-  //   nrow(m) - 1 anova.mlm prints: Greenhouse-Geisser epsilon: 0.7424 Huynh-Feldt epsilon: 0.8549
+  // sp <- anova(lm(m ~ 1), X = ~1, test = "Spherical"); by hand with C <- contr.poly(k), S <- t(C) %*% cov(m) %*% C:
+  //   gg = sum(diag(S))^2 / (d * sum(S^2)), hf = ((n + 1) * d * gg - 2) / (d * (n - d * gg)), n = nrow(m) - 1
+  //   anova.mlm prints: Greenhouse-Geisser epsilon: 0.7424 Huynh-Feldt epsilon:        0.8549
   RReference r;
   r.file = "strong.tsv";
   r.anova = {
@@ -78,8 +76,7 @@ RReference strong() {
 
 RReference weak() {
   // tests/data/analysis/weak.tsv, read in R as in make_datasets.R:
-  //   d <- read.delim("weak.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <-
-  //   factor(d$category)
+  //   d <- read.delim("weak.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
   // summary(aov(rating ~ category, d)): Df, Sum Sq, Mean Sq, F, p
   // eta2 = SSb/SSt, omega2 = (SSb - dfb*MSw)/(SSt + MSw)
   // TukeyHSD(aov): rows Gen-Bln Orig-Bln Orig-Gen ; diff, lwr, upr, p adj
@@ -89,10 +86,9 @@ RReference weak() {
   // m <- tapply(rating, list(participant, category), mean); friedman.test(m)
   // long <- data.frame(y = c(m), s = factor(row(m)), c = factor(col(m)))
   // summary(aov(y ~ c + Error(s/c), long)): SS cond, SS error, df cond, df error, F, p
-  // sp <- anova(lm(m ~ 1), X = ~1, test = "Spherical"); by hand with C <- contr.poly(k), S <- t(C)
-  // %*% cov(m) %*% C:
-  //   gg = sum(diag(S))^2 / (d * sum(S^2)), hf = ((n + 1) * d * gg - 2) / (d * (n - d * gg)), n =
-  //   nrow(m) - 1 anova.mlm prints: Greenhouse-Geisser epsilon: 0.7914 Huynh-Feldt epsilon: 0.9322
+  // sp <- anova(lm(m ~ 1), X = ~1, test = "Spherical"); by hand with C <- contr.poly(k), S <- t(C) %*% cov(m) %*% C:
+  //   gg = sum(diag(S))^2 / (d * sum(S^2)), hf = ((n + 1) * d * gg - 2) / (d * (n - d * gg)), n = nrow(m) - 1
+  //   anova.mlm prints: Greenhouse-Geisser epsilon: 0.7914 Huynh-Feldt epsilon:        0.9322
   RReference r;
   r.file = "weak.tsv";
   r.anova = {
@@ -124,8 +120,7 @@ RReference weak() {
 
 RReference unbalanced() {
   // tests/data/analysis/unbalanced.tsv, read in R as in make_datasets.R:
-  //   d <- read.delim("unbalanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category
-  //   <- factor(d$category)
+  //   d <- read.delim("unbalanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
   // summary(aov(rating ~ category, d)): Df, Sum Sq, Mean Sq, F, p
   // eta2 = SSb/SSt, omega2 = (SSb - dfb*MSw)/(SSt + MSw)
   // TukeyHSD(aov): rows Gen-Bln Mix-Bln Orig-Bln Mix-Gen Orig-Gen Orig-Mix ; diff, lwr, upr, p adj
@@ -135,10 +130,9 @@ RReference unbalanced() {
   // m <- tapply(rating, list(participant, category), mean); friedman.test(m)
   // long <- data.frame(y = c(m), s = factor(row(m)), c = factor(col(m)))
   // summary(aov(y ~ c + Error(s/c), long)): SS cond, SS error, df cond, df error, F, p
-  // sp <- anova(lm(m ~ 1), X = ~1, test = "Spherical"); by hand with C <- contr.poly(k), S <- t(C)
-  // %*% cov(m) %*% C:
-  //   gg = sum(diag(S))^2 / (d * sum(S^2)), hf = ((n + 1) * d * gg - 2) / (d * (n - d * gg)), n =
-  //   nrow(m) - 1 anova.mlm prints: Greenhouse-Geisser epsilon: 0.5837 Huynh-Feldt epsilon: 0.7626
+  // sp <- anova(lm(m ~ 1), X = ~1, test = "Spherical"); by hand with C <- contr.poly(k), S <- t(C) %*% cov(m) %*% C:
+  //   gg = sum(diag(S))^2 / (d * sum(S^2)), hf = ((n + 1) * d * gg - 2) / (d * (n - d * gg)), n = nrow(m) - 1
+  //   anova.mlm prints: Greenhouse-Geisser epsilon: 0.5837 Huynh-Feldt epsilon:        0.7626
   RReference r;
   r.file = "unbalanced.tsv";
   r.anova = {

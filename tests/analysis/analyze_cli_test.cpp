@@ -156,8 +156,7 @@ TEST(AnalyzeCli, DuplicateFilesColumnsAndTrialsAreErrors) {
   EXPECT_NE(r.output.find(d / "cols.tsv" + ":1: column 'rating' appears twice"), std::string::npos)
       << r.output;
 
-  // A session run twice into one file: trial rows repeat (participant, session, stimulus,
-  // repetition).
+  // A session run twice into one file: trial rows repeat (participant, session, stimulus, repetition).
   const std::string second_run = clean.substr(clean.find('\n') + 1, 200);
   write(d / "twice.tsv", clean + second_run.substr(0, second_run.rfind('\n') + 1));
   r = run_natlab("analyze " + (d / "twice.tsv") + " --out " + out.path.string());
@@ -225,8 +224,7 @@ TEST(AnalyzeCli, ManyLevelsStayFastAndLeaveOutTheFigure) {
 
 TEST(AnalyzeCli, StimuliAddsTheRatingsAndMotionCuesSection) {
   // A made-up stimulus set of 6 stimuli and two participants' ratings: the faster the planted
-  // foot, the lower the rating. R: x <- c(0.01, 0.02, 0.05, 0.06, 0.3, 0.4); y <- c(4.5, 4, 4, 3.5,
-  // 2, 1.5)
+  // foot, the lower the rating. R: x <- c(0.01, 0.02, 0.05, 0.06, 0.3, 0.4); y <- c(4.5, 4, 4, 3.5, 2, 1.5)
   //   cor.test(x, y): r = -0.98273102786948907, p = 0.0004447511436952597 (R 4.2.2, digits = 17)
   //   cor.test(x, y, method = "spearman", exact = FALSE): rho = -0.98561076060916231
   TempDir d;
@@ -303,8 +301,7 @@ TEST(AnalyzeCli, StimuliAddsTheRatingsAndMotionCuesSection) {
 }
 
 TEST(StatsCli, PtukeyAndQtukey) {
-  // R: ptukey(3.5, 3, 10) = 0.92289668916, qtukey(0.95, 3, Inf) = 3.3144981, ptukey(8, 3, 27, lower
-  // = FALSE) = 1.5299290e-05
+  // R: ptukey(3.5, 3, 10) = 0.92289668916, qtukey(0.95, 3, Inf) = 3.3144981, ptukey(8, 3, 27, lower = FALSE) = 1.5299290e-05
   auto r = run_natlab("stats ptukey 3.5 3 10");
   EXPECT_EQ(r.output, "0.9228966892\n");
   r = run_natlab("stats qtukey 0.95 3 inf");

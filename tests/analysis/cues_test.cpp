@@ -29,8 +29,7 @@ struct Reference {
   std::array<double, 2> spearman;  // cor.test(x, y, method = "spearman", exact = FALSE): rho, p
 };
 
-// ---- planted: 15 stimuli (5 Orig, 5 Bln, 5 Gen), planted-foot speed and mean ratings of 4
-// participants
+// ---- planted: 15 stimuli (5 Orig, 5 Bln, 5 Gen), planted-foot speed and mean ratings of 4 participants
 Reference planted() {
   return {
       {0.011, 0.008, 0.015, 0.020, 0.006, 0.047, 0.052, 0.031, 0.060, 0.044, 0.353, 0.290, 0.410,

@@ -52,9 +52,8 @@ struct LmmReference {
 
 LmmReference balanced() {
   // tests/data/analysis/lmm-balanced.tsv, read as in make_lmm_datasets.R:
-  //   d <- read.delim("lmm-balanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ];
-  //   d$category <- factor(d$category) m <- lmerTest::lmer(rating ~ category + (1 | participant) +
-  //   (1 | stimulus), data = d)
+  //   d <- read.delim("lmm-balanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
+  //   m <- lmerTest::lmer(rating ~ category + (1 | participant) + (1 | stimulus), data = d)
   LmmReference r;
   r.file = "lmm-balanced.tsv";
   r.slopes = false;
@@ -82,8 +81,7 @@ LmmReference balanced() {
   r.anova = {1.0555366393129592e+02, 5.2776831965647958e+01, 2.0000000000000000e+00,
              4.1999964899327090e+01, 6.6034552070611440e+01, 1.0791568557741787e-13};
   // emmeans(m, pairwise ~ category, lmer.df = "satterthwaite"): $emmeans emmean, SE, df; $contrasts
-  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail =
-  //   FALSE))
+  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail = FALSE))
   r.emm.push_back({"Bln", {2.90888888888869834, 0.15658411349902998, 14.51040837493009938}});
   r.emm.push_back({"Gen", {2.17777777777756931, 0.15658411349903317, 14.51040836680657264}});
   r.emm.push_back({"Orig", {3.43111111111090050, 0.15658411349903317, 14.51040836680586565}});
@@ -101,9 +99,8 @@ LmmReference balanced() {
 
 LmmReference balanced_slopes() {
   // tests/data/analysis/lmm-balanced.tsv, read as in make_lmm_datasets.R:
-  //   d <- read.delim("lmm-balanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ];
-  //   d$category <- factor(d$category) m <- lmerTest::lmer(rating ~ category + (1 + category |
-  //   participant) + (1 | stimulus), data = d)
+  //   d <- read.delim("lmm-balanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
+  //   m <- lmerTest::lmer(rating ~ category + (1 + category | participant) + (1 | stimulus), data = d)
   LmmReference r;
   r.file = "lmm-balanced.tsv";
   r.slopes = true;
@@ -142,8 +139,7 @@ LmmReference balanced_slopes() {
   r.anova = {1.0051265065592776e+02, 5.0256325327963879e+01, 2.0000000000000000e+00,
              4.0888187797160292e+01, 6.2966086394574660e+01, 3.2793643559421230e-13};
   // emmeans(m, pairwise ~ category, lmer.df = "satterthwaite"): $emmeans emmean, SE, df; $contrasts
-  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail =
-  //   FALSE))
+  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail = FALSE))
   r.emm.push_back({"Bln", {2.90888888888874675, 0.16283366492031451, 12.58997838561201021}});
   r.emm.push_back({"Gen", {2.1777777777776435, 0.1435816654373098, 13.9355245735096585}});
   r.emm.push_back({"Orig", {3.43111111111094269, 0.16360633391087395, 12.55048137621461102}});
@@ -161,9 +157,8 @@ LmmReference balanced_slopes() {
 
 LmmReference unbalanced() {
   // tests/data/analysis/lmm-unbalanced.tsv, read as in make_lmm_datasets.R:
-  //   d <- read.delim("lmm-unbalanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ];
-  //   d$category <- factor(d$category) m <- lmerTest::lmer(rating ~ category + (1 | participant) +
-  //   (1 | stimulus), data = d)
+  //   d <- read.delim("lmm-unbalanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
+  //   m <- lmerTest::lmer(rating ~ category + (1 | participant) + (1 | stimulus), data = d)
   LmmReference r;
   r.file = "lmm-unbalanced.tsv";
   r.slopes = false;
@@ -191,8 +186,7 @@ LmmReference unbalanced() {
   r.anova = {2.0792317328966121e+01, 1.0396158664483060e+01, 2.0000000000000000e+00,
              3.3264854185005987e+01, 1.3237275272556055e+01, 5.8990919413808985e-05};
   // emmeans(m, pairwise ~ category, lmer.df = "satterthwaite"): $emmeans emmean, SE, df; $contrasts
-  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail =
-  //   FALSE))
+  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail = FALSE))
   r.emm.push_back({"Bln", {2.89528774795247035, 0.14789700933219591, 31.82159827542088948}});
   r.emm.push_back({"Gen", {2.32269068499704634, 0.15582790525911386, 35.68068789021138798}});
   r.emm.push_back({"Orig", {3.06671205268034974, 0.14297372440350958, 29.53197036197074254}});
@@ -210,9 +204,8 @@ LmmReference unbalanced() {
 
 LmmReference singular() {
   // tests/data/analysis/lmm-singular.tsv, read as in make_lmm_datasets.R:
-  //   d <- read.delim("lmm-singular.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ];
-  //   d$category <- factor(d$category) m <- lmerTest::lmer(rating ~ category + (1 | participant) +
-  //   (1 | stimulus), data = d)
+  //   d <- read.delim("lmm-singular.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
+  //   m <- lmerTest::lmer(rating ~ category + (1 | participant) + (1 | stimulus), data = d)
   LmmReference r;
   r.file = "lmm-singular.tsv";
   r.slopes = false;
@@ -240,8 +233,7 @@ LmmReference singular() {
   r.anova = {8.593562762774853425,  4.296781381387426713, 2.000000000000000000,
              26.999999759133121557, 4.770520579591984500, 0.016821643788358862};
   // emmeans(m, pairwise ~ category, lmer.df = "satterthwaite"): $emmeans emmean, SE, df; $contrasts
-  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail =
-  //   FALSE))
+  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail = FALSE))
   r.emm.push_back({"Bln", {3.29375000000000506, 0.14056454509765789, 26.99999976505446497}});
   r.emm.push_back({"Gen", {2.68750000000000089, 0.14056454509765787, 26.99999975575683564}});
   r.emm.push_back({"Orig", {3.07500000000000018, 0.14056454509765787, 26.99999975664890783}});
@@ -259,9 +251,8 @@ LmmReference singular() {
 
 LmmReference slopes() {
   // tests/data/analysis/lmm-slopes.tsv, read as in make_lmm_datasets.R:
-  //   d <- read.delim("lmm-slopes.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category
-  //   <- factor(d$category) m <- lmerTest::lmer(rating ~ category + (1 + category | participant) +
-  //   (1 | stimulus), data = d)
+  //   d <- read.delim("lmm-slopes.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
+  //   m <- lmerTest::lmer(rating ~ category + (1 + category | participant) + (1 | stimulus), data = d)
   LmmReference r;
   r.file = "lmm-slopes.tsv";
   r.slopes = true;
@@ -298,8 +289,7 @@ LmmReference slopes() {
   r.anova = {2.4950223889157904e+01, 1.2475111944578952e+01, 2.0000000000000000e+00,
              2.7614087034921578e+01, 1.6872728273085940e+01, 1.6307519273268910e-05};
   // emmeans(m, pairwise ~ category, lmer.df = "satterthwaite"): $emmeans emmean, SE, df; $contrasts
-  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail =
-  //   FALSE))
+  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail = FALSE))
   r.emm.push_back({"Bln", {3.58593749999992983, 0.20695936480848098, 20.06360828869937052}});
   r.emm.push_back({"Gen", {2.62760416666662966, 0.18020170553977793, 21.96789149338573566}});
   r.emm.push_back({"Orig", {3.57291666666667052, 0.17651190659490579, 22.31143911557322213}});
@@ -317,10 +307,9 @@ LmmReference slopes() {
 
 LmmReference slopes_tight() {
   // tests/data/analysis/lmm-slopes.tsv, read as in make_lmm_datasets.R:
-  //   d <- read.delim("lmm-slopes.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category
-  //   <- factor(d$category) m <- lmerTest::lmer(rating ~ category + (1 + category | participant) +
-  //   (1 | stimulus), data = d, control = tight) tight <- lmerControl(optCtrl = list(xtol_rel =
-  //   1e-13, xtol_abs = 1e-13, ftol_abs = 1e-14))
+  //   d <- read.delim("lmm-slopes.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
+  //   m <- lmerTest::lmer(rating ~ category + (1 + category | participant) + (1 | stimulus), data = d, control = tight)
+  //   tight <- lmerControl(optCtrl = list(xtol_rel = 1e-13, xtol_abs = 1e-13, ftol_abs = 1e-14))
   LmmReference r;
   r.file = "lmm-slopes.tsv";
   r.slopes = true;
@@ -357,8 +346,7 @@ LmmReference slopes_tight() {
   r.anova = {2.4950385985109079e+01, 1.2475192992554540e+01, 2.0000000000000000e+00,
              2.7614474817599447e+01, 1.6872859058420925e+01, 1.6305773926553059e-05};
   // emmeans(m, pairwise ~ category, lmer.df = "satterthwaite"): $emmeans emmean, SE, df; $contrasts
-  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail =
-  //   FALSE))
+  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail = FALSE))
   r.emm.push_back({"Bln", {3.5859374999998956, 0.2069577336341851, 20.0649195593806553}});
   r.emm.push_back({"Gen", {2.62760416666659724, 0.18020184976563697, 21.96857180165563506}});
   r.emm.push_back({"Orig", {3.57291666666661545, 0.17651235324292611, 22.31278191179134751}});

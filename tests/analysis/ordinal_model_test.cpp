@@ -4,11 +4,11 @@
 //   library(ordinal)
 //   d <- read.delim("clmm-balanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]
 //   d$category <- factor(d$category)
-//   m  <- clmm(ordered(rating) ~ category + (1 | participant) + (1 | stimulus), data = d, link =
-//   "logit") m0 <- clmm(ordered(rating) ~ 1 + (1 | participant) + (1 | stimulus), data = d, link =
-//   "logit") summary(m)$coefficients[, c("Estimate", "Std. Error")]; unlist(m$ST); logLik(m);
-//   logLik(m0) anova(m0, m)    # LR.stat, df, Pr(>Chisq) confint(m)      # Wald, for categoryGen
-//   and categoryOrig
+//   m  <- clmm(ordered(rating) ~ category + (1 | participant) + (1 | stimulus), data = d, link = "logit")
+//   m0 <- clmm(ordered(rating) ~ 1 + (1 | participant) + (1 | stimulus), data = d, link = "logit")
+//   summary(m)$coefficients[, c("Estimate", "Std. Error")]; unlist(m$ST); logLik(m); logLik(m0)
+//   anova(m0, m)    # LR.stat, df, Pr(>Chisq)
+//   confint(m)      # Wald, for categoryGen and categoryOrig
 // R is not exact itself: its inner Newton stops at max |gradient| < 1e-4 and nlminb at its
 // relative tolerance, so its estimates sit up to ~2e-5 from the optimum (natlab's log-likelihood
 // is higher than R's on every data set, see LogLikelihoodIsAtLeastRs), and its standard errors
@@ -71,8 +71,7 @@ std::vector<ClmmReference> references() {
   r[0].tight_loglik = -2007.1674474664367;
   r[0].wald = {-1.07860663723244476, -0.28985732679227005, 0.20908308209413723,
                0.99596831946983433};
-  // clmm-unbalanced.tsv: 766 ratings (40 n/a, 60 rows dropped), 12 participants, 12/15/9 stimuli, 2
-  // repetitions.
+  // clmm-unbalanced.tsv: 766 ratings (40 n/a, 60 rows dropped), 12 participants, 12/15/9 stimuli, 2 repetitions.
   r[1].file = "clmm-unbalanced.tsv";
   r[1].coef = {-2.01019986117503668, -0.54778460087832026, 0.64385552056167450,
                2.07705685143544061,  -1.48137696374954708, 0.51728939428564347};
@@ -216,10 +215,10 @@ TEST(OrdinalModel, BoundaryVarianceIsHeldOutOfTheHessian) {
 TEST(OrdinalModel, BothVariancesAtTheBoundary) {
   // The ANOVA tests' unbalanced.tsv (4 levels, 8 participants, 18 stimuli, dropped rows and n/a):
   // no participant or stimulus variation left, both SDs 0, both held out of the Hessian.
-  //   d <- read.delim("unbalanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category
-  //   <- factor(d$category) m <- clmm(ordered(rating) ~ category + (1 | participant) + (1 |
-  //   stimulus), data = d) m0 <- clmm(ordered(rating) ~ 1 + (1 | participant) + (1 | stimulus),
-  //   data = d) summary(m)$coefficients[, 1:2]; unlist(m$ST); 2 * (logLik(m) - logLik(m0))
+  //   d <- read.delim("unbalanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
+  //   m <- clmm(ordered(rating) ~ category + (1 | participant) + (1 | stimulus), data = d)
+  //   m0 <- clmm(ordered(rating) ~ 1 + (1 | participant) + (1 | stimulus), data = d)
+  //   summary(m)$coefficients[, 1:2]; unlist(m$ST); 2 * (logLik(m) - logLik(m0))
   const std::array<double, 7> coef{-2.0166908669, 0.5110847998, 1.9203157929, 3.7807371335,
                                    0.3854577093,  1.4320296259, 2.4120719960};
   const std::array<double, 7> se{0.4492368893, 0.3367802673, 0.3835374190, 0.4822323428,

@@ -31,8 +31,7 @@ TEST(OrdinalCli, AnalyzeReportsTheOrdinalModel) {
   const auto j = nlohmann::json::parse(read(out / "results.json"));
   const auto& o = j["ordinal_model"];
   ASSERT_TRUE(o.is_object());
-  // R (ordinal_model_test.cpp): categoryGen -0.68423198201235746, logLik -2007.1674474763731,
-  // LR 29.350571981254234
+  // R (ordinal_model_test.cpp): categoryGen -0.68423198201235746, logLik -2007.1674474763731, LR 29.350571981254234
   EXPECT_NEAR(o["effects"][0]["estimate"].get<double>(), -0.68423198201235746, 1e-4);
   EXPECT_EQ(o["effects"][0]["name"], "categoryGen");
   EXPECT_EQ(o["thresholds"][0]["name"], "1|2");

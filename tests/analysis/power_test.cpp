@@ -23,15 +23,11 @@ PowerDesign small_design(bool discrete) {
 }
 
 TEST(Power, NoncentralFMatchesR) {
-  // R: n <- c(40, 40, 40); mu <- c(3.0, 2.7, 3.1); lam <- sum(n * (mu - sum(n * mu) / sum(n))^2) /
-  // 1^2
-  //    pf(qf(0.95, 2, 117), 2, 117, ncp = lam, lower.tail = FALSE)   # lam = 3.4666666666666650:
-  //    0.35758667951062456
-  // R's pnf (pnbeta, AS 226 with errmax 1e-9) is 3e-10 off here; the Poisson mixture of the
-  // noncentral F,
+  // R: n <- c(40, 40, 40); mu <- c(3.0, 2.7, 3.1); lam <- sum(n * (mu - sum(n * mu) / sum(n))^2) / 1^2
+  //    pf(qf(0.95, 2, 117), 2, 117, ncp = lam, lower.tail = FALSE)   # lam = 3.4666666666666650: 0.35758667951062456
+  // R's pnf (pnbeta, AS 226 with errmax 1e-9) is 3e-10 off here; the Poisson mixture of the noncentral F,
   //    y <- 2 * x / (2 * x + 117), x <- qf(0.95, 2, 117); k <- 0:200
-  //    sum(dpois(k, lam / 2) * pbeta(y, 1 + k, 117 / 2, lower.tail = FALSE))              #
-  //    0.35758667920224207
+  //    sum(dpois(k, lam / 2) * pbeta(y, 1 + k, 117 / 2, lower.tail = FALSE))              # 0.35758667920224207
   // agrees with Boost.Math to 1e-16.
   EXPECT_NEAR(anova_power({40, 40, 40}, {3.0, 2.7, 3.1}, 1.0, 0.05), 0.35758667920224207, 1e-13);
   EXPECT_NEAR(anova_power({40, 40, 40}, {3.0, 2.7, 3.1}, 1.0, 0.05), 0.35758667951062456,

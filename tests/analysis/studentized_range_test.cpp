@@ -5,9 +5,9 @@
 //   qtukey_reference.R -> qtukey_reference.tsv: R's qtukey(p, k, df[, lower.tail = FALSE]).
 // R's ptukey is itself inexact in places (about 3e-5 at df = 2, and its upper tail is 1 - lower),
 // so every point is checked against R's integrate() to 1e-6 (itself good to ~2e-7 at worst, e.g.
-// k = 10, q = 0.5, df = 100, where tighter tolerances here do not move our value), and against R's
-// ptukey to 1e-6 wherever R's ptukey agrees with R's integrate() to 5e-7; the points where it does
-// not are counted and printed. Both only where R's value is above 1e-12.
+// k = 10, q = 0.5, df = 100, where tighter tolerances here do not move our value), and against R's ptukey to 1e-6
+// wherever R's ptukey agrees with R's integrate() to 5e-7; the points where it does not are
+// counted and printed. Both only where R's value is above 1e-12.
 #include <gtest/gtest.h>
 
 #include <boost/math/distributions/students_t.hpp>

@@ -26,8 +26,8 @@ TEST(Dispatch, CommandsWithoutAModelDoNotLoadLibtorch) {
     EXPECT_FALSE(loads(r, "libtorch")) << args << " loads libtorch";
     const std::string a = args;
     if (a != "run --help" && a != "render --help" &&
-        a != "figure --help") {  // natlab-study's commands  // natlab's own commands: not even the
-                                 // study app's libraries
+        a !=
+            "figure --help") {  // natlab-study's commands  // natlab's own commands: not even the study app's libraries
       EXPECT_FALSE(loads(r, "libavcodec")) << args << " loads FFmpeg";
       EXPECT_FALSE(loads(r, "libSDL2")) << args << " loads SDL2";
     }

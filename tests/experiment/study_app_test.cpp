@@ -46,8 +46,7 @@ std::vector<std::map<std::string, std::string>> read_tsv(const std::string& path
   return rows;
 }
 
-// [stimuli.*] counts that match the categories of these manifest entries (a protocol for a small
-// set).
+// [stimuli.*] counts that match the categories of these manifest entries (a protocol for a small set).
 std::string counts_toml(const nlohmann::json& stimuli) {
   std::map<std::string, int> n{{"Gen", 0}, {"Orig", 0}, {"Bln", 0}};
   for (const auto& s : stimuli) n[s["category"].get<std::string>()]++;

@@ -28,8 +28,7 @@ std::string repo_dataset() {
       .string();
 }
 
-// A tiny dataset file of real clips and a tiny model trained on it for one epoch, shared by the
-// tests.
+// A tiny dataset file of real clips and a tiny model trained on it for one epoch, shared by the tests.
 class ModelCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {

@@ -127,8 +127,7 @@ TEST(ModelTest, VelocityLossPenalisesJitterNotOffsets) {
 TEST(ModelTest, LinearUpsamplingDecoderAndOldConfigs) {
   ModelConfig linear;  // the default
   Model m(linear);
-  // k3 convolutions instead of k4 transposed ones: 48·64·(3−4) + 32·48·(3−4) + 32·32·(3−4) weights
-  // fewer.
+  // k3 convolutions instead of k4 transposed ones: 48·64·(3−4) + 32·48·(3−4) + 32·32·(3−4) weights fewer.
   EXPECT_EQ(m.parameter_count(), 681290 - 64 * 48 - 48 * 32 - 32 * 32);
   auto back = ModelConfig::from_json(linear.to_json());
   EXPECT_EQ(back.upsample, "linear");

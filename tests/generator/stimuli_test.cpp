@@ -452,8 +452,7 @@ TEST(StimulusSet, RebuildRemovesOnlyTheFilesItMadeInsideItsFolder) {
                    "--out " + out +
                        " holds a stimulus set; pass --force to replace it (only the files its "
                        "manifest names are removed)");
-  // A tampered manifest names files outside the folder, a link out of it and a file it did not
-  // make.
+  // A tampered manifest names files outside the folder, a link out of it and a file it did not make.
   fs::create_directories(dir / "outside");
   for (const char* f : {"outside/victim.npy", "outside/victim.mp4", "outside/linked.npy"})
     std::ofstream(dir / f) << "precious";

@@ -148,8 +148,7 @@ TEST(NaturalnessCues, RootJitterIsTheRmsOfTheHipsAcceleration) {
   // Constant velocity: no acceleration.
   Motion v = posed(60, [](int f, int) { return Vec3{1.0 * f / 60.0, 0, 0}; });
   EXPECT_NEAR(measure_cues(v).root_jitter, 0.0, 0.01);
-  // Hips bobbing up and down: y = A sin(w t) has RMS acceleration A w² / sqrt(2) over whole
-  // periods.
+  // Hips bobbing up and down: y = A sin(w t) has RMS acceleration A w² / sqrt(2) over whole periods.
   const double A = 0.01, w = 2 * M_PI * 2;
   Motion bob = posed(601, [=](int f, int j) {
     return Vec3{0, j == joint::Hips ? A * std::sin(w * f / 60.0) : 0.0, 0};

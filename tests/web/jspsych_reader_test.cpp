@@ -13,8 +13,7 @@ using natlab::test::TempDir;
 
 namespace {
 
-// jsPsych trials as natlab-study.js writes them: an instruction page, a practice and two main
-// trials.
+// jsPsych trials as natlab-study.js writes them: an instruction page, a practice and two main trials.
 const char* kParticipant = R"([
  {"trial_type":"html-keyboard-response","trial_index":3,"stimulus":"<div>Press SPACE, please</div>","participant":"p1","session":1,"source":"online"},
  {"trial_type":"natlab-rating","trial_index":4,"phase":"practice","trial":0,"stimulus":"aa","category":"Gen","repetition":1,"rating":2,"participant":"p1","session":1,"source":"online"},
