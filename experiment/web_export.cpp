@@ -3,8 +3,6 @@
 #include <unistd.h>
 #include <zip.h>
 
-#include <toml++/toml.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -31,14 +29,6 @@ const char* const kCategories[] = {"Gen", "Orig", "Bln"};
 const char* const kSiteFiles[] = {"natlab-study.js", "plugin-natlab-rating.js",
                                   "natlab-schedule.js", "natlab.css"};
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("cannot open " + path);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 std::string number(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g", v);
@@ -54,45 +44,28 @@ struct SetNeeds {
   std::string background = "#000000", figure = "#ffffff";
 };
 
-SetNeeds read_set_needs(const std::string& text, const std::string& path) {
-  toml::table doc;
-  try {
-    doc = toml::parse(text, path);
-  } catch (const toml::parse_error& e) {
-    throw error_at(path, static_cast<long>(e.source().begin.line), std::string(e.description()));
-  }
+SetNeeds read_set_needs(const TomlFile& file) {
   SetNeeds n;
-  auto line = [](const toml::node& node) { return static_cast<long>(node.source().begin.line); };
-  auto integer = [&](const toml::node* node, const std::string& key, int& out, long lo, long hi) {
-    if (!node) return;
-    auto v = node->value_exact<std::int64_t>();
-    if (!v || *v < lo || *v > hi)
-      throw error_at(
-          path, line(*node),
-          key + ": expected a whole number " + std::to_string(lo) + ".." + std::to_string(hi));
-    out = static_cast<int>(*v);
-  };
-  auto colour = [&](const toml::node* node, const std::string& key, std::string& out) {
-    if (!node) return;
-    auto v = node->value_exact<std::string>();
-    const bool ok = v && v->size() == 7 && (*v)[0] == '#' &&
-                    v->find_first_not_of("0123456789abcdefABCDEF", 1) == std::string::npos;
-    if (!ok) throw error_at(path, line(*node), key + ": expected a colour \"#rrggbb\"");
-    out = *v;
-  };
-  if (const toml::node* nm = doc.get("name")) {
-    auto v = nm->value_exact<std::string>();
-    if (!v) throw error_at(path, line(*nm), "name: expected a string");
-    n.name = *v;
+  TomlSection root = file.root();
+  root.string("name", n.name);
+  if (auto stimuli = root.table("stimuli")) {
+    stimuli->integer("frames", n.frames, 1, 100000);
+    stimuli->integer("fps", n.fps, 1, 1000);
+    for (const char* category : {"gen", "orig", "bln"})
+      if (auto t = stimuli->table(category)) {
+        const std::string name = category[0] == 'g' ? "Gen" : category[0] == 'o' ? "Orig" : "Bln";
+        t->integer("count", n.counts[name], 0, 100000);
+      }
   }
-  integer(doc.at_path("stimuli.frames").node(), "stimuli.frames", n.frames, 1, 100000);
-  integer(doc.at_path("stimuli.fps").node(), "stimuli.fps", n.fps, 1, 1000);
-  integer(doc.at_path("stimuli.gen.count").node(), "stimuli.gen.count", n.counts["Gen"], 0, 100000);
-  integer(doc.at_path("stimuli.orig.count").node(), "stimuli.orig.count", n.counts["Orig"], 0,
-          100000);
-  integer(doc.at_path("stimuli.bln.count").node(), "stimuli.bln.count", n.counts["Bln"], 0, 100000);
-  colour(doc.at_path("render.background").node(), "render.background", n.background);
-  colour(doc.at_path("render.figure").node(), "render.figure", n.figure);
+  if (auto render = root.table("render"))
+    for (auto [key, out] : {std::pair{"background", &n.background}, {"figure", &n.figure}}) {
+      std::string v;
+      if (!render->string(key, v)) continue;
+      const bool ok = v.size() == 7 && v[0] == '#' &&
+                      v.find_first_not_of("0123456789abcdefABCDEF", 1) == std::string::npos;
+      if (!ok) throw render->error(key, "expected a colour \"#rrggbb\"");
+      *out = v;
+    }
   return n;
 }
 
@@ -139,7 +112,7 @@ CheckedSet check_set(const std::string& dir, const SetNeeds& needs, const std::s
   output::check_input_file(manifest_path, manifest_path, "a file");
   nlohmann::json m;
   try {
-    m = nlohmann::json::parse(read_text(manifest_path));
+    m = nlohmann::json::parse(output::read_text_file(manifest_path, manifest_path));
   } catch (const nlohmann::json::exception& e) {
     throw Error(manifest_path + ": not JSON: " + e.what());
   }
@@ -354,10 +327,10 @@ nlohmann::json web_study_config(const WebExportOptions& o) {
   if (o.target != "static" && o.target != "jatos")
     throw Error("--target must be static or jatos, not '" + o.target + "'");
   output::check_input_file(o.protocol, "protocol " + o.protocol, "a protocol file");
-  const std::string text = read_text(o.protocol);
+  const TomlFile protocol = TomlFile::read(o.protocol, "protocol");  // read and parsed once
   const SessionProtocol session =
-      parse_session_protocol(text, o.protocol);  // the [session] table, strictly
-  const SetNeeds needs = read_set_needs(text, o.protocol);
+      parse_session_protocol(protocol);  // the [session] table, strictly
+  const SetNeeds needs = read_set_needs(protocol);
   const CheckedSet set = check_set(o.stimuli, needs, o.protocol);
   const int n = static_cast<int>(set.stimuli.size());
   if (session.repetitions > 1 && n < 2)
@@ -431,7 +404,7 @@ WebExportResult export_web_study(const WebExportOptions& o) {
     throw Error("cannot find the vendored jsPsych (" + (vendor / "jspsych.js").string() + ")");
 
   nlohmann::json config = web_study_config(o);
-  const std::string protocol_text = read_text(o.protocol);
+  const std::string protocol_text = output::read_text_file(o.protocol, "protocol " + o.protocol);
   const SessionProtocol session = parse_session_protocol(protocol_text, o.protocol);
 
   // Everything into OUT.tmp-PID beside OUT, renamed at the end.
@@ -443,7 +416,8 @@ WebExportResult export_web_study(const WebExportOptions& o) {
   if (!fs::create_directory(tmp.path, ec))
     throw Error("cannot create " + tmp.path.string() + ": " + ec.message());
 
-  std::string index = read_text((assets / "index.html").string());
+  std::string index =
+      output::read_text_file((assets / "index.html").string(), (assets / "index.html").string());
   replace_all(index, "{{TITLE}}", html_escape(config["protocol"].get<std::string>()));
   replace_all(index, "{{JSPSYCH}}", kJsPsychFolder);
   replace_all(index, "{{BACKGROUND}}", config["render"]["background"].get<std::string>());
@@ -466,7 +440,7 @@ WebExportResult export_web_study(const WebExportOptions& o) {
   write_file(tmp.path / "protocol.toml", protocol_text);
   fs::create_directory(tmp.path / "stimuli");
   const std::string manifest = (fs::path(o.stimuli) / "manifest.json").string();
-  nlohmann::json m = nlohmann::json::parse(read_text(manifest));
+  nlohmann::json m = nlohmann::json::parse(output::read_text_file(manifest, manifest));
   for (const auto& e : m["stimuli"]) {
     const std::string id = e["id"],
                       video = e.contains("video") ? e["video"].get<std::string>() : id + ".mp4";
@@ -482,7 +456,7 @@ WebExportResult export_web_study(const WebExportOptions& o) {
     std::string safe_dir;
     for (char c : dir_name)
       safe_dir += std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' ? c : '_';
-    const std::string seed = protocol_text + read_text(manifest);
+    const std::string seed = protocol_text + output::read_text_file(manifest, manifest);
     nlohmann::json jas = {
         {"version", "3"},
         {"data",

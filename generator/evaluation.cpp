@@ -248,25 +248,27 @@ Evaluation evaluate(const Model& model, const Dataset& ds, int knn_k) {
   }
   ev.recon_mse = se / static_cast<double>(x.size());
   ev.root_velocity_mse = se_root / (static_cast<double>(x.size()) / c.dims * 3);
+  // Per clip, then per class; every clip has the same number of joint positions, so the overall
+  // error is the mean of the clips'.
   const auto recon_raw = model.unnormalise(recon);
-  ev.recon_mm = joint_error_mm(raw, recon_raw, nt, c.window, c.dims);
-  {
-    const std::size_t clip = ds.clip_floats();
-    for (int i = 0; i < nt; ++i) {
-      const auto at = static_cast<std::ptrdiff_t>(static_cast<std::size_t>(i) * clip);
-      const std::vector<float> a(raw.begin() + at,
-                                 raw.begin() + at + static_cast<std::ptrdiff_t>(clip));
-      const std::vector<float> b(recon_raw.begin() + at,
-                                 recon_raw.begin() + at + static_cast<std::ptrdiff_t>(clip));
-      const int label = ds.labels[static_cast<std::size_t>(test_idx[static_cast<std::size_t>(i)])];
-      const std::string name = label >= 0 && static_cast<std::size_t>(label) < ds.label_names.size()
-                                   ? ds.label_names[static_cast<std::size_t>(label)]
-                                   : std::to_string(label);
-      auto& e = ev.recon_mm_by_class[name];
-      e.recon_mm +=
-          (joint_error_mm(a, b, 1, c.window, c.dims) - e.recon_mm) / ++e.clips;  // running mean
-    }
+  const std::size_t clip = ds.clip_floats();
+  double sum_mm = 0;
+  for (int i = 0; i < nt; ++i) {
+    const auto at = static_cast<std::ptrdiff_t>(static_cast<std::size_t>(i) * clip);
+    const std::vector<float> a(raw.begin() + at,
+                               raw.begin() + at + static_cast<std::ptrdiff_t>(clip));
+    const std::vector<float> b(recon_raw.begin() + at,
+                               recon_raw.begin() + at + static_cast<std::ptrdiff_t>(clip));
+    const double mm = joint_error_mm(a, b, 1, c.window, c.dims);
+    sum_mm += mm;
+    const int label = ds.labels[static_cast<std::size_t>(test_idx[static_cast<std::size_t>(i)])];
+    const std::string name = label >= 0 && static_cast<std::size_t>(label) < ds.label_names.size()
+                                 ? ds.label_names[static_cast<std::size_t>(label)]
+                                 : std::to_string(label);
+    auto& e = ev.recon_mm_by_class[name];
+    e.recon_mm += (mm - e.recon_mm) / ++e.clips;  // running mean
   }
+  ev.recon_mm = sum_mm / nt;
   double kl = 0;
   for (std::size_t i = 0; i < mu.size(); ++i)
     kl += -0.5 * (1 + lv[i] - mu[i] * mu[i] - std::exp(lv[i]));
