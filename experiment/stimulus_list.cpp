@@ -7,23 +7,13 @@
 #include <set>
 
 #include "core/error.hpp"
+#include "experiment/stimulus_categories.hpp"
 #include "experiment/data_log.hpp"
 #include "motion/motion_io.hpp"
 #include "stimuli/video.hpp"
 
 namespace natlab::experiment {
 namespace {
-
-const char* const kCategories[] = {"Gen", "Orig", "Bln"};
-
-std::string counts_text(const std::map<std::string, int>& counts) {
-  std::string s;
-  for (const char* c : kCategories) {
-    auto it = counts.find(c);
-    s += (s.empty() ? "" : ", ") + std::to_string(it == counts.end() ? 0 : it->second) + " " + c;
-  }
-  return s;
-}
 
 std::string number(double v) {
   char buf[32];
@@ -71,8 +61,7 @@ std::vector<StudyStimulus> load_stimulus_set(const std::string& dir,
       s.category = entry.at("category").get<std::string>();
       if (!ids.insert(s.id).second)
         throw Error(manifest_path + ": stimulus id '" + s.id + "' appears twice");
-      if (std::find(std::begin(kCategories), std::end(kCategories), s.category) ==
-          std::end(kCategories))
+      if (!is_category(s.category))
         throw Error(manifest_path + ": stimulus '" + s.id + "': unknown category '" + s.category +
                     "' (Gen, Orig or Bln)");
       std::string file = dir + "/" + entry.at("file").get<std::string>();

@@ -17,6 +17,7 @@
 #include "core/error.hpp"
 #include "core/output_file.hpp"
 #include "core/paths.hpp"
+#include "experiment/stimulus_categories.hpp"
 #include "experiment/mp4_info.hpp"
 #include "experiment/session_protocol.hpp"
 
@@ -24,7 +25,6 @@ namespace natlab::experiment {
 namespace fs = std::filesystem;
 namespace {
 
-const char* const kCategories[] = {"Gen", "Orig", "Bln"};
 // natlab's own files of the site, from experiment/web.
 const char* const kSiteFiles[] = {"natlab-study.js", "plugin-natlab-rating.js",
                                   "natlab-schedule.js", "natlab.css"};
@@ -67,15 +67,6 @@ SetNeeds read_set_needs(const TomlFile& file) {
       *out = v;
     }
   return n;
-}
-
-std::string counts_text(const std::map<std::string, int>& counts) {
-  std::string s;
-  for (const char* c : kCategories) {
-    auto it = counts.find(c);
-    s += (s.empty() ? "" : ", ") + std::to_string(it == counts.end() ? 0 : it->second) + " " + c;
-  }
-  return s;
 }
 
 bool safe_id(const std::string& id) {
@@ -143,8 +134,7 @@ CheckedSet check_set(const std::string& dir, const SetNeeds& needs, const std::s
         throw Error(manifest_path + ": stimulus id '" + s.id + "' is not letters, digits, - and _");
       if (!ids.insert(s.id).second)
         throw Error(manifest_path + ": stimulus id '" + s.id + "' appears twice");
-      if (std::find(std::begin(kCategories), std::end(kCategories), s.category) ==
-          std::end(kCategories))
+      if (!is_category(s.category))
         throw Error(manifest_path + ": stimulus '" + s.id + "': unknown category '" + s.category +
                     "' (Gen, Orig or Bln)");
       const std::string video =
