@@ -155,6 +155,13 @@ void add_model_commands(CLI::App& app) {
   train_cmd->add_option(
       "--resume", ta->resume,
       "continue the run saved in this file (usually MODEL.last.pt) exactly; its config wins");
+  auto* init_option =
+      train_cmd
+          ->add_option("--init", ta->train.init_from,
+                       "start from this model's weights, architecture and normalisation with a "
+                       "fresh optimiser, schedule and log (a warm restart); model options may "
+                       "not be given with it")
+          ->excludes(train_cmd->get_option("--resume"));
   train_cmd->add_option("--batch", ta->train.batch, "clips per batch")
       ->capture_default_str()
       ->check(CLI::Range(2, 100000));
@@ -206,6 +213,11 @@ void add_model_commands(CLI::App& app) {
   train_cmd->add_flag("!--no-augment", ta->train.augment, "do not add time-reversed copies");
   train_cmd->add_flag("!--no-mirror", ta->train.mirror, "do not add left-right mirrored copies");
   train_cmd->add_option("--threads", ta->train.threads, "torch threads (default: all cores)");
+  // With --init the network is the file's: an architecture or loss option would be ignored
+  // silently, so it is refused instead.
+  for (const char* name :
+       {"--latent", "--channels", "--final-channels", "--noise", "--upsample", "--velocity-weight"})
+    init_option->excludes(train_cmd->get_option(name));
   train_cmd->callback([ta] {
     const std::string dataset_path = or_default(ta->dataset, paths::default_dataset());
     // Outputs never destroy inputs: the model, checkpoint and log are none of the inputs and no
@@ -213,6 +225,9 @@ void add_model_commands(CLI::App& app) {
     const std::vector<output::Input> data_in{{"--dataset", dataset_path}};
     std::vector<output::Input> all_in = data_in;
     if (!ta->resume.empty()) all_in.push_back({"--resume", ta->resume});
+    if (!ta->train.init_from.empty()) {
+      all_in.push_back({"--init", ta->train.init_from});
+    }
     output::check_output_file(ta->out, all_in, "--out");
     output::check_output_file(last_path(ta->out), data_in, "the checkpoint");
     output::check_output_file(log_path(ta->out), all_in, "the training log");

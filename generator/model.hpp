@@ -79,6 +79,11 @@ struct TrainConfig {
   bool augment = true;  // add time-reversed copies of the training clips
   bool mirror = true;   // add left–right mirrored copies too (of the reversed ones as well)
   int threads = 0;      // 0: all cores
+  // Warm start: a model file whose weights (and architecture and normalisation) the run starts
+  // from, with a fresh optimiser, schedule and log; empty: new weights from `seed`. A second
+  // cosine cycle from a trained model (a warm restart) goes on lowering the test error after the
+  // first cycle's rate has reached 0, without retraining from scratch.
+  std::string init_from;
 
   // Throws natlab::Error naming the first option out of range (a negative or NaN rate, …).
   void validate() const;

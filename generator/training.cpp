@@ -183,12 +183,16 @@ class TrainingRun {
         resume_(resume),
         last_(last_path(out)),
         log_(log_path(out)),
-        model_(resume.empty() ? Model(model_config, config.seed) : Model::load(resume)),
+        model_(!resume.empty()             ? Model::load(resume)
+               : !config.init_from.empty() ? Model::load(config.init_from)
+                                           : Model(model_config, config.seed)),
         impl_(model_.impl()) {
-    if (resume.empty())
-      model_.set_normalisation(ds);
-    else
+    if (!resume.empty())
       restore(ds);
+    else if (!config.init_from.empty())
+      start_from_weights(ds);
+    else
+      model_.set_normalisation(ds);
     config_.validate();  // a resumed run's stored settings too
     if (config_.threads > 0) torch::set_num_threads(config_.threads);
     if (!impl_.optimizer) impl_.make_optimizer(config_.learning_rate);
@@ -329,6 +333,28 @@ class TrainingRun {
     }
   }
 
+  // A warm start: the weights of --init and their normalisation (the weights only make sense
+  // with the statistics they were trained on), everything else new. The file's own training
+  // state, if it has one, is dropped: the optimiser, the epoch count and the best error start
+  // over, and the model records where it started from.
+  void start_from_weights(const Dataset& ds) {
+    model_.check_compatible(ds);
+    auto& info = impl_.info;
+    nlohmann::json origin = {{"file", config_.init_from},
+                             {"epoch", info.value("epoch", 0)},
+                             {"dataset_fingerprint", info.value("dataset_fingerprint", "")}};
+    if (info.contains("test_recon_mm")) origin["test_recon_mm"] = info["test_recon_mm"];
+    if (info.contains("initialised_from")) origin["initialised_from"] = info["initialised_from"];
+    for (const char* key : {"epoch", "batch", "best_test_recon_mse", "best_epoch", "wall_seconds",
+                            "partial", "train", "test_recon_mse", "test_recon_mm", "test_kl"})
+      info.erase(key);
+    info["initialised_from"] = origin;
+    info["dataset_fingerprint"] = ds.fingerprint();
+    info["label_names"] = ds.label_names;
+    impl_.optimizer.reset();
+    impl_.generator_state = torch::Tensor();
+  }
+
   // Normalised training clips (with time-reversed and mirrored copies) and test clips.
   void load_data(const Dataset& ds) {
     auto train_idx = ds.indices(false), test_idx = ds.indices(true);
@@ -460,6 +486,8 @@ TrainResult train(const Dataset& ds, const ModelConfig& model_config, const Trai
                   const TrainCallbacks& callbacks) {
   check_output_place(out);
   config.validate();
+  if (!resume.empty() && !config.init_from.empty())
+    throw Error("train: --resume continues a run and --init starts a new one; give one of them");
   TrainingRun run(ds, model_config, config, out, resume);
   int epochs_done = run.start_epoch();
   for (int epoch = run.start_epoch(); epoch < run.epochs(); ++epoch) {

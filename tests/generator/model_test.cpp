@@ -335,6 +335,35 @@ TEST(ModelTraining, ResumeContinuesExactly) {
       EXPECT_DOUBLE_EQ(la[e][k], lb[e][k]) << "epoch " << e << " column " << k;
 }
 
+TEST(ModelTraining, WarmStartBeginsFromTheTrainedWeights) {
+  Dataset ds = small_real_dataset(10, 3);
+  test::TempDir dir;
+  train(ds, tiny_config(), tiny_train(4), dir / "a.pt");
+  Model a = Model::load(dir / "a.pt");
+  TrainConfig again = tiny_train(2);
+  again.init_from = dir / "a.pt";
+  again.learning_rate = 1e-4;  // a gentle second cycle
+  ModelConfig other = tiny_config();
+  other.latent = 5;  // ignored: the network is the file's
+  train(ds, other, again, dir / "b.pt");
+  Model b = Model::load(dir / "b.pt");
+  EXPECT_EQ(b.config().latent, a.config().latent);
+  EXPECT_EQ(b.info().at("epoch"), 2);  // its own count, from 0
+  EXPECT_EQ(b.info().at("initialised_from").at("file"), dir / "a.pt");
+  EXPECT_EQ(b.info().at("initialised_from").at("epoch"), a.info().at("epoch"));
+  // Its first epoch starts where the first run ended, not from new weights.
+  auto la = read_log(log_path(dir / "a.pt")), lb = read_log(log_path(dir / "b.pt"));
+  ASSERT_EQ(lb.size(), 2u);
+  EXPECT_LT(lb.front()[3], 0.9 * la.front()[3]);  // train recon
+  // A warm start is a new run: it cannot also resume one.
+  try {
+    train(ds, tiny_config(), again, dir / "c.pt", last_path(dir / "a.pt"));
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--init"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ModelTraining, ResumeRejectsAnotherDataset) {
   Dataset ds = small_real_dataset(6, 2), other = small_real_dataset(8, 2);
   test::TempDir dir;
