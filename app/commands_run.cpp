@@ -82,7 +82,7 @@ void add_run_command(CLI::App& app) {
     setup.stimuli_dir = a->stimuli;
     // The set must be the one the protocol describes: its version, frame rate, per-category
     // counts and stimulus length are checked before anything opens.
-    experiment::SetExpectations expect;
+    SetExpectations expect;
     expect.protocol_path = a->protocol;
     expect.frames = stimulus_protocol.stimuli.frames;
     expect.fps = stimulus_protocol.stimuli.fps;

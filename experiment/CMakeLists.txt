@@ -13,7 +13,7 @@ natlab_warnings(natlab_session)
 # executable runs it; its browser files are experiment/web/.
 add_library(natlab_web web_export.cpp mp4_info.cpp)
 add_library(natlab::web ALIAS natlab_web)
-target_link_libraries(natlab_web PUBLIC natlab::session natlab::core PRIVATE tomlplusplus::tomlplusplus PkgConfig::LIBZIP)
+target_link_libraries(natlab_web PUBLIC natlab::session natlab::core PRIVATE natlab::stimulus_manifest tomlplusplus::tomlplusplus PkgConfig::LIBZIP)
 natlab_warnings(natlab_web)
 
 add_library(natlab_experiment
@@ -27,5 +27,5 @@ add_library(natlab_experiment
 find_package(SDL2 REQUIRED)
 pkg_check_modules(SDL2_TTF REQUIRED IMPORTED_TARGET SDL2_ttf)
 add_library(natlab::experiment ALIAS natlab_experiment)
-target_link_libraries(natlab_experiment PUBLIC natlab::session natlab::stimuli natlab::core PRIVATE tomlplusplus::tomlplusplus SDL2::SDL2 PkgConfig::SDL2_TTF)
+target_link_libraries(natlab_experiment PUBLIC natlab::session natlab::stimuli natlab::stimulus_manifest natlab::core PRIVATE tomlplusplus::tomlplusplus SDL2::SDL2 PkgConfig::SDL2_TTF)
 natlab_warnings(natlab_experiment)

@@ -10,16 +10,15 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <set>
 #include <sstream>
 
 #include "core/build_info.hpp"
 #include "core/error.hpp"
 #include "core/output_file.hpp"
 #include "core/paths.hpp"
-#include "experiment/stimulus_categories.hpp"
 #include "experiment/mp4_info.hpp"
 #include "experiment/session_protocol.hpp"
+#include "stimuli/stimulus_manifest.hpp"
 
 namespace natlab::experiment {
 namespace fs = std::filesystem;
@@ -69,116 +68,40 @@ SetNeeds read_set_needs(const TomlFile& file) {
   return n;
 }
 
-bool safe_id(const std::string& id) {
-  return !id.empty() && id.size() <= 64 &&
-         id.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") ==
-             std::string::npos;
-}
-
-struct SetStimulus {
-  std::string id, category, video;  // video: its path in the stimulus set
-  int frames = 0;
-};
-
 struct CheckedSet {
-  std::vector<SetStimulus> stimuli;
+  StimulusManifest manifest;
   Mp4Info video;  // of the first video: size, frame rate, codec (all are alike)
-  nlohmann::json header;
 };
 
 // The stimulus set as `natlab run` checks it (experiment/stimulus_list.cpp), from the manifest
 // alone: format, version, frame rate, counts per category, frames per stimulus; then every video
 // exists, is an MP4 with the stimulus's frames at the set's frame rate, and all have one size and codec.
 CheckedSet check_set(const std::string& dir, const SetNeeds& needs, const std::string& protocol) {
-  const std::string manifest_path = (fs::path(dir) / "manifest.json").string();
   std::error_code ec;
   if (!fs::is_directory(dir, ec))
     throw Error("--stimuli " + dir +
                 ": no such folder (make a stimulus set with `natlab stimuli build " + protocol +
                 " --out " + dir + "`)");
-  if (!fs::exists(manifest_path, ec))
-    throw Error(dir +
-                ": not a stimulus set (no manifest.json; make one with `natlab stimuli build " +
-                protocol + " --out " + dir + "`)");
-  output::check_input_file(manifest_path, manifest_path, "a file");
-  nlohmann::json m;
-  try {
-    m = nlohmann::json::parse(output::read_text_file(manifest_path, manifest_path));
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(manifest_path + ": not JSON: " + e.what());
-  }
-  if (!m.is_object() || m.value("format", "") != "natlab-stimulus-set")
-    throw Error(manifest_path +
-                ": not a natlab stimulus set manifest (format is not 'natlab-stimulus-set')");
-  const std::string rebuild = " (build the set again with `natlab stimuli build " + protocol + "`)";
-  CheckedSet set;
-  std::map<std::string, int> counts;
-  std::set<std::string> ids;
-  double fps = 0;
-  try {
-    if (!m.contains("version") || !m["version"].is_number_integer() || m["version"].get<int>() != 1)
-      throw Error(manifest_path + ": not a version 1 stimulus set, the version this natlab reads" +
-                  rebuild);
-    if (!m.contains("fps") || !m["fps"].is_number())
-      throw Error(manifest_path + ": the manifest does not say the set's frame rate (fps)" +
-                  rebuild);
-    fps = m["fps"].get<double>();
-    if (std::abs(fps - needs.fps) > 1e-9)
-      throw Error(manifest_path + ": the set is at " + number(fps) + " fps, but " + protocol +
-                  " asks for " + std::to_string(needs.fps) + " ([stimuli] fps)");
-    for (const auto& e : m.at("stimuli")) {
-      SetStimulus s;
-      s.id = e.at("id").get<std::string>();
-      s.category = e.at("category").get<std::string>();
-      if (!safe_id(s.id))
-        throw Error(manifest_path + ": stimulus id '" + s.id + "' is not letters, digits, - and _");
-      if (!ids.insert(s.id).second)
-        throw Error(manifest_path + ": stimulus id '" + s.id + "' appears twice");
-      if (!is_category(s.category))
-        throw Error(manifest_path + ": stimulus '" + s.id + "': unknown category '" + s.category +
-                    "' (Gen, Orig or Bln)");
-      const std::string video =
-          e.contains("video") ? e.at("video").get<std::string>() : s.id + ".mp4";
-      if (!output::is_inside(dir, video))
-        throw Error(manifest_path + ": stimulus '" + s.id + "': video '" + video +
-                    "' is not inside the set's folder");
-      s.video = (fs::path(dir) / video).string();
-      s.frames = e.at("frames").get<int>();
-      if (s.frames != needs.frames)
-        throw Error("stimulus '" + s.id + "' has " + std::to_string(s.frames) + " frames, but " +
-                    protocol + " asks for " + std::to_string(needs.frames) + " ([stimuli] frames)");
-      ++counts[s.category];
-      set.stimuli.push_back(std::move(s));
-    }
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(manifest_path + ": " + e.what());
-  }
-  if (set.stimuli.empty()) throw Error(manifest_path + ": the set has no stimuli");
-  bool same = true;
-  for (const char* c : kCategories) same = same && counts[c] == needs.counts.at(c);
-  if (!same)
-    throw Error(dir + ": the set has " + counts_text(counts) + " stimuli, but " + protocol +
-                " asks for " + counts_text(needs.counts) +
-                " ([stimuli.gen], [stimuli.orig], [stimuli.bln] count); build the set from this "
-                "protocol, or export it with the "
-                "protocol it was built from");
+  CheckedSet set{read_stimulus_manifest(dir, protocol), {}};
+  check_set_matches(set.manifest, {protocol, needs.frames, needs.fps, needs.counts, "export"});
+  const StimulusManifest& m = set.manifest;
 
   std::string missing;
   int n_missing = 0;
-  for (const auto& s : set.stimuli)
-    if (!fs::is_regular_file(s.video, ec))
-      missing += (n_missing++ < 5 ? (missing.empty() ? "" : ", ") + s.video : "");
+  for (const auto& s : m.stimuli)
+    if (!fs::is_regular_file(m.video_path(s), ec))
+      missing += (n_missing++ < 5 ? (missing.empty() ? "" : ", ") + m.video_path(s) : "");
   if (n_missing)
     throw Error("the online study shows the set's rendered videos, but " +
-                std::to_string(n_missing) + " of " + std::to_string(set.stimuli.size()) +
+                std::to_string(n_missing) + " of " + std::to_string(m.stimuli.size()) +
                 " are missing (" + missing + (n_missing > 5 ? ", ..." : "") +
                 "); make them with `natlab render " + dir + "`");
-  for (std::size_t i = 0; i < set.stimuli.size(); ++i) {
-    const auto& s = set.stimuli[i];
-    const std::string bad = "stimulus '" + s.id + "': video " + s.video;
+  for (std::size_t i = 0; i < m.stimuli.size(); ++i) {
+    const auto& s = m.stimuli[i];
+    const std::string bad = "stimulus '" + s.id + "': video " + m.video_path(s);
     Mp4Info info;
     try {
-      info = probe_mp4(s.video);
+      info = probe_mp4(m.video_path(s));
     } catch (const Error& e) {
       throw Error(bad + " cannot be used: " + e.what() + " (make it again with `natlab render " +
                   dir + "`)");
@@ -186,25 +109,24 @@ CheckedSet check_set(const std::string& dir, const SetNeeds& needs, const std::s
     if (info.frames != s.frames)
       throw Error(bad + " has " + std::to_string(info.frames) + " frames, but its motion has " +
                   std::to_string(s.frames) + " (make it again with `natlab render " + dir + "`)");
-    if (std::abs(info.fps - fps) > 0.01 * fps)
-      throw Error(bad + " is at " + number(info.fps) + " fps, but the set at " + number(fps));
+    if (std::abs(info.fps - m.fps) > 0.01 * m.fps)
+      throw Error(bad + " is at " + number(info.fps) + " fps, but the set at " + number(m.fps));
     if (info.width <= 0 || info.height <= 0) throw Error(bad + " has no picture size");
     if (i == 0) {
       set.video = info;
     } else if (info.width != set.video.width || info.height != set.video.height ||
                info.codec != set.video.codec) {
-      throw Error(
-          bad + " is " + std::to_string(info.width) + "x" + std::to_string(info.height) + " " +
-          info.codec + ", but " + set.stimuli[0].video + " is " + std::to_string(set.video.width) +
-          "x" + std::to_string(set.video.height) + " " + set.video.codec +
-          ": the set's videos must be alike (render them again with `natlab render " + dir + "`)");
+      throw Error(bad + " is " + std::to_string(info.width) + "x" + std::to_string(info.height) +
+                  " " + info.codec + ", but " + m.video_path(m.stimuli[0]) + " is " +
+                  std::to_string(set.video.width) + "x" + std::to_string(set.video.height) + " " +
+                  set.video.codec +
+                  ": the set's videos must be alike (render them again with `natlab render " + dir +
+                  "`)");
     }
   }
   if (set.video.codec.rfind("avc1.", 0) != 0 && set.video.codec.rfind("avc3.", 0) != 0)
-    throw Error(set.stimuli[0].video + ": its codec is '" + set.video.codec +
+    throw Error(m.video_path(m.stimuli[0]) + ": its codec is '" + set.video.codec +
                 "', not H.264: browsers play H.264 MP4 (`natlab render` writes them)");
-  set.header = m;
-  set.header.erase("stimuli");
   return set;
 }
 
@@ -309,31 +231,39 @@ struct TempFolder {
   }
 };
 
-}  // namespace
+// What an export is made of, each input read and checked once.
+struct Study {
+  std::string protocol_text;
+  SessionProtocol session;
+  CheckedSet set;
+  nlohmann::json config;  // study-config.js
+};
 
-std::string web_assets_dir() { return paths::home() + "/experiment/web"; }
-
-nlohmann::json web_study_config(const WebExportOptions& o) {
+Study prepare_study(const WebExportOptions& o) {
   if (o.target != "static" && o.target != "jatos")
     throw Error("--target must be static or jatos, not '" + o.target + "'");
   output::check_input_file(o.protocol, "protocol " + o.protocol, "a protocol file");
-  const TomlFile protocol = TomlFile::read(o.protocol, "protocol");  // read and parsed once
-  const SessionProtocol session =
-      parse_session_protocol(protocol);  // the [session] table, strictly
+  Study study;
+  study.protocol_text = output::read_text_file(o.protocol, "protocol " + o.protocol);
+  const TomlFile protocol(study.protocol_text, o.protocol);  // parsed once
+  study.session = parse_session_protocol(protocol);          // the [session] table, strictly
   const SetNeeds needs = read_set_needs(protocol);
-  const CheckedSet set = check_set(o.stimuli, needs, o.protocol);
-  const int n = static_cast<int>(set.stimuli.size());
+  study.set = check_set(o.stimuli, needs, o.protocol);
+  const SessionProtocol& session = study.session;
+  const CheckedSet& set = study.set;
+  const int n = static_cast<int>(set.manifest.stimuli.size());
   if (session.repetitions > 1 && n < 2)
     throw Error("a stimulus shown more than once needs at least 2 stimuli to avoid repeats");
 
   nlohmann::json stimuli = nlohmann::json::array();
-  for (const auto& s : set.stimuli)
+  for (const auto& s : set.manifest.stimuli)
     stimuli.push_back({{"id", s.id},
                        {"category", s.category},
                        {"video", "stimuli/" + s.id + ".mp4"},
                        {"frames", s.frames}});
   const RatingScale& sc = session.scale;
-  return {
+  const nlohmann::json& header = set.manifest.header;
+  study.config = {
       {"format", "natlab-web-study"},
       {"version", 1},
       {"natlab_version", build_info::version},
@@ -365,11 +295,18 @@ nlohmann::json web_study_config(const WebExportOptions& o) {
           {"question", sc.question}}}}},
       {"render", {{"background", needs.background}, {"figure", needs.figure}}},
       {"stimulus_set",
-       {{"seed", set.header.value("seed", nlohmann::json())},
-        {"counts", set.header.value("counts", nlohmann::json())}}},
+       {{"seed", header.value("seed", nlohmann::json())},
+        {"counts", header.value("counts", nlohmann::json())}}},
       {"stimuli", stimuli},
   };
+  return study;
 }
+
+}  // namespace
+
+std::string web_assets_dir() { return paths::home() + "/experiment/web"; }
+
+nlohmann::json web_study_config(const WebExportOptions& o) { return prepare_study(o).config; }
 
 WebExportResult export_web_study(const WebExportOptions& o) {
   WebExportResult r;
@@ -393,9 +330,11 @@ WebExportResult export_web_study(const WebExportOptions& o) {
   if (!fs::is_regular_file(vendor / "jspsych.js", ec))
     throw Error("cannot find the vendored jsPsych (" + (vendor / "jspsych.js").string() + ")");
 
-  nlohmann::json config = web_study_config(o);
-  const std::string protocol_text = output::read_text_file(o.protocol, "protocol " + o.protocol);
-  const SessionProtocol session = parse_session_protocol(protocol_text, o.protocol);
+  const Study study = prepare_study(o);
+  const nlohmann::json& config = study.config;
+  const std::string& protocol_text = study.protocol_text;
+  const SessionProtocol& session = study.session;
+  const StimulusManifest& manifest = study.set.manifest;
 
   // Everything into OUT.tmp-PID beside OUT, renamed at the end.
   const fs::path parent = site.has_parent_path() ? site.parent_path() : fs::path(".");
@@ -429,13 +368,8 @@ WebExportResult export_web_study(const WebExportOptions& o) {
                  config_text + ";\n");
   write_file(tmp.path / "protocol.toml", protocol_text);
   fs::create_directory(tmp.path / "stimuli");
-  const std::string manifest = (fs::path(o.stimuli) / "manifest.json").string();
-  nlohmann::json m = nlohmann::json::parse(output::read_text_file(manifest, manifest));
-  for (const auto& e : m["stimuli"]) {
-    const std::string id = e["id"],
-                      video = e.contains("video") ? e["video"].get<std::string>() : id + ".mp4";
-    copy_new(fs::path(o.stimuli) / video, tmp.path / "stimuli" / (id + ".mp4"));
-  }
+  for (const auto& s : manifest.stimuli)
+    copy_new(manifest.video_path(s), tmp.path / "stimuli" / (s.id + ".mp4"));
 
   for (const auto& e : fs::recursive_directory_iterator(tmp.path))
     if (e.is_regular_file()) r.bytes += e.file_size();
@@ -446,7 +380,7 @@ WebExportResult export_web_study(const WebExportOptions& o) {
     std::string safe_dir;
     for (char c : dir_name)
       safe_dir += std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' ? c : '_';
-    const std::string seed = protocol_text + output::read_text_file(manifest, manifest);
+    const std::string seed = protocol_text + manifest.text;
     nlohmann::json jas = {
         {"version", "3"},
         {"data",

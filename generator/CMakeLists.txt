@@ -17,7 +17,7 @@ add_library(natlab_generator
   stimulus_set.cpp
 )
 add_library(natlab::generator ALIAS natlab_generator)
-target_link_libraries(natlab_generator PUBLIC natlab::protocol natlab::stimuli natlab::motion natlab::core)
+target_link_libraries(natlab_generator PUBLIC natlab::protocol natlab::stimuli natlab::stimulus_manifest natlab::motion natlab::core)
 # libtorch stays private to generator/: its headers only appear in generator/*.cpp and vae.hpp.
 # Only natlab-model, the generator tests and the benchmarks link it (app/CMakeLists.txt).
 target_link_libraries(natlab_generator PRIVATE ${TORCH_LIBRARIES})

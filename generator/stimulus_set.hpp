@@ -4,8 +4,9 @@
 // global joint positions from one common start (the origin, facing +Z) so that placement and
 // heading give no category away.
 //
-// On disk (format "natlab-stimulus-set", version 1): DIR/<id>.npy (T × 21 × 3 float32, metres,
-// Y up, 60 fps) per stimulus and DIR/manifest.json. See docs/protocol.md.
+// On disk (format kStimulusSetFormat, version kStimulusSetVersion, stimuli/stimulus_manifest.hpp):
+// DIR/<id>.npy (T × 21 × 3 float32, metres, Y up, 60 fps) per stimulus and DIR/manifest.json,
+// which the lab app and the online export read through stimuli/stimulus_manifest.hpp.
 #include <cstdint>
 #include <map>
 #include <string>
@@ -18,13 +19,11 @@
 #include "motion/naturalness_cues.hpp"
 #include "generator/protocol.hpp"
 #include "motion/motion.hpp"
+#include "stimuli/stimulus_manifest.hpp"
 
 namespace natlab {
 
 class Model;
-
-inline constexpr const char* kStimulusSetFormat = "natlab-stimulus-set";
-inline constexpr int kStimulusSetVersion = 1;
 
 struct Stimulus {
   std::string id;        // 6 hex digits, random: says nothing about the category

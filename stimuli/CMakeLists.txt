@@ -17,3 +17,10 @@ pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 target_link_libraries(natlab_stimuli PUBLIC natlab::motion natlab::core
   PRIVATE OpenGL::EGL PkgConfig::FFMPEG PkgConfig::CAIRO Threads::Threads)
 natlab_warnings(natlab_stimuli)
+
+# The stimulus set's manifest (written by generator/, read by experiment/): plain JSON, no GL or
+# FFmpeg, so natlab's own executable (export web) reads it too.
+add_library(natlab_stimulus_manifest stimulus_manifest.cpp)
+add_library(natlab::stimulus_manifest ALIAS natlab_stimulus_manifest)
+target_link_libraries(natlab_stimulus_manifest PUBLIC natlab::core)
+natlab_warnings(natlab_stimulus_manifest)
