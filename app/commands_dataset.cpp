@@ -1,4 +1,7 @@
-// natlab dataset build | info
+// natlab dataset build | info | convert
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <optional>
 
@@ -110,7 +113,7 @@ void add_dataset_commands(CLI::App& app) {
     };
     Dataset ds = build_dataset(args->inputs, options);
     if (bar) bar->finish();
-    save_dataset(args->out, ds, !args->store);
+    ds.file_version = save_dataset(args->out, ds, !args->store);
     std::cout << "wrote " << args->out << "\n\n" << describe_dataset(ds);
   });
 
@@ -121,6 +124,56 @@ void add_dataset_commands(CLI::App& app) {
   info->callback([info_path] {
     std::string path = info_path->empty() ? paths::default_dataset() : *info_path;
     std::cout << path << "\n" << describe_dataset(load_dataset(path));
+  });
+
+  struct ConvertArgs {
+    std::string in, out;
+    int version = kDatasetVersion;
+    bool store = false;
+  };
+  auto cargs = std::make_shared<ConvertArgs>();
+  auto* convert = dataset->add_subcommand(
+      "convert",
+      "Write a dataset in another format version, values unchanged (checked: the file written is "
+      "read back and must give the same clips, labels, split and statistics bit for bit). "
+      "Version 2 stores quantised clips (dataset build --quantize) as integer codes, about a "
+      "third of version 1; version 1 (float32 clips) is for readers that know only version 1.");
+  convert->add_option("file", cargs->in, "dataset file to read (version 1 or 2)")->required();
+  convert
+      ->add_option("--out,-o", cargs->out,
+                   "output dataset file (.npz; written under a temporary name, then renamed; "
+                   "never the input)")
+      ->required();
+  convert->add_option("--version", cargs->version, "format version to write")
+      ->check(CLI::IsMember({1, 2}));
+  convert->add_flag("--store", cargs->store, "write the .npz uncompressed (faster, larger)");
+  convert->callback([cargs] {
+    output::check_output_file(cargs->out, {{"dataset", cargs->in}});
+    const Dataset ds = load_dataset(cargs->in);
+    save_dataset(cargs->out, ds, !cargs->store, cargs->version);
+    const Dataset back = load_dataset(cargs->out);
+    auto same_bytes = [](const auto& a, const auto& b) {
+      return a.size() == b.size() &&
+             (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof a[0]) == 0);
+    };
+    // Bytes, not values: -0.0 == 0.0, but the fingerprint hashes the bytes.
+    if (!same_bytes(back.clips, ds.clips) || !same_bytes(back.labels, ds.labels) ||
+        !same_bytes(back.is_test, ds.is_test) || !same_bytes(back.origins, ds.origins) ||
+        !same_bytes(back.mean, ds.mean) || !same_bytes(back.std, ds.std) ||
+        back.fingerprint() != ds.fingerprint()) {
+      std::filesystem::remove(cargs->out);
+      throw Error(cargs->out + ": the converted file does not read back as " + cargs->in +
+                  " (removed); please report this");
+    }
+    std::error_code ec;
+    const auto size_in = std::filesystem::file_size(cargs->in, ec),
+               size_out = std::filesystem::file_size(cargs->out, ec);
+    char line[160];
+    std::snprintf(line, sizeof line, "format version %d, %.1f MB (the input: version %d, %.1f MB)",
+                  back.file_version, static_cast<double>(size_out) / 1e6, ds.file_version,
+                  static_cast<double>(size_in) / 1e6);
+    std::cout << "wrote " << cargs->out << ": " << line << "; fingerprint " << ds.fingerprint()
+              << " unchanged\n";
   });
 }
 

@@ -23,6 +23,7 @@ const char* descr(DType d) {
     case DType::i32: return "<i4";
     case DType::i64: return "<i8";
     case DType::u8: return "|u1";
+    case DType::i16: return "<i2";
   }
   return "";
 }
@@ -32,6 +33,7 @@ DType parse_descr(const std::string& s, const std::string& what) {
   if (s == "<f8") return DType::f64;
   if (s == "<i4") return DType::i32;
   if (s == "<i8") return DType::i64;
+  if (s == "<i2") return DType::i16;
   if (s == "|u1" || s == "<u1" || s == "|b1") return DType::u8;
   throw Error(what + ": unsupported npy dtype '" + s + "'");
 }
@@ -69,6 +71,7 @@ std::size_t dtype_size(DType d) {
     case DType::f64:
     case DType::i64: return 8;
     case DType::u8: return 1;
+    case DType::i16: return 2;
   }
   return 0;
 }

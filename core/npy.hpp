@@ -7,7 +7,7 @@
 
 namespace natlab::npy {
 
-enum class DType { f32, f64, i32, i64, u8 };
+enum class DType { f32, f64, i32, i64, u8, i16 };
 
 struct Array {
   DType dtype = DType::f32;

@@ -13,6 +13,7 @@ add_library(natlab_motion
   import.cpp
   motion_io.cpp
   dataset.cpp
+  clip_codes.cpp
   dataset_builder.cpp
   naturalness_cues.cpp
   foot_lock.cpp

@@ -3,9 +3,11 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <optional>
 
 #include "core/error.hpp"
 #include "core/npz.hpp"
+#include "motion/clip_codes.hpp"
 
 namespace natlab {
 namespace {
@@ -16,9 +18,12 @@ std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h) {
   return h;
 }
 
-const npy::Array& member(const npz::Archive& a, const std::string& name, const std::string& path) {
+const npy::Array& member(const npz::Archive& a, const std::string& name, const std::string& path,
+                         int version) {
   auto it = a.arrays.find(name);
-  if (it == a.arrays.end()) throw Error(path + ": dataset lacks member '" + name + ".npy'");
+  if (it == a.arrays.end())
+    throw Error(path + ": dataset " + (version > 1 ? "(format version 2) " : "") +
+                "lacks member '" + name + ".npy'");
   return it->second;
 }
 
@@ -119,10 +124,30 @@ std::vector<float> time_reversed_clip(const float* clip, int window, const RootS
   return encode_motion(reversed).frames;
 }
 
-void save_dataset(const std::string& path, const Dataset& ds, bool compress) {
+int save_dataset(const std::string& path, const Dataset& ds, bool compress, int version) {
+  if (version < 0 || version > kDatasetVersion)
+    throw Error("cannot write " + path + ": there is no dataset format version " +
+                std::to_string(version) + " (1: float32 clips, 2: integer codes)");
   const auto n = static_cast<std::int64_t>(ds.size());
+  // Version 2 only where it is lossless: every clip value on the --quantize grid.
+  const bool quantized =
+      ds.build.is_object() && ds.build.value("quantized", nlohmann::json(false)) == true;
+  std::optional<ClipCodes> codes;
+  std::string off_grid;
+  if (version == 2 || (version == 0 && quantized))
+    codes = encode_clip_codes(ds.clips, ds.size(), ds.window, ds.dims, &off_grid);
+  if (version == 2 && !codes)
+    throw Error("cannot write " + path + " as dataset format version 2: its clips are not on the " +
+                "--quantize grid (" + off_grid + " (clip, frame, channel)); build it with " +
+                "--quantize, or write version 1");
   npz::Archive a;
-  a.arrays["clips"] = npy::make_f32({n, ds.window, ds.dims}, ds.clips);
+  if (codes) {
+    a.arrays[kPositionCodesMember] = std::move(codes->positions);
+    a.arrays[kVelocityCodesMember] = std::move(codes->velocities);
+    a.arrays[kNegativeZerosMember] = std::move(codes->negative_zeros);
+  } else {
+    a.arrays["clips"] = npy::make_f32({n, ds.window, ds.dims}, ds.clips);
+  }
   a.arrays["labels"] = npy::make_i32({n}, ds.labels);
   a.arrays["split"] = npy::make(npy::DType::u8, {n}, ds.is_test.data());
   a.arrays["origins"] = npy::make_f32({n, 3}, ds.origins);
@@ -131,7 +156,10 @@ void save_dataset(const std::string& path, const Dataset& ds, bool compress) {
 
   nlohmann::json meta;
   meta["format"] = kDatasetFormat;
-  meta["version"] = kDatasetVersion;
+  meta["version"] = codes ? 2 : 1;
+  if (codes)
+    meta["clip_codes"] = {{"position_step", codes->position_step},
+                          {"velocity_step", codes->velocity_step}};
   meta["fps"] = ds.fps;
   meta["window"] = ds.window;
   meta["dims"] = ds.dims;
@@ -146,6 +174,7 @@ void save_dataset(const std::string& path, const Dataset& ds, bool compress) {
   meta["build"] = ds.build;
   a.text_members["meta.json"] = meta.dump(1);
   npz::save(path, a, compress);
+  return codes ? 2 : 1;
 }
 
 Dataset load_dataset(const std::string& path) {
@@ -164,11 +193,13 @@ Dataset load_dataset(const std::string& path) {
   if (!meta.contains("format") || meta["format"] != kDatasetFormat)
     throw Error(path + ": not a natlab dataset (format is not 'natlab-dataset')");
   const auto version_node = meta.value("version", nlohmann::json());
-  if (!version_node.is_number_integer() || version_node.get<long long>() != kDatasetVersion)
+  if (!version_node.is_number_integer() || version_node.get<long long>() < 1 ||
+      version_node.get<long long>() > kDatasetVersion)
     throw Error(path + ": dataset format version " + version_node.dump() +
-                " is not supported (this natlab reads version " + std::to_string(kDatasetVersion) +
-                ")");
+                " is not supported (this natlab reads versions 1 and 2)");
   Dataset ds;
+  ds.file_version = version_node.get<int>();
+  ClipCodes codes;  // version 2: the steps from meta.json, the members below
   std::string key;  // the key being read, for messages
   try {
     key = "fps", ds.fps = meta.at("fps").get<double>();
@@ -187,6 +218,12 @@ Dataset load_dataset(const std::string& path) {
       ds.provenance.push_back({row.at(0).get<int>(), row.at(1).get<int>(), row.at(2).get<int>(),
                                row.at(3).get<int>() != 0});
     key = "build", ds.build = meta.value("build", nlohmann::json::object());
+    if (ds.file_version == 2) {
+      key = "clip_codes.position_step",
+      codes.position_step = meta.at("clip_codes").at("position_step").get<double>();
+      key = "clip_codes.velocity_step",
+      codes.velocity_step = meta.at("clip_codes").at("velocity_step").get<double>();
+    }
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": meta.json: " + key + ": " + e.what());
   }
@@ -205,20 +242,34 @@ Dataset load_dataset(const std::string& path) {
     if (ds.skeleton.parents[j] < -1 || ds.skeleton.parents[j] >= static_cast<int>(j))
       throw Error(path + ": meta.json: skeleton.parents[" + std::to_string(j) +
                   "] = " + std::to_string(ds.skeleton.parents[j]) + " is not an earlier joint");
-  const auto& clips = member(a, "clips", path);
-  if (clips.shape.size() != 3) throw Error(path + ": member 'clips' must be N × window × dims");
+  const int v = ds.file_version;
+  // Version 1 holds the clips as they are, version 2 as codes (motion/clip_codes.hpp).
+  const auto& clips = member(a, v == 1 ? "clips" : kPositionCodesMember, path, v);
+  if (clips.shape.size() != 3)
+    throw Error(path + (v == 1 ? ": member 'clips' must be N × window × dims"
+                               : ": member 'position_codes' must be N × 63 × window"));
   std::int64_t n = clips.shape[0];
-  expect_shape(clips, {n, ds.window, ds.dims}, path, "clips");
-  const auto& labels = member(a, "labels", path);
+  if (v == 1) {
+    expect_shape(clips, {n, ds.window, ds.dims}, path, "clips");
+  } else {
+    expect_shape(clips, {n, kFirstVelocityChannel, ds.window}, path, kPositionCodesMember);
+    codes.positions = clips;
+    codes.velocities = member(a, kVelocityCodesMember, path, v);
+    expect_shape(codes.velocities, {n, ds.dims - kFirstVelocityChannel, ds.window}, path,
+                 kVelocityCodesMember);
+    codes.negative_zeros = member(a, kNegativeZerosMember, path, v);
+  }
+  const auto& labels = member(a, "labels", path, v);
   expect_shape(labels, {n}, path, "labels");
-  const auto& split = member(a, "split", path);
+  const auto& split = member(a, "split", path, v);
   expect_shape(split, {n}, path, "split");
-  const auto& origins = member(a, "origins", path);
+  const auto& origins = member(a, "origins", path, v);
   expect_shape(origins, {n, 3}, path, "origins");
-  expect_shape(member(a, "mean", path), {ds.dims}, path, "mean");
-  expect_shape(member(a, "std", path), {ds.dims}, path, "std");
+  expect_shape(member(a, "mean", path, v), {ds.dims}, path, "mean");
+  expect_shape(member(a, "std", path, v), {ds.dims}, path, "std");
   if (n > INT32_MAX) throw Error(path + ": too many clips");
-  ds.clips = npy::to_f32(clips, path + ": clips");
+  ds.clips = v == 1 ? npy::to_f32(clips, path + ": clips")
+                    : decode_clip_codes(codes, static_cast<int>(n), ds.window, ds.dims, path);
   ds.labels = npy::to_i32(labels, path + ": labels");
   for (auto v : npy::to_i32(split, path + ": split")) {
     if (v != 0 && v != 1)
@@ -231,7 +282,9 @@ Dataset load_dataset(const std::string& path) {
   ds.std = npy::to_f32(a.arrays.at("std"), path + ": std");
   // Joint positions are metres and velocities metres or radians per frame: 1e6 is far beyond
   // any motion, while a NaN or 1e30 here would turn the model and every stimulus into NaN.
-  npy::check_finite(ds.clips, clips.shape, path + ": member 'clips' (clip, frame, channel)", 1e6);
+  // Decoded codes are finite and within ±2^24 × 2^-5 already (clip_codes.hpp).
+  if (v == 1)
+    npy::check_finite(ds.clips, clips.shape, path + ": member 'clips' (clip, frame, channel)", 1e6);
   npy::check_finite(ds.origins, origins.shape, path + ": member 'origins' (clip, x/z/heading)",
                     1e6);
   npy::check_finite(ds.mean, {ds.dims}, path + ": member 'mean' (channel)", 1e6);
@@ -276,8 +329,11 @@ std::string describe_dataset(const Dataset& ds) {
     take_end[static_cast<std::size_t>(p.source)] =
         std::max(take_end[static_cast<std::size_t>(p.source)], p.end);
   for (int e : take_end) take_frames += e;
-  line("natlab dataset, format %s v%d, fingerprint %s", kDatasetFormat, kDatasetVersion,
-       ds.fingerprint().c_str());
+  if (ds.file_version > 0)
+    line("natlab dataset, format %s v%d, fingerprint %s", kDatasetFormat, ds.file_version,
+         ds.fingerprint().c_str());
+  else
+    line("natlab dataset, fingerprint %s", ds.fingerprint().c_str());
   line(
       "%d clips of %d frames × %d channels at %.0f fps (%.1f min of clips) from %zu takes (%.1f "
       "min)",

@@ -2,13 +2,14 @@
 // Training datasets: windows of the joint-position representation (N × T × D float32) with
 // labels, a stratified test split, normalisation statistics and provenance.
 //
-// On disk a dataset is one NumPy .npz archive (format "natlab-dataset", version 1), readable
-// without natlab:
-//   z = numpy.load("data/bandai-namco.npz"); z["clips"]  # (N, 240, 66) float32
-//   meta = json.loads(z["meta.json"])                     # labels, sources, skeleton, …
-// Members: clips (N,T,D) f4, labels (N,) i4, split (N,) u1 (0 train, 1 test),
-// origins (N,3) f4 (start x, z, heading of each clip, for decoding to the source placement),
-// mean (D,) f4 and std (D,) f4 of the training part, meta.json. See docs/dataset-format.md.
+// On disk a dataset is one NumPy .npz archive (format "natlab-dataset"), readable without
+// natlab (docs/dataset-format.md has the few lines of numpy):
+//   z = numpy.load("data/bandai-namco.npz"); meta = json.loads(z["meta.json"])
+// Members: labels (N,) i4, split (N,) u1 (0 train, 1 test), origins (N,3) f4 (start x, z,
+// heading of each clip, for decoding to the source placement), mean (D,) f4 and std (D,) f4 of
+// the training part, meta.json, and the clips: version 1 stores them as clips (N,T,D) f4;
+// version 2, for clips on the --quantize grid, as integer codes (motion/clip_codes.hpp), three
+// times smaller and decoded bit for bit.
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -21,7 +22,7 @@
 namespace natlab {
 
 inline constexpr const char* kDatasetFormat = "natlab-dataset";
-inline constexpr int kDatasetVersion = 1;
+inline constexpr int kDatasetVersion = 2;  // the newest; load_dataset reads 1 and 2
 
 struct ClipProvenance {
   int source = 0;          // index into Dataset::sources
@@ -43,6 +44,7 @@ struct Dataset {
   std::vector<std::string> sources;        // take files, relative to the build's input roots
   std::vector<ClipProvenance> provenance;  // N
   nlohmann::json build;                    // how it was built: inputs, joint map, seed, version
+  int file_version = 0;                    // format version of the file it was loaded from; 0: none
 
   int size() const { return static_cast<int>(labels.size()); }
   std::size_t clip_floats() const {
@@ -57,7 +59,12 @@ struct Dataset {
   std::string fingerprint() const;
 };
 
-void save_dataset(const std::string& path, const Dataset& dataset, bool compress = true);
+// Writes `path` (under a temporary name, then renamed) and returns the format version written:
+// `version` 1 (float32 clips) or 2 (integer codes; an error when a clip value is off the
+// --quantize grid); 0 picks 2 for a dataset built with --quantize whose clips are all on the
+// grid, else 1.
+int save_dataset(const std::string& path, const Dataset& dataset, bool compress = true,
+                 int version = 0);
 Dataset load_dataset(const std::string& path);
 
 // Per-channel mean and standard deviation over all frames of the training clips. A channel that

@@ -13,6 +13,7 @@
 
 #include "core/build_info.hpp"
 #include "core/error.hpp"
+#include "motion/clip_codes.hpp"
 
 namespace fs = std::filesystem;
 
@@ -96,11 +97,10 @@ void seeded_shuffle(std::vector<int>& v, std::mt19937_64& rng) {
 
 // Rounds each value to a multiple of a power of two: the low mantissa bits become zero and
 // deflate shrinks the file, while every value is still an exact float32.
+// Format version 2 stores such clips as integer codes (motion/clip_codes.hpp).
 void quantize_clips(Dataset& ds) {
-  const double position_step = std::ldexp(1.0, -12), velocity_step = std::ldexp(1.0, -20);
   for (std::size_t i = 0; i < ds.clips.size(); ++i) {
-    double step = static_cast<int>(i % static_cast<std::size_t>(ds.dims)) < 63 ? position_step
-                                                                               : velocity_step;
+    const double step = quantize_step(static_cast<int>(i % static_cast<std::size_t>(ds.dims)));
     ds.clips[i] = static_cast<float>(std::round(ds.clips[i] / step) * step);
   }
 }

@@ -110,3 +110,48 @@ TEST(DatasetCli, SeedIsAWholeNumberBelow2To64) {
     EXPECT_FALSE(std::filesystem::exists(dir / "c.npz"));
   }
 }
+
+// natlab dataset convert: a --quantize build is version 2, converted to version 1 and back with
+// the fingerprint unchanged; never over its input; clips off the grid cannot become version 2.
+TEST(DatasetCli, ConvertWritesTheOtherVersionWithTheSameFingerprint) {
+  natlab::test::TempDir dir;
+  const std::string fix = natlab::test::fixture("bvh/bandai-namco"), q = dir / "q.npz",
+                    v1 = dir / "v1.npz", v2 = dir / "v2.npz";
+  auto r = run_natlab("dataset build " + fix + " --quantize --out " + q);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string head = "format natlab-dataset v2, fingerprint ";
+  const auto at = r.output.find(head);
+  ASSERT_NE(at, std::string::npos) << r.output;
+  const std::string fingerprint = r.output.substr(at + head.size(), 16);
+
+  r = run_natlab("dataset convert " + q + " --version 1 --out " + v1);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("wrote " + v1 + ": format version 1, "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("(the input: version 2, "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("; fingerprint " + fingerprint + " unchanged"), std::string::npos)
+      << r.output;
+  auto info = run_natlab("dataset info " + v1);
+  EXPECT_NE(info.output.find("format natlab-dataset v1, fingerprint " + fingerprint),
+            std::string::npos)
+      << info.output;
+  r = run_natlab("dataset convert " + v1 + " --out " + v2);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("wrote " + v2 + ": format version 2, "), std::string::npos) << r.output;
+  EXPECT_LT(std::filesystem::file_size(v2), std::filesystem::file_size(v1) / 2);
+
+  const auto size = std::filesystem::file_size(v1);
+  r = run_natlab("dataset convert " + v1 + " --out " + v1);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("is the dataset input"), std::string::npos) << r.output;
+  EXPECT_EQ(std::filesystem::file_size(v1), size);
+
+  const std::string plain = dir / "plain.npz", out = dir / "plain-v2.npz";
+  ASSERT_EQ(run_natlab("dataset build " + fix + " --out " + plain).exit_code, 0);
+  r = run_natlab("dataset convert " + plain + " --out " + out);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("natlab: error: cannot write " + out +
+                          " as dataset format version 2: its clips are not on the --quantize grid"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}

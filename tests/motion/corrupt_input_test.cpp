@@ -102,7 +102,7 @@ TEST(CorruptInput, DatasetMetaOfTheWrongTypeIsAnErrorNamingTheKey) {
                [](npz::Archive& a) { set_meta(a, [](auto& m) { m["version"] = "1"; }); });
   EXPECT_THROW_MSG(
       load_dataset(p),
-      p + ": dataset format version \"1\" is not supported (this natlab reads version 1)");
+      p + ": dataset format version \"1\" is not supported (this natlab reads versions 1 and 2)");
   p = tampered(dir, "window.npz",
                [](npz::Archive& a) { set_meta(a, [](auto& m) { m["window"] = "240"; }); });
   EXPECT_TRUE(

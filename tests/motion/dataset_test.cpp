@@ -162,9 +162,9 @@ TEST(Dataset, LoadErrorsSayWhatIsWrong) {
   npz::Archive a;
   a.text_members["meta.json"] = R"({"format": "natlab-dataset", "version": 9})";
   npz::save(dir / "v9.npz", a, false);
-  EXPECT_EQ(
-      message(dir / "v9.npz"),
-      dir / "v9.npz" + ": dataset format version 9 is not supported (this natlab reads version 1)");
+  EXPECT_EQ(message(dir / "v9.npz"),
+            dir / "v9.npz" +
+                ": dataset format version 9 is not supported (this natlab reads versions 1 and 2)");
 }
 
 TEST(Dataset, UnknownLabelRuleAndMissingInputAreErrors) {
