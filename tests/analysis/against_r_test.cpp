@@ -1,8 +1,10 @@
 // Every number of the ANOVA, Tukey, rank-test and repeated-measures tables against R 4.2.2.
-// The expected values were printed by tests/data/analysis/make_datasets.R (the R commands are
-// pasted beside each block); the data sets are that script's TSV files in the study-app layout.
+// The expected values are read from tests/data/analysis/r_reference.txt, printed by
+// make_datasets.R beside it (the R commands are in the script and repeated in each block); the
+// data sets are that script's TSV files in the study-app layout.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <iostream>
@@ -11,6 +13,7 @@
 
 #include "analysis/ratings.hpp"
 #include "analysis/study.hpp"
+#include "r_reference.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -19,159 +22,30 @@ using namespace natlab::analysis;
 
 struct RReference {
   std::string file;
-  std::array<double, 8> anova;
-  std::array<double, 2> effect;
-  std::vector<std::pair<std::string, std::array<double, 5>>> tukey;
-  std::array<double, 3> kruskal, friedman;
-  std::array<double, 6> rm;
-  std::array<double, 4> sphericity;
+  std::vector<double> anova;                 // df_b, df_w, SS_b, SS_w, MS_b, MS_w, F, p
+  std::vector<double> effect;                // eta^2, omega^2
+  std::vector<natlab::test::RRecord> tukey;  // per pair: diff, lwr, upr, p adj, p by integrate()
+  std::vector<double> kruskal, friedman;     // statistic, df, p
+  std::vector<double> rm;                    // SS cond, SS error, df cond, df error, F, p
+  std::vector<double> sphericity;            // GG eps, HF eps, p GG, p HF
 };
 
-RReference strong() {
-  // tests/data/analysis/strong.tsv, read in R as in make_datasets.R:
-  //   d <- read.delim("strong.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
-  // summary(aov(rating ~ category, d)): Df, Sum Sq, Mean Sq, F, p
-  // eta2 = SSb/SSt, omega2 = (SSb - dfb*MSw)/(SSt + MSw)
-  // TukeyHSD(aov): rows Gen-Bln Orig-Bln Orig-Gen ; diff, lwr, upr, p adj
-  // last column: the same p by R's integrate(), pt_int(q, k, df, TRUE) of ptukey_integrate.R with
-  //   q = |diff| / sqrt(MSw / 2 * (1/n_a + 1/n_b)); R's ptukey takes its upper tail as 1 - lower
-  // kruskal.test(rating ~ category, d): statistic, df, p
-  // m <- tapply(rating, list(participant, category), mean); friedman.test(m)
-  // long <- data.frame(y = c(m), s = factor(row(m)), c = factor(col(m)))
-  // summary(aov(y ~ c + Error(s/c), long)): SS cond, SS error, df cond, df error, F, p
-  // sp <- anova(lm(m ~ 1), X = ~1, test = "Spherical"); by hand with C <- contr.poly(k), S <- t(C) %*% cov(m) %*% C:
-  //   gg = sum(diag(S))^2 / (d * sum(S^2)), hf = ((n + 1) * d * gg - 2) / (d * (n - d * gg)), n = nrow(m) - 1
-  //   anova.mlm prints: Greenhouse-Geisser epsilon: 0.7424 Huynh-Feldt epsilon:        0.8549
-  RReference r;
-  r.file = "strong.tsv";
-  r.anova = {
-      2.0000000000000000e+00, 8.7000000000000000e+01, 2.4466666666666665e+01,
-      8.7933333333333337e+01, 1.2233333333333333e+01, 1.0107279693486590e+00,
-      1.2103487490523122e+01, 2.3032670711261902e-05};  // df_b, df_w, SS_b, SS_w, MS_b, MS_w, F, p
-  r.effect = {0.21767497034400946, 0.19791082492685858};  // eta^2, omega^2
-  r.tukey = {
-      // diff, lwr, upr, p adj (TukeyHSD), p by integrate()
-      {"Gen-Bln",
-       {-1.03333333333333321491, -1.65229695050952463120, -0.41436971615714179862,
-        0.00041400308087446991, 0.00041400277025595050}},
-      {"Orig-Bln",
-       {0.13333333333333375, -0.48563028384285767, 0.75229695050952516, 0.86490488083259220,
-        0.86490488080120265}},
-      {"Orig-Gen",
-       {1.1666666666666670e+00, 5.4770304949047555e-01, 1.7856302838428584e+00,
-        6.3084770111188071e-05, 6.3084462632438063e-05}},
-  };
-  r.kruskal = {1.8139592120030763e+01, 2.0000000000000000e+00, 1.1509000770740413e-04};
-  r.friedman = {12.8421052631578955783, 2.0000000000000000000, 0.0016269427617904013};
-  r.rm = {8.1555555555555550e+00,
-          5.3259259259259251e+00,
-          2.0000000000000000e+00,
-          1.8000000000000000e+01,
-          1.3781641168289292e+01,
-          2.3437836567059901e-04};  // SS cond, SS error, df cond, df error, F, p
-  r.sphericity = {0.74243790768947970360, 0.85486000218621205349, 0.00110107600860263367,
-                  0.00055908301435934698};  // GG eps, HF eps, p GG, p HF
-  return r;
-}
-
-RReference weak() {
-  // tests/data/analysis/weak.tsv, read in R as in make_datasets.R:
-  //   d <- read.delim("weak.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
-  // summary(aov(rating ~ category, d)): Df, Sum Sq, Mean Sq, F, p
-  // eta2 = SSb/SSt, omega2 = (SSb - dfb*MSw)/(SSt + MSw)
-  // TukeyHSD(aov): rows Gen-Bln Orig-Bln Orig-Gen ; diff, lwr, upr, p adj
-  // last column: the same p by R's integrate(), pt_int(q, k, df, TRUE) of ptukey_integrate.R with
-  //   q = |diff| / sqrt(MSw / 2 * (1/n_a + 1/n_b)); R's ptukey takes its upper tail as 1 - lower
-  // kruskal.test(rating ~ category, d): statistic, df, p
-  // m <- tapply(rating, list(participant, category), mean); friedman.test(m)
-  // long <- data.frame(y = c(m), s = factor(row(m)), c = factor(col(m)))
-  // summary(aov(y ~ c + Error(s/c), long)): SS cond, SS error, df cond, df error, F, p
-  // sp <- anova(lm(m ~ 1), X = ~1, test = "Spherical"); by hand with C <- contr.poly(k), S <- t(C) %*% cov(m) %*% C:
-  //   gg = sum(diag(S))^2 / (d * sum(S^2)), hf = ((n + 1) * d * gg - 2) / (d * (n - d * gg)), n = nrow(m) - 1
-  //   anova.mlm prints: Greenhouse-Geisser epsilon: 0.7914 Huynh-Feldt epsilon:        0.9322
-  RReference r;
-  r.file = "weak.tsv";
-  r.anova = {
-      2.000000000000000000,   447.000000000000000000, 5.924444444444369573,
-      537.373333333333334849, 2.962222222222184786,   1.202177479492915646,
-      2.464047341388947654,   0.086244972400860848};  // df_b, df_w, SS_b, SS_w, MS_b, MS_w, F, p
-  r.effect = {0.0109045990739678952, 0.0064648113401503081};  // eta^2, omega^2
-  r.tukey = {
-      // diff, lwr, upr, p adj (TukeyHSD), p by integrate()
-      {"Gen-Bln",
-       {-0.23999999999999888, -0.53771938446900536, 0.05771938446900754, 0.14109986467478874,
-        0.14109986468248936}},
-      {"Orig-Bln",
-       {0.0066666666666663765, -0.2910527178023400441, 0.3043860511356727971, 0.9984724868278260779,
-        0.9984724868278245236}},
-      {"Orig-Gen",
-       {0.246666666666665257, -0.051052717802341163, 0.544386051135671734, 0.126528055792400007,
-        0.126528055800660066}},
-  };
-  r.kruskal = {5.1312648663038880, 2.0000000000000000, 0.0768705505809755};
-  r.friedman = {4.26315789473684248, 2.00000000000000000, 0.11864980407720682};
-  r.rm = {
-      0.394962962962962905, 1.335407407407407820, 2.000000000000000000, 18.000000000000000000,
-      2.661859329931216767, 0.097111888243770442};  // SS cond, SS error, df cond, df error, F, p
-  r.sphericity = {0.79141221057303623, 0.93217721924262509, 0.11259141619816215,
-                  0.10191152546259979};  // GG eps, HF eps, p GG, p HF
-  return r;
-}
-
-RReference unbalanced() {
-  // tests/data/analysis/unbalanced.tsv, read in R as in make_datasets.R:
-  //   d <- read.delim("unbalanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
-  // summary(aov(rating ~ category, d)): Df, Sum Sq, Mean Sq, F, p
-  // eta2 = SSb/SSt, omega2 = (SSb - dfb*MSw)/(SSt + MSw)
-  // TukeyHSD(aov): rows Gen-Bln Mix-Bln Orig-Bln Mix-Gen Orig-Gen Orig-Mix ; diff, lwr, upr, p adj
-  // last column: the same p by R's integrate(), pt_int(q, k, df, TRUE) of ptukey_integrate.R with
-  //   q = |diff| / sqrt(MSw / 2 * (1/n_a + 1/n_b)); R's ptukey takes its upper tail as 1 - lower
-  // kruskal.test(rating ~ category, d): statistic, df, p
-  // m <- tapply(rating, list(participant, category), mean); friedman.test(m)
-  // long <- data.frame(y = c(m), s = factor(row(m)), c = factor(col(m)))
-  // summary(aov(y ~ c + Error(s/c), long)): SS cond, SS error, df cond, df error, F, p
-  // sp <- anova(lm(m ~ 1), X = ~1, test = "Spherical"); by hand with C <- contr.poly(k), S <- t(C) %*% cov(m) %*% C:
-  //   gg = sum(diag(S))^2 / (d * sum(S^2)), hf = ((n + 1) * d * gg - 2) / (d * (n - d * gg)), n = nrow(m) - 1
-  //   anova.mlm prints: Greenhouse-Geisser epsilon: 0.5837 Huynh-Feldt epsilon:        0.7626
-  RReference r;
-  r.file = "unbalanced.tsv";
-  r.anova = {
-      3.0000000000000000e+00, 1.1700000000000000e+02, 3.7784423821421711e+01,
-      1.0714119601328906e+02, 1.2594807940473904e+01, 9.1573671806229962e-01,
-      1.3753743507330949e+01, 9.6017959698097228e-08};  // df_b, df_w, SS_b, SS_w, MS_b, MS_w, F, p
-  r.effect = {0.26071597185173506, 0.24024196219373825};  // eta^2, omega^2
-  r.tukey = {
-      // diff, lwr, upr, p adj (TukeyHSD), p by integrate()
-      {"Gen-Bln",
-       {0.22500000000000053, -0.44074635962391373, 0.89074635962391480, 0.81478050958632653,
-        0.81478050958503112}},
-      {"Mix-Bln",
-       {0.767857142857143238, 0.067419199329277202, 1.468295086385009274, 0.025697747382682379,
-        0.025697747382545530}},
-      {"Orig-Bln",
-       {1.3226744186046524e+00, 7.4038649818136226e-01, 1.9049623390279424e+00,
-        1.9619961955097409e-07, 1.9619958942378449e-07}},
-      {"Mix-Gen",
-       {0.54285714285714270, -0.19541355267539573, 1.28112783838968114, 0.22678732940400725,
-        0.22678732940304572}},
-      {"Orig-Gen",
-       {1.0976744186046519e+00, 4.7038698096586751e-01, 1.7249618562434361e+00,
-        7.3954333347558965e-05, 7.3954333334279264e-05}},
-      {"Orig-Mix",
-       {0.55481727574750916, -0.10917416004099834, 1.21880871153601666, 0.13549861181283618,
-        0.13549861180653477}},
-  };
-  r.kruskal = {3.1542250070313070e+01, 3.0000000000000000e+00, 6.5349223073145197e-07};
-  r.friedman = {13.6153846153846149747, 3.0000000000000000000, 0.0034782965599045616};
-  r.rm = {8.1440277777777812e+00,
-          5.4318055555555524e+00,
-          3.0000000000000000e+00,
-          2.1000000000000000e+01,
-          1.0495256846250234e+01,
-          2.0049207316288846e-04};  // SS cond, SS error, df cond, df error, F, p
-  r.sphericity = {0.58368434415498438028, 0.76259259453957939368, 0.00279208293889673118,
-                  0.00089223157587179475};  // GG eps, HF eps, p GG, p HF
-  return r;
+// The block of r_reference.txt for `file`, as make_datasets.R computes it in R:
+//   d <- read.delim(file, na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
+//   summary(aov(rating ~ category, d)); TukeyHSD(aov(rating ~ category, d))
+//   kruskal.test(rating ~ category, d); friedman.test(m) with m <- tapply(rating, list(participant, category), mean)
+//   summary(aov(y ~ c + Error(s/c), long)); anova(lm(m ~ 1), X = ~1, test = "Spherical")
+RReference r_reference(const std::string& file) {
+  static const auto ref = natlab::test::RReference::read("r_reference.txt");
+  const auto& b = ref.block(file);
+  return {file,
+          b.values("anova", 8),
+          b.values("effect", 2),
+          b.rows("tukey", 1, 5),
+          b.values("kruskal", 3),
+          b.values("friedman", 3),
+          b.values("rm", 6),
+          b.values("sphericity", 4)};
 }
 
 constexpr double tol = 1e-6;  // relative error allowed against R
@@ -181,10 +55,10 @@ void expect_rel(double actual, double expected, const std::string& what) {
   EXPECT_LE(err, tol) << what << ": got " << actual << ", R " << expected;
 }
 
-class AgainstR : public ::testing::TestWithParam<RReference (*)()> {};
+class AgainstR : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(AgainstR, EveryNumberMatches) {
-  const RReference ref = GetParam()();
+  const RReference ref = r_reference(GetParam());
   const RatingTable table = read_ratings({natlab::test::fixture("analysis/" + ref.file)});
   const StudyResults r = analyze_study(table, StudyConfig{});
   const auto& a = r.anova;
@@ -202,7 +76,8 @@ TEST_P(AgainstR, EveryNumberMatches) {
   ASSERT_EQ(r.tukey.pairs.size(), ref.tukey.size());
   for (std::size_t i = 0; i < ref.tukey.size(); ++i) {
     const auto& p = r.tukey.pairs[i];
-    const auto& [name, v] = ref.tukey[i];
+    const std::string& name = ref.tukey[i].labels[0];
+    const std::vector<double>& v = ref.tukey[i].values;
     EXPECT_EQ(r.levels[p.a] + "-" + r.levels[p.b], name);
     expect_rel(p.diff, v[0], name + " diff");
     expect_rel(p.lwr, v[1], name + " lwr");
@@ -242,9 +117,10 @@ TEST_P(AgainstR, EveryNumberMatches) {
   expect_rel(m.p_hf, ref.sphericity[3], "HF p");
 }
 
-INSTANTIATE_TEST_SUITE_P(DataSets, AgainstR, ::testing::Values(&strong, &weak, &unbalanced),
+INSTANTIATE_TEST_SUITE_P(DataSets, AgainstR,
+                         ::testing::Values("strong.tsv", "weak.tsv", "unbalanced.tsv"),
                          [](const auto& info) {
-                           return info.param().file.substr(0, info.param().file.find('.'));
+                           return info.param.substr(0, info.param.find('.'));
                          });
 
 TEST(AgainstR, UnbalancedCountsMissingRatings) {

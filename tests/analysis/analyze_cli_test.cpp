@@ -9,6 +9,7 @@
 #include "analysis/format.hpp"
 #include "analysis/ratings.hpp"
 #include "core/error.hpp"
+#include "r_reference.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -39,9 +40,12 @@ TEST(AnalyzeCli, WritesEveryFile) {
   EXPECT_EQ(j["config"]["levels"], nlohmann::json({"Orig", "Gen", "Bln"}));
   EXPECT_EQ(j["tukey"]["pairs"][0]["a"], "Gen");
   EXPECT_EQ(j["tukey"]["pairs"][0]["b"], "Orig");
-  EXPECT_NEAR(j["tukey"]["pairs"][0]["diff"].get<double>(), -1.1666666666666670,
-              1e-12);  // R: Orig-Gen 1.1666...
-  EXPECT_NEAR(j["anova"]["between"]["f"].get<double>(), 12.103487490523122, 1e-9);
+  // R: r_reference.txt, block strong.tsv (make_datasets.R): TukeyHSD's Orig-Gen diff, aov's F.
+  const auto ref = natlab::test::RReference::read("r_reference.txt");
+  const auto& strong = ref.block("strong.tsv");
+  EXPECT_NEAR(j["tukey"]["pairs"][0]["diff"].get<double>(),
+              -strong.rows("tukey", 1, 5)[2].values[0], 1e-12);
+  EXPECT_NEAR(j["anova"]["between"]["f"].get<double>(), strong.values("anova", 8)[6], 1e-9);
   std::ifstream md(out / "report.md");
   std::string text((std::istreambuf_iterator<char>(md)), {});
   EXPECT_NE(text.find("*F*(2, 87) = 12.10, *p* < .001"), std::string::npos) << text;

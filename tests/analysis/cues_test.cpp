@@ -1,8 +1,8 @@
 // Ratings and motion cues: Pearson and Spearman correlations against R 4.2.2, reading a
 // stimulus set's manifest, relating cues to per-stimulus mean ratings, finding the stimulus set
 // through the session files.
-// The expected values were printed by tests/data/analysis/cue_correlations.R into
-// cue_correlations_reference.txt; the data and the R commands are pasted beside each block.
+// The data and R's values are read from tests/data/analysis/cue_correlations_reference.txt,
+// printed by cue_correlations.R beside it (the data and the R calls are in the script).
 #include <gtest/gtest.h>
 
 #include <array>
@@ -16,6 +16,7 @@
 #include "analysis/cues.hpp"
 #include "analysis/study.hpp"
 #include "core/error.hpp"
+#include "r_reference.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -25,45 +26,30 @@ using natlab::test::TempDir;
 
 struct Reference {
   std::vector<double> x, y;
-  std::array<double, 4> pearson;   // cor.test(x, y): r, t, df, p
-  std::array<double, 2> spearman;  // cor.test(x, y, method = "spearman", exact = FALSE): rho, p
+  std::vector<double> pearson;   // cor.test(x, y): r, t, df, p
+  std::vector<double> spearman;  // cor.test(x, y, method = "spearman", exact = FALSE): rho, p
 };
 
-// ---- planted: 15 stimuli (5 Orig, 5 Bln, 5 Gen), planted-foot speed and mean ratings of 4 participants
-Reference planted() {
-  return {
-      {0.011, 0.008, 0.015, 0.020, 0.006, 0.047, 0.052, 0.031, 0.060, 0.044, 0.353, 0.290, 0.410,
-       0.120, 0.380},
-      {4.25, 4.00, 3.75, 4.50, 4.00, 3.50, 3.75, 4.00, 3.25, 3.50, 2.00, 2.50, 1.75, 3.00, 2.25},
-      {-9.4638957221119202e-01, -1.0563360504470378e+01, 1.3000000000000000e+01,
-       9.4918333945670338e-08},
-      {-9.0845123774844627e-01, 2.8024517695555220e-06}};
+// A block of cue_correlations_reference.txt, its data of n stimuli and R's results.
+Reference reference(const std::string& name, std::size_t n) {
+  static const auto ref = natlab::test::RReference::read("cue_correlations_reference.txt");
+  const auto& b = ref.block(name);
+  return {b.values("x", n), b.values("y", n), b.values("pearson", 4), b.values("spearman", 2)};
 }
 
-// ---- frozen: ties in x (mostly no frozen frames) and in y
-Reference frozen() {
-  return {{0, 0, 0, 0, 42, 0, 0, 84, 0, 0, 0, 12},
-          {3.5, 4.0, 3.5, 4.5, 2.0, 3.0, 4.0, 1.5, 3.5, 3.0, 4.0, 3.0},
-          {-0.8452149870911593865, -5.0012578802430329716, 10.0000000000000000000,
-           0.0005363383428844934},
-          {-0.7314679013132823204, 0.0068596516967942495}};
-}
-
-// ---- weak: p well above .05, r and rho of opposite signs
-Reference weak() {
-  return {{0.61, 0.55, 0.72, 0.66, 0.58, 6.1, 5.2, 0.49, 0.80, 0.63},
-          {3.2, 3.8, 3.1, 3.5, 2.9, 3.3, 3.6, 3.4, 3.0, 3.7},
-          {0.13342098565328209, 0.38077587924516959, 8.00000000000000000, 0.71328175640819824},
-          {-0.13939393939393938, 0.70093188491005831}};
-}
+// 15 stimuli (5 Orig, 5 Bln, 5 Gen): planted-foot speed and mean ratings of 4 participants.
+Reference planted() { return reference("planted", 15); }
 
 void expect_rel(double got, double want, double rel, const std::string& what) {
   EXPECT_NEAR(got, want, rel * std::abs(want)) << what;
 }
 
 TEST(Correlation, PearsonAndSpearmanAsRCorTest) {
-  for (const auto& [name, ref] :
-       {std::pair{"planted", planted()}, {"frozen", frozen()}, {"weak", weak()}}) {
+  // frozen: ties in x (mostly no frozen frames) and in y; weak: p well above .05, r and rho of
+  // opposite signs.
+  for (const auto& [name, ref] : {std::pair{"planted", planted()},
+                                  {"frozen", reference("frozen", 12)},
+                                  {"weak", reference("weak", 10)}}) {
     const Correlation p = pearson(ref.x, ref.y);
     EXPECT_EQ(p.n, ref.x.size()) << name;
     expect_rel(p.r, ref.pearson[0], 1e-12, std::string(name) + " r");
@@ -186,14 +172,12 @@ TEST(Cues, RelatesManifestCuesToMeanRatings) {
 
 TEST(Cues, ManifestErrorsNameTheFile) {
   TempDir d;
-  try {
-    read_cue_manifest(d / "none");
-    FAIL();
-  } catch (const natlab::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("none"), std::string::npos) << e.what();
-  }
+  EXPECT_THROW_MSG(read_cue_manifest(d / "none"),
+                   "cannot open the stimulus set's manifest '" + (d / "none") + "'");
   write(d / "bad/manifest.json", "{\"stimuli\": 3}");
-  EXPECT_THROW(read_cue_manifest(d / "bad"), natlab::Error);
+  EXPECT_THROW_MSG(read_cue_manifest(d / "bad"),
+                   (d / "bad/manifest.json") +
+                       ": no \"stimuli\" array (is this a natlab stimulus set's manifest.json?)");
   write(d / "text/manifest.json", "not json");
   EXPECT_THROW(read_cue_manifest(d / "text"), natlab::Error);
 }

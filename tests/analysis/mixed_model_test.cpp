@@ -1,6 +1,6 @@
 // The linear mixed model (analysis/mixed_model.hpp) against R 4.2.2 with lme4 1.1-31, lmerTest
-// 3.1-3 and emmeans 1.8.4-1 (Debian's r-cran-* packages). The expected values were printed by
-// tests/data/analysis/make_lmm_datasets.R (the R commands are pasted beside each block, the script
+// 3.1-3 and emmeans 1.8.4-1 (Debian's r-cran-* packages). The expected values are read from
+// tests/data/analysis/lmm_reference.txt, printed by make_lmm_datasets.R beside it (which also
 // writes the data sets lmm-*.tsv in the study app's layout); R is not needed to run the tests.
 //
 // Tolerances (relative, |a - b| / |b|; absolute where R's value is 0): estimates, SEs, variance
@@ -30,11 +30,15 @@
 #include "analysis/report.hpp"
 #include "analysis/study.hpp"
 #include "core/error.hpp"
+#include "r_reference.hpp"
 #include "test_support.hpp"
 
 namespace {
 
 using namespace natlab::analysis;
+
+const char* const kIntercepts = "rating ~ category + (1 | participant) + (1 | stimulus)";
+const char* const kSlopes = "rating ~ category + (1 + category | participant) + (1 | stimulus)";
 
 struct LmmReference {
   std::string file;
@@ -50,315 +54,40 @@ struct LmmReference {
   std::vector<std::pair<std::string, std::array<double, 5>>> contrasts;  // estimate, SE, df, t, p
 };
 
-LmmReference balanced() {
-  // tests/data/analysis/lmm-balanced.tsv, read as in make_lmm_datasets.R:
-  //   d <- read.delim("lmm-balanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
-  //   m <- lmerTest::lmer(rating ~ category + (1 | participant) + (1 | stimulus), data = d)
-  LmmReference r;
-  r.file = "lmm-balanced.tsv";
-  r.slopes = false;
-  r.tight = false;
-  // getME(m, "theta"); REMLcrit(m); sigma(m); isSingular(m)
-  r.theta = {0.28162877563433608, 0.48133006619164204};
-  r.reml = 3621.4905629231707;
-  r.sigma = 0.89399695693789316;
-  r.singular = false;
-  // as.data.frame(VarCorr(m)): grp, var1, var2, vcov, sdcor
-  r.vc.push_back({"stimulus", "(Intercept)", "", 0.063390785779524103, 0.251775268403241104});
-  r.vc.push_back({"participant", "(Intercept)", "", 0.18516464306057148, 0.43030761445804266});
-  r.vc.push_back({"Residual", "", "", 0.79923055901421325, 0.89399695693789316});
-  // coef(summary(m)): Estimate, Std. Error, df, t value, Pr(>|t|)
-  r.fixed.push_back({"(Intercept)",
-                     {2.9088888888886983e+00, 1.5658411349902998e-01, 1.4510408374930099e+01,
-                      1.8577164846973563e+01, 1.6088233478914359e-11}});
-  r.fixed.push_back({"categoryGen",
-                     {-7.3111111111112903e-01, 1.0956386534092419e-01, 4.1999964906141493e+01,
-                      -6.6729218509785921e+00, 4.2763588433819894e-08}});
-  r.fixed.push_back({"categoryOrig",
-                     {5.2222222222220205e-01, 1.0956386534092419e-01, 4.1999964906486433e+01,
-                      4.7663727506986930e+00, 2.2647334796603627e-05}});
-  // anova(m) (lmerTest, type III, Satterthwaite): Sum Sq, Mean Sq, NumDF, DenDF, F value, Pr(>F)
-  r.anova = {1.0555366393129592e+02, 5.2776831965647958e+01, 2.0000000000000000e+00,
-             4.1999964899327090e+01, 6.6034552070611440e+01, 1.0791568557741787e-13};
-  // emmeans(m, pairwise ~ category, lmer.df = "satterthwaite"): $emmeans emmean, SE, df; $contrasts
-  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail = FALSE))
-  r.emm.push_back({"Bln", {2.90888888888869834, 0.15658411349902998, 14.51040837493009938}});
-  r.emm.push_back({"Gen", {2.17777777777756931, 0.15658411349903317, 14.51040836680657264}});
-  r.emm.push_back({"Orig", {3.43111111111090050, 0.15658411349903317, 14.51040836680586565}});
-  r.contrasts.push_back({"Bln - Gen",
-                         {7.3111111111112903e-01, 1.0956386534092419e-01, 4.1999964906141493e+01,
-                          6.6729218509785921e+00, 1.2723104947376385e-07}});
-  r.contrasts.push_back({"Bln - Orig",
-                         {-5.2222222222220205e-01, 1.0956386534092419e-01, 4.1999964906486433e+01,
-                          -4.7663727506986930e+00, 6.6251008372986142e-05}});
-  r.contrasts.push_back({"Gen - Orig",
-                         {-1.2533333333333312e+00, 1.0956386534092401e-01, 4.1999964885353002e+01,
-                          -1.1439294601677306e+01, 1.1214362771738706e-12}});
-  return r;
+template <std::size_t N>
+std::array<double, N> array_of(const std::vector<double>& v) {
+  std::array<double, N> a{};
+  std::copy_n(v.begin(), N, a.begin());
+  return a;
 }
 
-LmmReference balanced_slopes() {
-  // tests/data/analysis/lmm-balanced.tsv, read as in make_lmm_datasets.R:
-  //   d <- read.delim("lmm-balanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
-  //   m <- lmerTest::lmer(rating ~ category + (1 + category | participant) + (1 | stimulus), data = d)
+// The block of lmm_reference.txt for `file` and the model, as make_lmm_datasets.R fits it:
+//   d <- read.delim(file, na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
+//   m <- lmerTest::lmer(rating ~ category + (1 | participant) + (1 | stimulus), data = d)
+//     (slopes: (1 + category | participant); tight: control = lmerControl(optCtrl =
+//     list(xtol_rel = 1e-13, xtol_abs = 1e-13, ftol_abs = 1e-14)))
+//   getME(m, "theta"); REMLcrit(m); sigma(m); isSingular(m); as.data.frame(VarCorr(m))
+//   coef(summary(m)); anova(m); emmeans(m, pairwise ~ category, lmer.df = "satterthwaite")
+LmmReference lmm_reference(const std::string& file, bool slopes, bool tight) {
+  static const auto ref = natlab::test::RReference::read("lmm_reference.txt");
+  const auto& b = ref.block(file + ", " + (slopes ? kSlopes : kIntercepts) +
+                            (tight ? ", control = tight" : ""));
   LmmReference r;
-  r.file = "lmm-balanced.tsv";
-  r.slopes = true;
-  r.tight = false;
-  // getME(m, "theta"); REMLcrit(m); sigma(m); isSingular(m)
-  r.theta = {2.8189621071678922e-01, 5.0695603303928372e-01, -7.9060516933809402e-02,
-             3.1073028127199484e-03, 0.0000000000000000e+00, 3.6272307225839894e-06,
-             1.1198375067039037e-05};
-  r.reml = 3619.7881831963296;
-  r.sigma = 0.89339190854239225;
-  r.singular = true;
-  // as.data.frame(VarCorr(m)): grp, var1, var2, vcov, sdcor
-  r.vc.push_back({"stimulus", "(Intercept)", "", 0.063425296426790095, 0.251843793703140695});
-  r.vc.push_back({"participant", "(Intercept)", "", 0.20512784664601735, 0.45291041790404574});
-  r.vc.push_back({"participant", "categoryGen", "", 0.0049888831129467548, 0.0706320261138441013});
-  r.vc.push_back(
-      {"participant", "categoryOrig", "", 7.7065041778071208e-06, 2.7760591092062721e-03});
-  r.vc.push_back(
-      {"participant", "(Intercept)", "categoryGen", -0.031989980464630606, -1.000000000000000000});
-  r.vc.push_back(
-      {"participant", "(Intercept)", "categoryOrig", 0.0012572970697854674, 0.9999928247452701813});
-  r.vc.push_back({"participant", "categoryGen", "categoryOrig", -0.00019607727258055975,
-                  -0.99999282474527018127});
-  r.vc.push_back({"Residual", "", "", 0.79814910224901814, 0.89339190854239225});
-  // coef(summary(m)): Estimate, Std. Error, df, t value, Pr(>|t|)
-  r.fixed.push_back({"(Intercept)",
-                     {2.9088888888887467e+00, 1.6283366492031451e-01, 1.2589978385612010e+01,
-                      1.7864173789322141e+01, 2.5525431112053488e-10}});
-  r.fixed.push_back({"categoryGen",
-                     {-7.3111111111110316e-01, 1.1181647394217969e-01, 4.0469217428306436e+01,
-                      -6.5384919174714877e+00, 7.8612087215943441e-08}});
-  r.fixed.push_back({"categoryOrig",
-                     {5.2222222222219594e-01, 1.0956644643313700e-01, 4.1998724141724480e+01,
-                      4.7662604677142877e+00, 2.2656768160080589e-05}});
-  // anova(m) (lmerTest, type III, Satterthwaite): Sum Sq, Mean Sq, NumDF, DenDF, F value, Pr(>F)
-  r.anova = {1.0051265065592776e+02, 5.0256325327963879e+01, 2.0000000000000000e+00,
-             4.0888187797160292e+01, 6.2966086394574660e+01, 3.2793643559421230e-13};
-  // emmeans(m, pairwise ~ category, lmer.df = "satterthwaite"): $emmeans emmean, SE, df; $contrasts
-  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail = FALSE))
-  r.emm.push_back({"Bln", {2.90888888888874675, 0.16283366492031451, 12.58997838561201021}});
-  r.emm.push_back({"Gen", {2.1777777777776435, 0.1435816654373098, 13.9355245735096585}});
-  r.emm.push_back({"Orig", {3.43111111111094269, 0.16360633391087395, 12.55048137621461102}});
-  r.contrasts.push_back({"Bln - Gen",
-                         {7.3111111111110316e-01, 1.1181647394217969e-01, 4.0469217428306436e+01,
-                          6.5384919174714877e+00, 2.3359043788140355e-07}});
-  r.contrasts.push_back({"Bln - Orig",
-                         {-5.2222222222219594e-01, 1.0956644643313700e-01, 4.1998724141724480e+01,
-                          -4.7662604677142877e+00, 6.6278421721799319e-05}});
-  r.contrasts.push_back({"Gen - Orig",
-                         {-1.2533333333332992e+00, 1.1199513359872408e-01, 4.0349052493570802e+01,
-                          -1.1190962437921302e+01, 7.8148598703364769e-13}});
-  return r;
-}
-
-LmmReference unbalanced() {
-  // tests/data/analysis/lmm-unbalanced.tsv, read as in make_lmm_datasets.R:
-  //   d <- read.delim("lmm-unbalanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
-  //   m <- lmerTest::lmer(rating ~ category + (1 | participant) + (1 | stimulus), data = d)
-  LmmReference r;
-  r.file = "lmm-unbalanced.tsv";
-  r.slopes = false;
-  r.tight = false;
-  // getME(m, "theta"); REMLcrit(m); sigma(m); isSingular(m)
-  r.theta = {0.34564623588227572, 0.45143385078176784};
-  r.reml = 2367.6991853868494;
-  r.sigma = 0.88621102659465056;
-  r.singular = false;
-  // as.data.frame(VarCorr(m)): grp, var1, var2, vcov, sdcor
-  r.vc.push_back({"stimulus", "(Intercept)", "", 0.093829188934108326, 0.306315505539808297});
-  r.vc.push_back({"participant", "(Intercept)", "", 0.16005252938346451, 0.40006565634088675});
-  r.vc.push_back({"Residual", "", "", 0.78536998365794441, 0.88621102659465056});
-  // coef(summary(m)): Estimate, Std. Error, df, t value, Pr(>|t|)
-  r.fixed.push_back({"(Intercept)",
-                     {2.8952877479524703e+00, 1.4789700933219591e-01, 3.1821598275420889e+01,
-                      1.9576377920186864e+01, 2.6107405293478024e-19}});
-  r.fixed.push_back({"categoryGen",
-                     {-0.57259706295542378562, 0.15261040640306622329, 33.44213736948516668690,
-                      -3.75201846617924505978, 0.00066664785252695152}});
-  r.fixed.push_back({"categoryOrig",
-                     {0.17142430472787920, 0.13947712765042000, 32.72591008592425510,
-                      1.22904957691364536, 0.22781763942186317}});
-  // anova(m) (lmerTest, type III, Satterthwaite): Sum Sq, Mean Sq, NumDF, DenDF, F value, Pr(>F)
-  r.anova = {2.0792317328966121e+01, 1.0396158664483060e+01, 2.0000000000000000e+00,
-             3.3264854185005987e+01, 1.3237275272556055e+01, 5.8990919413808985e-05};
-  // emmeans(m, pairwise ~ category, lmer.df = "satterthwaite"): $emmeans emmean, SE, df; $contrasts
-  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail = FALSE))
-  r.emm.push_back({"Bln", {2.89528774795247035, 0.14789700933219591, 31.82159827542088948}});
-  r.emm.push_back({"Gen", {2.32269068499704634, 0.15582790525911386, 35.68068789021138798}});
-  r.emm.push_back({"Orig", {3.06671205268034974, 0.14297372440350958, 29.53197036197074254}});
-  r.contrasts.push_back({"Bln - Gen",
-                         {0.572597062955423786, 0.152610406403066223, 33.442137369485166687,
-                          3.752018466179245060, 0.001880529911339246}});
-  r.contrasts.push_back({"Bln - Orig",
-                         {-0.17142430472787920, 0.13947712765042000, 32.72591008592425510,
-                          -1.22904957691364536, 0.44494151134379056}});
-  r.contrasts.push_back({"Gen - Orig",
-                         {-7.4402136768330296e-01, 1.4788849870056955e-01, 3.3713463921043825e+01,
-                          -5.0309616651780749e+00, 4.6635240360304309e-05}});
-  return r;
-}
-
-LmmReference singular() {
-  // tests/data/analysis/lmm-singular.tsv, read as in make_lmm_datasets.R:
-  //   d <- read.delim("lmm-singular.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
-  //   m <- lmerTest::lmer(rating ~ category + (1 | participant) + (1 | stimulus), data = d)
-  LmmReference r;
-  r.file = "lmm-singular.tsv";
-  r.slopes = false;
-  r.tight = false;
-  // getME(m, "theta"); REMLcrit(m); sigma(m); isSingular(m)
-  r.theta = {0.39606617613209255, 0.00000000000000000};
-  r.reml = 1352.9046522367248;
-  r.sigma = 0.9490492316396073;
-  r.singular = true;
-  // as.data.frame(VarCorr(m)): grp, var1, var2, vcov, sdcor
-  r.vc.push_back({"stimulus", "(Intercept)", "", 0.14129051063038198, 0.37588630013659979});
-  r.vc.push_back({"participant", "(Intercept)", "", 0, 0});
-  r.vc.push_back({"Residual", "", "", 0.90069444407572896, 0.94904923163960730});
-  // coef(summary(m)): Estimate, Std. Error, df, t value, Pr(>|t|)
-  r.fixed.push_back({"(Intercept)",
-                     {3.2937500000000051e+00, 1.4056454509765789e-01, 2.6999999765054465e+01,
-                      2.3432295801986598e+01, 1.7737713959077365e-19}});
-  r.fixed.push_back({"categoryGen",
-                     {-0.6062500000000041744, 0.1987882860659123396, 26.9999997603428170123,
-                      -3.0497269834047946446, 0.0050844856720191779}});
-  r.fixed.push_back({"categoryOrig",
-                     {-0.21875000000000475, 0.19878828606591234, 26.99999976085168640,
-                      -1.10041695277494211, 0.28086497399162974}});
-  // anova(m) (lmerTest, type III, Satterthwaite): Sum Sq, Mean Sq, NumDF, DenDF, F value, Pr(>F)
-  r.anova = {8.593562762774853425,  4.296781381387426713, 2.000000000000000000,
-             26.999999759133121557, 4.770520579591984500, 0.016821643788358862};
-  // emmeans(m, pairwise ~ category, lmer.df = "satterthwaite"): $emmeans emmean, SE, df; $contrasts
-  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail = FALSE))
-  r.emm.push_back({"Bln", {3.29375000000000506, 0.14056454509765789, 26.99999976505446497}});
-  r.emm.push_back({"Gen", {2.68750000000000089, 0.14056454509765787, 26.99999975575683564}});
-  r.emm.push_back({"Orig", {3.07500000000000018, 0.14056454509765787, 26.99999975664890783}});
-  r.contrasts.push_back({"Bln - Gen",
-                         {0.606250000000004174, 0.198788286065912340, 26.999999760342817012,
-                          3.049726983404794645, 0.013636618739918283}});
-  r.contrasts.push_back({"Bln - Orig",
-                         {0.21875000000000475, 0.19878828606591234, 26.99999976085168640,
-                          1.10041695277494211, 0.52204997097010075}});
-  r.contrasts.push_back({"Gen - Orig",
-                         {-0.38749999999999940, 0.19878828606591231, 26.99999975620485415,
-                          -1.94931003062985253, 0.14448820300670340}});
-  return r;
-}
-
-LmmReference slopes() {
-  // tests/data/analysis/lmm-slopes.tsv, read as in make_lmm_datasets.R:
-  //   d <- read.delim("lmm-slopes.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
-  //   m <- lmerTest::lmer(rating ~ category + (1 + category | participant) + (1 | stimulus), data = d)
-  LmmReference r;
-  r.file = "lmm-slopes.tsv";
-  r.slopes = true;
-  r.tight = false;
-  // getME(m, "theta"); REMLcrit(m); sigma(m); isSingular(m)
-  r.theta = {0.31739231396336265, 0.86655188045258058, -0.36381724904741108, -0.46868405205350983,
-             0.52343872683849024, 0.10394369598104161, 0.57371096697095114};
-  r.reml = 3087.3795915834976;
-  r.sigma = 0.85986360954363705;
-  r.singular = false;
-  // as.data.frame(VarCorr(m)): grp, var1, var2, vcov, sdcor
-  r.vc.push_back({"stimulus", "(Intercept)", "", 0.074482106375050872, 0.272914100725944297});
-  r.vc.push_back({"participant", "(Intercept)", "", 0.55519849095177409, 0.74511642778278220});
-  r.vc.push_back({"participant", "categoryGen", "", 0.30044194825537224, 0.54812585074540343});
-  r.vc.push_back({"participant", "categoryOrig", "", 0.41375873110780265, 0.64324080336045431});
-  r.vc.push_back(
-      {"participant", "(Intercept)", "categoryGen", -0.23309716614757464, -0.57073245597651956});
-  r.vc.push_back(
-      {"participant", "(Intercept)", "categoryOrig", -0.30028516965120211, -0.62652176079140354});
-  r.vc.push_back(
-      {"participant", "categoryGen", "categoryOrig", 0.16630065842428216, 0.47167200259712178});
-  r.vc.push_back({"Residual", "", "", 0.73936542701741237, 0.85986360954363705});
-  // coef(summary(m)): Estimate, Std. Error, df, t value, Pr(>|t|)
-  r.fixed.push_back({"(Intercept)",
-                     {3.5859374999999298e+00, 2.0695936480848098e-01, 2.0063608288699371e+01,
-                      1.7326770901709793e+01, 1.5437864140117008e-13}});
-  r.fixed.push_back({"categoryGen",
-                     {-9.5833333333330029e-01, 1.8719553349599821e-01, 2.9120228460160295e+01,
-                      -5.1194241413553128e+00, 1.7999670382414387e-05}});
-  r.fixed.push_back({"categoryOrig",
-                     {-0.013020833333259488, 0.205242458300246206, 26.534224232715207137,
-                      -0.063441226737849243, 0.949890673895790405}});
-  // anova(m) (lmerTest, type III, Satterthwaite): Sum Sq, Mean Sq, NumDF, DenDF, F value, Pr(>F)
-  r.anova = {2.4950223889157904e+01, 1.2475111944578952e+01, 2.0000000000000000e+00,
-             2.7614087034921578e+01, 1.6872728273085940e+01, 1.6307519273268910e-05};
-  // emmeans(m, pairwise ~ category, lmer.df = "satterthwaite"): $emmeans emmean, SE, df; $contrasts
-  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail = FALSE))
-  r.emm.push_back({"Bln", {3.58593749999992983, 0.20695936480848098, 20.06360828869937052}});
-  r.emm.push_back({"Gen", {2.62760416666662966, 0.18020170553977793, 21.96789149338573566}});
-  r.emm.push_back({"Orig", {3.57291666666667052, 0.17651190659490579, 22.31143911557322213}});
-  r.contrasts.push_back({"Bln - Gen",
-                         {9.5833333333330029e-01, 1.8719553349599821e-01, 2.9120228460160295e+01,
-                          5.1194241413553128e+00, 5.2275895234599190e-05}});
-  r.contrasts.push_back({"Bln - Orig",
-                         {0.013020833333259488, 0.205242458300246206, 26.534224232715207137,
-                          0.063441226737849243, 0.997783682889471502}});
-  r.contrasts.push_back({"Gen - Orig",
-                         {-0.94531250000004074519, 0.20028606080317754023, 27.18901736943115210465,
-                          -4.71981173432236822407, 0.00018304034878380282}});
-  return r;
-}
-
-LmmReference slopes_tight() {
-  // tests/data/analysis/lmm-slopes.tsv, read as in make_lmm_datasets.R:
-  //   d <- read.delim("lmm-slopes.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
-  //   m <- lmerTest::lmer(rating ~ category + (1 + category | participant) + (1 | stimulus), data = d, control = tight)
-  //   tight <- lmerControl(optCtrl = list(xtol_rel = 1e-13, xtol_abs = 1e-13, ftol_abs = 1e-14))
-  LmmReference r;
-  r.file = "lmm-slopes.tsv";
-  r.slopes = true;
-  r.tight = true;
-  // getME(m, "theta"); REMLcrit(m); sigma(m); isSingular(m)
-  r.theta = {0.31740291136612525, 0.86653894540203535, -0.36379945434262706, -0.46870115563288417,
-             0.52342740788808273, 0.10394792637313244, 0.57372692502028599};
-  r.reml = 3087.3795914769116;
-  r.sigma = 0.85986307019297736;
-  r.singular = false;
-  // as.data.frame(VarCorr(m)): grp, var1, var2, vcov, sdcor
-  r.vc.push_back({"stimulus", "(Intercept)", "", 0.074486986775640418, 0.272923041855465953});
-  r.vc.push_back({"participant", "(Intercept)", "", 0.55518121966343015, 0.74510483803517891});
-  r.vc.push_back({"participant", "categoryGen", "", 0.30042323721760389, 0.54810878228468840});
-  r.vc.push_back({"participant", "categoryOrig", "", 0.41378425466439511, 0.64326064286912121});
-  r.vc.push_back(
-      {"participant", "(Intercept)", "categoryGen", -0.23308199342514591, -0.57072195494051270});
-  r.vc.push_back(
-      {"participant", "(Intercept)", "categoryOrig", -0.30029126864136052, -0.62652490736556243});
-  r.vc.push_back(
-      {"participant", "categoryGen", "categoryOrig", 0.16629965124769075, 0.47166928634335209});
-  r.vc.push_back({"Residual", "", "", 0.73936449948169314, 0.85986307019297736});
-  // coef(summary(m)): Estimate, Std. Error, df, t value, Pr(>|t|)
-  r.fixed.push_back({"(Intercept)",
-                     {3.5859374999998956e+00, 2.0695773363418510e-01, 2.0064919559380655e+01,
-                      1.7326907465745332e+01, 1.5416570954390841e-13}});
-  r.fixed.push_back({"categoryGen",
-                     {-9.5833333333329840e-01, 1.8719456960652836e-01, 2.9122761277719974e+01,
-                      -5.1194505019438168e+00, 1.7994156183526457e-05}});
-  r.fixed.push_back({"categoryOrig",
-                     {-0.013020833333279977, 0.205248314196727011, 26.532849041943087798,
-                      -0.063439416709653126, 0.949892126082763300}});
-  // anova(m) (lmerTest, type III, Satterthwaite): Sum Sq, Mean Sq, NumDF, DenDF, F value, Pr(>F)
-  r.anova = {2.4950385985109079e+01, 1.2475192992554540e+01, 2.0000000000000000e+00,
-             2.7614474817599447e+01, 1.6872859058420925e+01, 1.6305773926553059e-05};
-  // emmeans(m, pairwise ~ category, lmer.df = "satterthwaite"): $emmeans emmean, SE, df; $contrasts
-  //   estimate, SE, df, t.ratio, p.value (Tukey: ptukey(sqrt(2) * abs(t), k, df, lower.tail = FALSE))
-  r.emm.push_back({"Bln", {3.5859374999998956, 0.2069577336341851, 20.0649195593806553}});
-  r.emm.push_back({"Gen", {2.62760416666659724, 0.18020184976563697, 21.96857180165563506}});
-  r.emm.push_back({"Orig", {3.57291666666661545, 0.17651235324292611, 22.31278191179134751}});
-  r.contrasts.push_back({"Bln - Gen",
-                         {9.5833333333329840e-01, 1.8719456960652836e-01, 2.9122761277719974e+01,
-                          5.1194505019438168e+00, 5.2260100806944543e-05}});
-  r.contrasts.push_back({"Bln - Orig",
-                         {0.013020833333279977, 0.205248314196727011, 26.532849041943087798,
-                          0.063439416709653126, 0.997783809211926220}});
-  r.contrasts.push_back({"Gen - Orig",
-                         {-0.94531250000001842970, 0.20028945653912408331, 27.18907567493657850832,
-                          -4.71973171396250368304, 0.00018307868226818957}});
+  r.file = file;
+  r.slopes = slopes;
+  r.tight = tight;
+  r.theta = b.values("theta", slopes ? 7 : 2);
+  r.reml = b.value("reml");
+  r.sigma = b.value("sigma");
+  r.singular = b.flag("singular");
+  for (const auto& v : b.rows("vc", 3, 2))
+    r.vc.emplace_back(v.labels[0], v.labels[1], v.labels[2], v.values[0], v.values[1]);
+  for (const auto& v : b.rows("fixed", 1, 5))
+    r.fixed.push_back({v.labels[0], array_of<5>(v.values)});
+  r.anova = array_of<6>(b.values("anova", 6));
+  for (const auto& v : b.rows("emm", 1, 3)) r.emm.push_back({v.labels[0], array_of<3>(v.values)});
+  for (const auto& v : b.rows("contrast", 1, 5))
+    r.contrasts.push_back({v.labels[0], array_of<5>(v.values)});
   return r;
 }
 
@@ -392,10 +121,21 @@ LinearMixedModel fit(const LmmReference& ref) {
   return fit_lmm(table, {levels.begin(), levels.end()}, o);
 }
 
-class MixedModelAgainstR : public ::testing::TestWithParam<LmmReference (*)()> {};
+struct LmmCase {
+  const char* name;
+  const char* file;
+  bool slopes, tight;
+};
+
+// How gtest names a case in its output (else it prints the struct's bytes).
+void PrintTo(const LmmCase& c, std::ostream* os) {
+  *os << c.file << (c.slopes ? " slopes" : "") << (c.tight ? " tight" : "");
+}
+
+class MixedModelAgainstR : public ::testing::TestWithParam<LmmCase> {};
 
 TEST_P(MixedModelAgainstR, EveryNumberMatches) {
-  const LmmReference ref = GetParam()();
+  const LmmReference ref = lmm_reference(GetParam().file, GetParam().slopes, GetParam().tight);
   const LinearMixedModel m = fit(ref);
   // The default fit with random slopes follows its own path to the optimum (see the top).
   const double tol = ref.slopes && !ref.tight ? 1e-4 : 1e-5, tol_df = 1e-4, tol_p = 1e-4;
@@ -491,21 +231,20 @@ TEST_P(MixedModelAgainstR, EveryNumberMatches) {
       df.what.c_str(), f.value, p.value, p_rel.value);
 }
 
-std::string data_set_name(const ::testing::TestParamInfo<LmmReference (*)()>& info) {
-  static const char* const names[] = {"Balanced", "Unbalanced", "Singular", "Slopes",
-                                      "SlopesTight"};
-  return names[info.index];
-}
 INSTANTIATE_TEST_SUITE_P(DataSets, MixedModelAgainstR,
-                         ::testing::Values(&balanced, &unbalanced, &singular, &slopes,
-                                           &slopes_tight),
-                         data_set_name);
+                         ::testing::Values(LmmCase{"Balanced", "lmm-balanced.tsv", false, false},
+                                           LmmCase{"Unbalanced", "lmm-unbalanced.tsv", false,
+                                                   false},
+                                           LmmCase{"Singular", "lmm-singular.tsv", false, false},
+                                           LmmCase{"Slopes", "lmm-slopes.tsv", true, false},
+                                           LmmCase{"SlopesTight", "lmm-slopes.tsv", true, true}),
+                         [](const auto& info) { return std::string(info.param.name); });
 
 // The balanced data with random slopes: a singular fit (a correlation at -1, a slope SD near 0)
 // whose optimum is flat along the singular directions, so theta and the tiny SDs are not
 // determined; the REML criterion, the fixed effects and the singular verdict are.
 TEST(MixedModelAgainstR, BalancedSlopesIsSingular) {
-  const LmmReference ref = balanced_slopes();
+  const LmmReference ref = lmm_reference("lmm-balanced.tsv", true, false);
   const LinearMixedModel m = fit(ref);
   EXPECT_TRUE(m.singular);
   EXPECT_FALSE(m.singular_terms.empty());
@@ -516,7 +255,7 @@ TEST(MixedModelAgainstR, BalancedSlopesIsSingular) {
 }
 
 TEST(MixedModelAgainstR, SingularNamesTheTerm) {
-  const LinearMixedModel m = fit(singular());
+  const LinearMixedModel m = fit(lmm_reference("lmm-singular.tsv", false, false));
   ASSERT_EQ(m.singular_terms.size(), 1u);
   EXPECT_EQ(m.singular_terms[0], "participant.(Intercept)");
   EXPECT_EQ(m.theta[1], 0.0);
@@ -626,8 +365,10 @@ TEST(MixedModelReport, SectionAfterTheThesisAnalysis) {
   const auto j = nlohmann::json::parse(slurp(dir / "results.json"));
   const auto& m = j.at("linear_mixed_model");
   EXPECT_EQ(m.at("formula"), "rating ~ category + (1 | participant) + (1 | stimulus)");
-  EXPECT_NEAR(m.at("reml_criterion").get<double>(), 3621.4905629231707, 1e-6);
-  EXPECT_NEAR(m.at("anova").at("den_df").get<double>(), 41.999964899327090, 1e-4);
+  const LmmReference ref =
+      lmm_reference("lmm-balanced.tsv", false, false);  // REMLcrit(m), anova(m)
+  EXPECT_NEAR(m.at("reml_criterion").get<double>(), ref.reml, 1e-6);
+  EXPECT_NEAR(m.at("anova").at("den_df").get<double>(), ref.anova[3], 1e-4);
   EXPECT_EQ(m.at("contrasts").size(), 3u);
   EXPECT_EQ(m.at("singular"), false);
   EXPECT_EQ(j.at("stimulus_means").size(), 45u);

@@ -1,6 +1,7 @@
 // The ordinal mixed model (analysis/ordinal_model.hpp) against R 4.2.2's ordinal::clmm
-// (r-cran-ordinal 2022.11.16). The data sets clmm-*.tsv and the values below were printed by
-// tests/data/analysis/make_clmm_datasets.R (its output: clmm_reference.txt); in R, per data set:
+// (r-cran-ordinal 2022.11.16). The data sets clmm-*.tsv were written by
+// tests/data/analysis/make_clmm_datasets.R, and the expected values are read from its output,
+// clmm_reference.txt; in R, per data set:
 //   library(ordinal)
 //   d <- read.delim("clmm-balanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]
 //   d$category <- factor(d$category)
@@ -8,7 +9,7 @@
 //   m0 <- clmm(ordered(rating) ~ 1 + (1 | participant) + (1 | stimulus), data = d, link = "logit")
 //   summary(m)$coefficients[, c("Estimate", "Std. Error")]; unlist(m$ST); logLik(m); logLik(m0)
 //   anova(m0, m)    # LR.stat, df, Pr(>Chisq)
-//   confint(m)      # Wald, for categoryGen and categoryOrig
+//   confint(m)      # Wald, for the category effects
 // R is not exact itself: its inner Newton stops at max |gradient| < 1e-4 and nlminb at its
 // relative tolerance, so its estimates sit up to ~2e-5 from the optimum (natlab's log-likelihood
 // is higher than R's on every data set, see LogLikelihoodIsAtLeastRs), and its standard errors
@@ -29,90 +30,58 @@
 
 #include "analysis/ordinal_model.hpp"
 #include "analysis/ratings.hpp"
+#include "r_reference.hpp"
 #include "test_support.hpp"
 
 namespace {
 
 using namespace natlab::analysis;
 
+// A block of clmm_reference.txt; its title is the data set's file and size.
+const natlab::test::RBlock& clmm_reference(const std::string& title) {
+  static const auto ref = natlab::test::RReference::read("clmm_reference.txt");
+  return ref.block(title);
+}
+
 struct ClmmReference {
   std::string file;
-  std::array<double, 6> coef, se;  // 1|2, 2|3, 3|4, 4|5, categoryGen, categoryOrig
-  std::array<double, 2> sd;        // stimulus, participant
-  std::array<double, 2> loglik;    // m, m0
-  std::array<double, 3> lrt;       // LR.stat, df, Pr(>Chisq)
-  std::array<double, 4> null_coef;
-  std::array<double, 2> null_sd;
-  std::array<double, 6> tight_coef, tight_se;
-  std::array<double, 2> tight_sd;
+  std::vector<double> coef, se;  // 1|2, 2|3, 3|4, 4|5, categoryGen, categoryOrig
+  std::vector<double> sd;        // stimulus, participant
+  std::vector<double> loglik;    // m, m0
+  std::vector<double> lrt;       // LR.stat, df, Pr(>Chisq)
+  std::vector<double> null_coef, null_sd;
+  std::vector<double> tight_coef, tight_se, tight_sd;
   double tight_loglik;
-  std::array<double, 4> wald;  // Gen lower, upper, Orig lower, upper
+  std::vector<double> wald;  // Gen lower, upper, Orig lower, upper
 };
 
+ClmmReference read_reference(const std::string& file, const std::string& size) {
+  const auto& b = clmm_reference(file + ": " + size);
+  return {file,
+          b.values("coef", 6),
+          b.values("se", 6),
+          b.values("sd", 2),
+          b.values("loglik", 2),
+          b.values("lrt", 3),
+          b.values("null_coef", 4),
+          b.values("null_sd", 2),
+          b.values("tight_coef", 6),
+          b.values("tight_se", 6),
+          b.values("tight_sd", 2),
+          b.value("tight_loglik"),
+          b.values("wald", 4)};
+}
+
 std::vector<ClmmReference> references() {
-  std::vector<ClmmReference> r(3);
-  // clmm-balanced.tsv: 1350 ratings, 10 participants, 45 stimuli (15 per category), 3 repetitions.
-  r[0].file = "clmm-balanced.tsv";
-  r[0].coef = {-1.58466192182268628, -0.27794968979927770, 0.85669777875376707,
-               2.21904216478126726,  -0.68423198201235746, 0.60252570078198575};
-  r[0].se = {0.27507046012497371, 0.27138719068640194, 0.27241365477937074,
-             0.27987740826237067, 0.20121525616330938, 0.20073971858221570};
-  r[0].sd = {0.43875799071736349, 0.72507140813352278};
-  r[0].loglik = {-2007.1674474763731, -2021.8427334670002};
-  r[0].lrt = {2.9350571981254234e+01, 2.0000000000000000e+00, 4.2325712137069495e-07};
-  r[0].null_coef = {-1.55664210527235070, -0.25091003498977960, 0.88244383109030444,
-                    2.24511059163372950};
-  r[0].null_sd = {0.68926939558953160, 0.72868436251383184};
-  r[0].tight_coef = {-1.58464814799149001, -0.27793577831250976, 0.85670413742065343,
-                     2.21906029218581491,  -0.68422908258732862, 0.60252610624228176};
-  r[0].tight_se = {0.26961583628804292, 0.26568166902847790, 0.26647418903664094,
-                   0.27394308869726175, 0.20045064955866065, 0.19981700697251539};
-  r[0].tight_sd = {0.43876410973012631, 0.72506923607602913};
-  r[0].tight_loglik = -2007.1674474664367;
-  r[0].wald = {-1.07860663723244476, -0.28985732679227005, 0.20908308209413723,
-               0.99596831946983433};
-  // clmm-unbalanced.tsv: 766 ratings (40 n/a, 60 rows dropped), 12 participants, 12/15/9 stimuli, 2 repetitions.
-  r[1].file = "clmm-unbalanced.tsv";
-  r[1].coef = {-2.01019986117503668, -0.54778460087832026, 0.64385552056167450,
-               2.07705685143544061,  -1.48137696374954708, 0.51728939428564347};
-  r[1].se = {0.30109602650252154, 0.29107538404167399, 0.29147506840402354,
-             0.30548864533336489, 0.31508947723724073, 0.35447825824579365};
-  r[1].sd = {0.69708862563790974, 0.59052863143812573};
-  r[1].loglik = {-1099.3098301356424, -1113.1491372029020};
-  r[1].lrt = {2.7678614134519194e+01, 2.0000000000000000e+00, 9.7648439503957267e-07};
-  r[1].null_coef = {-1.518388387298263309, -0.052369078756094339, 1.135418083978054549,
-                    2.561586316953430309};
-  r[1].null_sd = {1.11385239062291341, 0.59710818459592441};
-  r[1].tight_coef = {-2.01020293396174976, -0.54778804949227811, 0.64386040229250963,
-                     2.07705480325600789,  -1.48138272017782713, 0.51728598396642000};
-  r[1].tight_se = {0.30109123744732119, 0.29107062382185095, 0.29147034525877946,
-                   0.30548394853766525, 0.31508592394631396, 0.35447496975544762};
-  r[1].tight_sd = {0.69708566267282779, 0.59052605323665697};
-  r[1].tight_loglik = -1099.3098300876809;
-  r[1].wald = {-2.09894099104209175, -0.86381293645700219, -0.17747522517860037,
-               1.21205401374988719};
-  // clmm-nearzero.tsv: 1350 ratings, 10 participants, 45 stimuli; no participant effect in the
-  // data, so its SD is at the boundary (R: 1.0e-05, clmm leaves it out of the Hessian below 1e-3).
-  r[2].file = "clmm-nearzero.tsv";
-  r[2].coef = {-2.01950739568124726, -0.75062455541096529, 0.45850716290023963,
-               1.66610921522991040,  -0.81117932450038710, 0.28175317867772515};
-  r[2].se = {0.17411520152034757, 0.16446748015719972, 0.16344581647065862,
-             0.17090181494282980, 0.22765603427467968, 0.22704002851757246};
-  r[2].sd = {5.2813321682680769e-01, 1.0220167635719893e-05};
-  r[2].loglik = {-2078.1243674156804, -2088.1213985582585};
-  r[2].lrt = {1.9994062285156360e+01, 2.0000000000000000e+00, 4.5534915959147574e-05};
-  r[2].null_coef = {-1.84200061586310038, -0.57327889969772716, 0.63698793817489729,
-                    1.84485354057733208};
-  r[2].null_sd = {7.0355789423017445e-01, 5.2964449691678944e-06};
-  r[2].tight_coef = {-2.01950684300879146, -0.75062477127238836, 0.45850506173252492,
-                     1.66609940979253968,  -0.81119358808337461, 0.28172948774324069};
-  r[2].tight_se = {0.17411309307201628, 0.16446524699559792, 0.16344359713749795,
-                   0.17089960923785269, 0.22765341931162897, 0.22703637320188663};
-  r[2].tight_sd = {5.2812565510300036e-01, 2.1095505227476311e-06};
-  r[2].tight_loglik = -2078.1243674338562;
-  r[2].wald = {-1.25737695254197535, -0.36498169645879891, -0.16323710026566357,
-               0.72674345762111381};
-  return r;
+  return {
+      // 10 participants x 45 stimuli (15 per category) x 3 repetitions.
+      read_reference("clmm-balanced.tsv", "1350 ratings, 10 participants, 45 stimuli"),
+      // 40 n/a and 60 rows dropped, 12/15/9 stimuli, 2 repetitions.
+      read_reference("clmm-unbalanced.tsv", "766 ratings, 12 participants, 36 stimuli"),
+      // No participant effect in the data, so its SD is at the boundary (R: 1.0e-05, clmm leaves
+      // it out of the Hessian below 1e-3).
+      read_reference("clmm-nearzero.tsv", "1350 ratings, 10 participants, 45 stimuli"),
+  };
 }
 
 const std::vector<std::string> kLevels = {"Bln", "Gen", "Orig"};
@@ -214,15 +183,11 @@ TEST(OrdinalModel, BoundaryVarianceIsHeldOutOfTheHessian) {
 
 TEST(OrdinalModel, BothVariancesAtTheBoundary) {
   // The ANOVA tests' unbalanced.tsv (4 levels, 8 participants, 18 stimuli, dropped rows and n/a):
-  // no participant or stimulus variation left, both SDs 0, both held out of the Hessian.
-  //   d <- read.delim("unbalanced.tsv", na.strings = "n/a"); d <- d[!is.na(d$rating), ]; d$category <- factor(d$category)
-  //   m <- clmm(ordered(rating) ~ category + (1 | participant) + (1 | stimulus), data = d)
-  //   m0 <- clmm(ordered(rating) ~ 1 + (1 | participant) + (1 | stimulus), data = d)
-  //   summary(m)$coefficients[, 1:2]; unlist(m$ST); 2 * (logLik(m) - logLik(m0))
-  const std::array<double, 7> coef{-2.0166908669, 0.5110847998, 1.9203157929, 3.7807371335,
-                                   0.3854577093,  1.4320296259, 2.4120719960};
-  const std::array<double, 7> se{0.4492368893, 0.3367802673, 0.3835374190, 0.4822323428,
-                                 0.4990499052, 0.5351821885, 0.4680303105};
+  // no participant or stimulus variation left, both SDs 0, both held out of the Hessian. R's
+  // values: the last block of clmm_reference.txt (make_clmm_datasets.R's report("unbalanced.tsv")).
+  const auto& ref = clmm_reference("unbalanced.tsv: 121 ratings, 8 participants, 18 stimuli");
+  const auto& coef = ref.values("coef", 7);
+  const auto& se = ref.values("se", 7);
   const OrdinalAnalysis a =
       analyze_ordinal(read_ratings({natlab::test::fixture("analysis/unbalanced.tsv")}),
                       {"Bln", "Gen", "Mix", "Orig"});
@@ -232,9 +197,10 @@ TEST(OrdinalModel, BothVariancesAtTheBoundary) {
   ASSERT_EQ(c.size(), 7u);
   EXPECT_LT(max_abs_diff(c, coef.data()), 1e-4);
   EXPECT_LT(max_abs_diff(e, se.data()), 1e-4);
-  EXPECT_TRUE(a.fit.participant_at_boundary && a.fit.stimulus_at_boundary);  // R: ST 0, 0
-  EXPECT_NEAR(a.lr, 24.38395333, 1e-4);
-  EXPECT_EQ(a.lr_df, 3);
+  EXPECT_EQ(ref.values("sd", 2), (std::vector<double>{0, 0}));  // R: ST 0, 0
+  EXPECT_TRUE(a.fit.participant_at_boundary && a.fit.stimulus_at_boundary);
+  EXPECT_NEAR(a.lr, ref.values("lrt", 3)[0], 1e-4);
+  EXPECT_EQ(a.lr_df, ref.values("lrt", 3)[1]);
 }
 
 TEST(OrdinalModel, AnalyticGradientMatchesFiniteDifferences) {

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "r_reference.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -31,12 +32,14 @@ TEST(OrdinalCli, AnalyzeReportsTheOrdinalModel) {
   const auto j = nlohmann::json::parse(read(out / "results.json"));
   const auto& o = j["ordinal_model"];
   ASSERT_TRUE(o.is_object());
-  // R (ordinal_model_test.cpp): categoryGen -0.68423198201235746, logLik -2007.1674474763731, LR 29.350571981254234
-  EXPECT_NEAR(o["effects"][0]["estimate"].get<double>(), -0.68423198201235746, 1e-4);
+  // R: clmm_reference.txt (make_clmm_datasets.R): categoryGen, logLik(m), anova(m0, m)'s LR.
+  const auto ref = natlab::test::RReference::read("clmm_reference.txt");
+  const auto& b = ref.block("clmm-balanced.tsv: 1350 ratings, 10 participants, 45 stimuli");
+  EXPECT_NEAR(o["effects"][0]["estimate"].get<double>(), b.values("coef", 6)[4], 1e-4);
   EXPECT_EQ(o["effects"][0]["name"], "categoryGen");
   EXPECT_EQ(o["thresholds"][0]["name"], "1|2");
-  EXPECT_NEAR(o["log_likelihood"].get<double>(), -2007.1674474763731, 1e-4);
-  EXPECT_NEAR(o["lr_test"]["statistic"].get<double>(), 29.350571981254234, 1e-4);
+  EXPECT_NEAR(o["log_likelihood"].get<double>(), b.values("loglik", 2)[0], 1e-4);
+  EXPECT_NEAR(o["lr_test"]["statistic"].get<double>(), b.values("lrt", 3)[0], 1e-4);
   const std::string md = read(out / "report.md");
   const auto thesis = md.find("## One-way ANOVA"), ordinal = md.find("## Ordinal mixed model");
   ASSERT_NE(ordinal, std::string::npos) << md;

@@ -11,13 +11,13 @@
 #include <gtest/gtest.h>
 
 #include <boost/math/distributions/students_t.hpp>
+#include <array>
 #include <cmath>
-#include <fstream>
 #include <iostream>
-#include <sstream>
 
 #include "analysis/studentized_range.hpp"
 #include "core/error.hpp"
+#include "r_reference.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -28,25 +28,18 @@ struct Row {
   double k, df, x, a, b, c = 0, d = 0;
 };
 
-std::vector<Row> read_tsv(const std::string& name) {
-  std::ifstream in(natlab::test::fixture("analysis/" + name));
-  EXPECT_TRUE(in) << name;
-  std::string line;
-  std::getline(in, line);
+// The rows of a reference table as (k, df, x, a, b, c, d), taken from the columns named in
+// `columns` in that order (c and d stay 0 where the name is empty).
+std::vector<Row> read_tsv(const std::string& name, const std::array<const char*, 7>& columns) {
+  const auto t = natlab::test::RTable::read(name);
+  std::array<std::size_t, 7> at{};
+  for (std::size_t i = 0; i < 7; ++i) at[i] = *columns[i] ? t.column(columns[i]) : t.columns.size();
+  auto get = [&](const std::vector<double>& r, std::size_t i) {
+    return at[i] < r.size() ? r[at[i]] : 0.0;
+  };
   std::vector<Row> rows;
-  while (std::getline(in, line)) {
-    std::istringstream ss(line);
-    std::string f[7];
-    int n = 0;
-    while (n < 7 && std::getline(ss, f[n], '\t')) ++n;
-    auto num = [](const std::string& s) { return s == "Inf" ? INFINITY : std::stod(s); };
-    Row r{num(f[0]), num(f[1]), num(f[2]), num(f[3]), num(f[4])};
-    if (n == 7) {
-      r.c = num(f[5]);
-      r.d = num(f[6]);
-    }
-    rows.push_back(r);
-  }
+  for (const auto& r : t.rows)
+    rows.push_back({get(r, 0), get(r, 1), get(r, 2), get(r, 3), get(r, 4), get(r, 5), get(r, 6)});
   return rows;
 }
 
@@ -58,7 +51,8 @@ TEST_P(PtukeyGrid, MatchesR) {
   const int k = GetParam();
   int checked = 0, r_inexact = 0;
   double worst_r = 0, worst_int = 0;
-  for (const Row& row : read_tsv("ptukey_reference.tsv")) {
+  for (const Row& row : read_tsv("ptukey_reference.tsv",
+                                 {"k", "df", "q", "lower", "upper", "lower_int", "upper_int"})) {
     if (row.k != k) continue;
     for (bool upper : {false, true}) {
       const double r_value = upper ? row.b : row.a, integral = upper ? row.d : row.c;
@@ -150,11 +144,7 @@ TEST(Ptukey, RejectsBadParameters) {
   EXPECT_THROW(ptukey(1, 1, 10), natlab::Error);
   EXPECT_THROW(ptukey(1, 3, 0.5), natlab::Error);
   EXPECT_THROW(qtukey(1.5, 3, 10), natlab::Error);
-  try {
-    StudentizedRange(1, 10);
-  } catch (const natlab::Error& e) {
-    EXPECT_STREQ(e.what(), "studentized range: need at least 2 means, got 1");
-  }
+  EXPECT_THROW_MSG(StudentizedRange(1, 10), "studentized range: need at least 2 means, got 1");
 }
 
 class QtukeyGrid : public ::testing::TestWithParam<int> {};
@@ -169,7 +159,8 @@ TEST_P(QtukeyGrid, MatchesRAndInvertsPtukey) {
   // R returns NaN (no convergence) at p = 0.05, k = 20; those rows check only the inversion.
   const int k = GetParam();
   double worst = 0;
-  for (const Row& row : read_tsv("qtukey_reference.tsv")) {
+  for (const Row& row :
+       read_tsv("qtukey_reference.tsv", {"k", "df", "p", "q_lower", "q_upper", "", ""})) {
     if (row.k != k || row.x == 0.9 || row.x == 0.5) continue;
     const double q = qtukey(row.x, k, row.df);
     const double tol = row.df >= 10 ? 1e-6 : 1e-4;

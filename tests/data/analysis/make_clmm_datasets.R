@@ -1,10 +1,12 @@
 # Writes the data sets of tests/analysis/ordinal_model_test.cpp (clmm-*.tsv, study-app TSV layout)
-# and prints R's cumulative link mixed models for them (package ordinal) as C++ initialisers:
+# and prints R's cumulative link mixed models for them (package ordinal), which the test reads
+# (tests/analysis/r_reference.hpp); R 4.2.2, r-cran-ordinal 2022.11.16:
 #   cd tests/data/analysis && Rscript make_clmm_datasets.R > clmm_reference.txt
 # Ratings come from a latent logistic model: y* = effect[category] + a[participant] + b[stimulus]
 # + logistic noise, cut at fixed thresholds into 1..5.
 options(digits = 17)
 suppressPackageStartupMessages(library(ordinal))
+source("study_tsv.R")
 make <- function(name, effect, sd_part, sd_stim, n_part, n_stim, reps, seed, drop = 0, na = 0,
                  cuts = c(-2, -0.7, 0.5, 1.8)) {
   set.seed(seed)
@@ -24,13 +26,7 @@ make <- function(name, effect, sd_part, sd_stim, n_part, n_stim, reps, seed, dro
   }
   d <- do.call(rbind, rows)
   d <- d[order(d$participant, d$trial), ]
-  if (na > 0) d$rating[sample(nrow(d), na)] <- "n/a"
-  if (drop > 0) d <- d[-sample(nrow(d), drop), ]
-  write.table(d, paste0("clmm-", name, ".tsv"), sep = "\t", quote = FALSE, row.names = FALSE)
-  d <- read.delim(paste0("clmm-", name, ".tsv"), na.strings = "n/a")
-  d <- d[!is.na(d$rating), ]
-  d$category <- factor(d$category)
-  d
+  write_study(d, paste0("clmm-", name, ".tsv"), na, drop)
 }
 cpp <- function(x) paste(format(unname(x), digits = 17), collapse = ", ")
 values <- function(m) {
@@ -38,10 +34,10 @@ values <- function(m) {
   list(coef = s[, "Estimate"], se = s[, "Std. Error"], sd = unlist(m$ST), ll = as.numeric(logLik(m)),
        maxgrad = max(abs(m$gradient)))
 }
-report <- function(name, d) {
-  cat("// ---- clmm-", name, ".tsv: ", nrow(d), " ratings, ", nlevels(factor(d$participant)), " participants, ",
+report <- function(file, d) {
+  cat("// ---- ", file, ": ", nrow(d), " ratings, ", nlevels(factor(d$participant)), " participants, ",
       nlevels(factor(d$stimulus)), " stimuli\n", sep = "")
-  cat("// d <- read.delim(\"clmm-", name, ".tsv\", na.strings = \"n/a\"); d <- d[!is.na(d$rating), ]; ",
+  cat("// d <- read.delim(\"", file, "\", na.strings = \"n/a\"); d <- d[!is.na(d$rating), ]; ",
       "d$category <- factor(d$category)\n", sep = "")
   cat("// m <- clmm(ordered(rating) ~ category + (1 | participant) + (1 | stimulus), data = d, link = \"logit\")\n")
   m <- clmm(ordered(rating) ~ category + (1 | participant) + (1 | stimulus), data = d, link = "logit")
@@ -84,10 +80,13 @@ report <- function(name, d) {
 }
 balanced <- make("balanced", c(Bln = 0, Gen = -1.2, Orig = 0.4), sd_part = 0.8, sd_stim = 0.5,
                  n_part = 10, n_stim = 15, reps = 3, seed = 11)
-report("balanced", balanced)
+report("clmm-balanced.tsv", balanced)
 unbalanced <- make("unbalanced", c(Bln = 0, Gen = -0.8, Orig = 0.5), sd_part = 0.6, sd_stim = 0.7,
                    n_part = 12, n_stim = c(12, 15, 9), reps = 2, seed = 12, drop = 60, na = 40)
-report("unbalanced", unbalanced)
+report("clmm-unbalanced.tsv", unbalanced)
 nearzero <- make("nearzero", c(Bln = 0, Gen = -1, Orig = 0.3), sd_part = 0, sd_stim = 0.6,
                  n_part = 10, n_stim = 15, reps = 3, seed = 13)
-report("nearzero", nearzero)
+report("clmm-nearzero.tsv", nearzero)
+# The ANOVA tests' unbalanced.tsv (written by make_datasets.R; 4 levels, 8 participants, 18
+# stimuli): no participant or stimulus variation left, both SDs at the boundary.
+report("unbalanced.tsv", read_ratings("unbalanced.tsv"))

@@ -1,8 +1,10 @@
 # Writes the test data sets of tests/analysis (study-app TSV layout, with extra columns) and
-# prints R's results for them as C++ initialisers for tests/analysis/against_r_test.cpp.
+# prints R's results for them, which tests/analysis/against_r_test.cpp reads (through
+# tests/analysis/r_reference.hpp):
 #   cd tests/data/analysis && Rscript make_datasets.R > r_reference.txt
 options(digits = 17)
 source("ptukey_integrate.R")
+source("study_tsv.R")
 make <- function(name, means, n_part, n_stim, reps, seed, drop = 0, na = 0) {
   set.seed(seed)
   cats <- names(means)
@@ -18,13 +20,7 @@ make <- function(name, means, n_part, n_stim, reps, seed, drop = 0, na = 0) {
     }
   }
   d <- do.call(rbind, rows)
-  if (na > 0) d$rating[sample(nrow(d), na)] <- "n/a"
-  if (drop > 0) d <- d[-sample(nrow(d), drop), ]
-  write.table(d, paste0(name, ".tsv"), sep = "\t", quote = FALSE, row.names = FALSE)
-  d <- read.delim(paste0(name, ".tsv"), na.strings = "n/a")
-  d <- d[!is.na(d$rating), ]
-  d$category <- factor(d$category)
-  d
+  write_study(d, paste0(name, ".tsv"), na, drop)
 }
 cpp <- function(x) paste(format(x, digits = 17), collapse = ", ")
 report <- function(name, d) {

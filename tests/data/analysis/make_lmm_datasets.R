@@ -1,11 +1,13 @@
 # Writes the data sets of tests/analysis/mixed_model_test.cpp (study-app TSV layout) and prints
-# lme4 / lmerTest / emmeans results for them as C++ initialisers (R 4.2.2, lme4 1.1-31, lmerTest
-# 3.1-3, emmeans 1.8.4-1, Debian's r-cran-* packages):
+# lme4 / lmerTest / emmeans results for them, which the test reads through
+# tests/analysis/r_reference.hpp (R 4.2.2, lme4 1.1-31, lmerTest 3.1-3, emmeans 1.8.4-1,
+# Debian's r-cran-* packages):
 #   cd tests/data/analysis && Rscript make_lmm_datasets.R > lmm_reference.txt
 # Ratings are simulated with crossed random effects (participant intercepts, optionally slopes per
 # category, stimulus intercepts), rounded and clipped to the 1-5 scale.
 options(digits = 17)
 suppressMessages({ library(lmerTest); library(emmeans) })
+source("study_tsv.R")
 make <- function(name, means, n_part, n_stim, reps, seed, sd_p = 0.5, sd_s = 0.4, sd_e = 0.9, sd_slope = 0,
                  drop = 0, na = 0) {
   set.seed(seed)
@@ -33,13 +35,7 @@ make <- function(name, means, n_part, n_stim, reps, seed, sd_p = 0.5, sd_s = 0.4
     }
   }
   d <- do.call(rbind, rows)
-  if (na > 0) d$rating[sample(nrow(d), na)] <- "n/a"
-  if (drop > 0) d <- d[-sample(nrow(d), drop), ]
-  write.table(d, paste0(name, ".tsv"), sep = "\t", quote = FALSE, row.names = FALSE)
-  d <- read.delim(paste0(name, ".tsv"), na.strings = "n/a")
-  d <- d[!is.na(d$rating), ]
-  d$category <- factor(d$category)
-  d
+  write_study(d, paste0(name, ".tsv"), na, drop)
 }
 cpp <- function(x) paste(format(unname(x), digits = 17), collapse = ", ")
 # tight: the optimum itself rather than where lme4's default stopping rules leave BOBYQA.
