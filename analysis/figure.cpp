@@ -224,6 +224,59 @@ std::string tick_text(double v, double step) {
   return format_fixed(v, decimals);
 }
 
+// A tick: where it is on its axis, in points, and its label.
+struct Tick {
+  double at;
+  std::string text;
+};
+
+// Ticks at the values `t` (labels with as many decimals as their step needs), placed by `pos`;
+// those outside [lo, hi] are left out.
+template <class Pos>
+std::vector<Tick> value_ticks(const std::vector<double>& t, Pos&& pos, double lo = -INFINITY,
+                              double hi = INFINITY) {
+  std::vector<Tick> out;
+  const double step = t.size() > 1 ? t[1] - t[0] : 1;
+  for (double v : t)
+    if (v >= lo - 1e-12 && v <= hi + 1e-12) out.push_back({pos(v), tick_text(v, step)});
+  return out;
+}
+
+// The plot area of the scatter, item and line plots, in points.
+struct PlotArea {
+  double left, top, width, height;
+};
+
+// What the scatter, item and line plots share: a white page, the x and y axis lines of the plot
+// area, their ticks and labels, the axis titles and the title above the plot.
+void draw_frame(cairo_t* cr, double page_height, const PlotArea& a,
+                const std::vector<Tick>& x_ticks, const std::vector<Tick>& y_ticks,
+                const std::string& x_label, const std::string& y_label, const std::string& title) {
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_paint(cr);
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  const double bottom = a.top + a.height;
+  cairo_set_line_width(cr, 1.0);
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_SQUARE);
+  line(cr, a.left, bottom, a.left + a.width, bottom);
+  line(cr, a.left, a.top, a.left, bottom);
+  for (const Tick& t : x_ticks) {
+    line(cr, t.at, bottom, t.at, bottom + 4);
+    text_at(cr, t.text, t.at, bottom + 7, 9.5, 0.5, 0.0);
+  }
+  for (const Tick& t : y_ticks) {
+    line(cr, a.left - 4, t.at, a.left, t.at);
+    text_at(cr, t.text, a.left - 7, t.at, 9.5, 1.0, 0.5);
+  }
+  text_at(cr, x_label, a.left + a.width / 2, page_height - 8, 11, 0.5, 1.0);
+  cairo_save(cr);
+  cairo_translate(cr, 14, a.top + a.height / 2);
+  cairo_rotate(cr, -M_PI / 2);
+  text_at(cr, y_label, 0, 0, 11, 0.5, 0.5);
+  cairo_restore(cr);
+  if (!title.empty()) text_at(cr, title, a.left + a.width / 2, 6, 10.5, 0.5, 0.0);
+}
+
 // Okabe-Ito colours.
 constexpr double palette[][3] = {
     {0.0, 0.447, 0.698},   {0.902, 0.624, 0.0},   {0.835, 0.369, 0.0},   {0.0, 0.620, 0.451},
@@ -255,13 +308,9 @@ void marker(cairo_t* cr, std::size_t group, double x, double y, double size) {
 }
 
 void draw_scatter(cairo_t* cr, const ScatterSpec& f) {
-  const double W = f.width_pt, H = f.height_pt;
-  cairo_set_source_rgb(cr, 1, 1, 1);
-  cairo_paint(cr);
-  cairo_set_source_rgb(cr, 0, 0, 0);
   const double legend_w = 70;
   const double left = 52, right = 12 + legend_w, top = f.title.empty() ? 10 : 26, bottom = 46;
-  const double pw = W - left - right, ph = H - top - bottom;
+  const double pw = f.width_pt - left - right, ph = f.height_pt - top - bottom;
   double xlo = 0, xhi = 1, ylo = 0, yhi = 1;
   if (!f.points.empty()) {
     xlo = xhi = f.points.front().x;
@@ -275,26 +324,8 @@ void draw_scatter(cairo_t* cr, const ScatterSpec& f) {
   const double inset = 6;  // points on the lowest tick stay off the axis line
   auto X = [&](double v) { return left + inset + (pw - inset) * (v - x0) / (x1 - x0); };
   auto Y = [&](double v) { return top + (ph - inset) * (1.0 - (v - y0) / (y1 - y0)); };
-
-  cairo_set_line_width(cr, 1.0);
-  cairo_set_line_cap(cr, CAIRO_LINE_CAP_SQUARE);
-  line(cr, left, top + ph, left + pw, top + ph);
-  line(cr, left, top, left, top + ph);
-  for (double v : xt) {
-    line(cr, X(v), top + ph, X(v), top + ph + 4);
-    text_at(cr, tick_text(v, xt.size() > 1 ? xt[1] - xt[0] : 1), X(v), top + ph + 7, 9.5, 0.5, 0.0);
-  }
-  for (double v : yt) {
-    line(cr, left - 4, Y(v), left, Y(v));
-    text_at(cr, tick_text(v, yt.size() > 1 ? yt[1] - yt[0] : 1), left - 7, Y(v), 9.5, 1.0, 0.5);
-  }
-  text_at(cr, f.x_label, left + pw / 2, H - 8, 11, 0.5, 1.0);
-  cairo_save(cr);
-  cairo_translate(cr, 14, top + ph / 2);
-  cairo_rotate(cr, -M_PI / 2);
-  text_at(cr, f.y_label, 0, 0, 11, 0.5, 0.5);
-  cairo_restore(cr);
-  if (!f.title.empty()) text_at(cr, f.title, left + pw / 2, 6, 10.5, 0.5, 0.0);
+  draw_frame(cr, f.height_pt, {left, top, pw, ph}, value_ticks(xt, X), value_ticks(yt, Y),
+             f.x_label, f.y_label, f.title);
 
   // Least-squares line over the points' x range, dashed grey.
   if (f.points.size() >= 2) {
@@ -332,32 +363,15 @@ void draw_scatter(cairo_t* cr, const ScatterSpec& f) {
 // to right (so that equal means stay apart), markers as the cue figure's, and a black line at the
 // mean of the column.
 void draw_items(cairo_t* cr, const ItemFigureSpec& f) {
-  const double W = f.width_pt, H = f.height_pt;
-  cairo_set_source_rgb(cr, 1, 1, 1);
-  cairo_paint(cr);
-  cairo_set_source_rgb(cr, 0, 0, 0);
   const double left = 52, right = 12, top = f.title.empty() ? 10 : 26, bottom = 46;
-  const double pw = W - left - right, ph = H - top - bottom;
+  const double pw = f.width_pt - left - right, ph = f.height_pt - top - bottom;
   const auto yt = nice_ticks(f.y_min, f.y_max);
   const double y0 = yt.front(), y1 = yt.back();
   auto Y = [&](double v) { return top + ph * (1.0 - (v - y0) / (y1 - y0)); };
   const std::size_t n = f.levels.size();
   const double slot = pw / static_cast<double>(std::max<std::size_t>(n, 1));
-  cairo_set_line_width(cr, 1.0);
-  cairo_set_line_cap(cr, CAIRO_LINE_CAP_SQUARE);
-  line(cr, left, top + ph, left + pw, top + ph);
-  line(cr, left, top, left, top + ph);
-  for (double v : yt) {
-    line(cr, left - 4, Y(v), left, Y(v));
-    text_at(cr, tick_text(v, yt.size() > 1 ? yt[1] - yt[0] : 1), left - 7, Y(v), 9.5, 1.0, 0.5);
-  }
-  text_at(cr, f.x_label, left + pw / 2, H - 8, 11, 0.5, 1.0);
-  cairo_save(cr);
-  cairo_translate(cr, 14, top + ph / 2);
-  cairo_rotate(cr, -M_PI / 2);
-  text_at(cr, f.y_label, 0, 0, 11, 0.5, 0.5);
-  cairo_restore(cr);
-  if (!f.title.empty()) text_at(cr, f.title, left + pw / 2, 6, 10.5, 0.5, 0.0);
+  draw_frame(cr, f.height_pt, {left, top, pw, ph}, {}, value_ticks(yt, Y), f.x_label, f.y_label,
+             f.title);
   for (std::size_t g = 0; g < n; ++g) {
     const double cx = left + slot * (static_cast<double>(g) + 0.5);
     cairo_set_source_rgb(cr, 0, 0, 0);
@@ -422,15 +436,11 @@ void write_scatter_png(const ScatterSpec& f, const std::string& path, double sca
 namespace {
 
 void draw_lines(cairo_t* cr, const LinePlotSpec& f) {
-  const double W = f.width_pt, H = f.height_pt;
-  cairo_set_source_rgb(cr, 1, 1, 1);
-  cairo_paint(cr);
-  cairo_set_source_rgb(cr, 0, 0, 0);
   double legend_w = 0;
   for (const auto& s : f.series)
     legend_w = std::max(legend_w, 22 + 5.6 * static_cast<double>(s.label.size()));
   const double left = 52, right = 12 + legend_w, top = f.title.empty() ? 10 : 26, bottom = 46;
-  const double pw = W - left - right, ph = H - top - bottom;
+  const double pw = f.width_pt - left - right, ph = f.height_pt - top - bottom;
   std::vector<double> xs;
   for (const auto& s : f.series)
     for (double x : s.x)
@@ -443,27 +453,11 @@ void draw_lines(cairo_t* cr, const LinePlotSpec& f) {
     return left + inset + (pw - 2 * inset) * (xs.size() > 1 ? (std::log(v) - lx0) / span : 0.5);
   };
   auto Y = [&](double v) { return top + ph * (1.0 - (v - f.y_min) / (f.y_max - f.y_min)); };
-  cairo_set_line_width(cr, 1.0);
-  cairo_set_line_cap(cr, CAIRO_LINE_CAP_SQUARE);
-  line(cr, left, top + ph, left + pw, top + ph);
-  line(cr, left, top, left, top + ph);
-  for (double v : xs) {
-    line(cr, X(v), top + ph, X(v), top + ph + 4);
-    text_at(cr, format_number(v, 6), X(v), top + ph + 7, 9.5, 0.5, 0.0);
-  }
-  const auto yt = nice_ticks(f.y_min, f.y_max);
-  for (double v : yt) {
-    if (v < f.y_min - 1e-12 || v > f.y_max + 1e-12) continue;
-    line(cr, left - 4, Y(v), left, Y(v));
-    text_at(cr, tick_text(v, yt.size() > 1 ? yt[1] - yt[0] : 1), left - 7, Y(v), 9.5, 1.0, 0.5);
-  }
-  text_at(cr, f.x_label, left + pw / 2, H - 8, 11, 0.5, 1.0);
-  cairo_save(cr);
-  cairo_translate(cr, 14, top + ph / 2);
-  cairo_rotate(cr, -M_PI / 2);
-  text_at(cr, f.y_label, 0, 0, 11, 0.5, 0.5);
-  cairo_restore(cr);
-  if (!f.title.empty()) text_at(cr, f.title, left + pw / 2, 6, 10.5, 0.5, 0.0);
+  std::vector<Tick> x_ticks;  // one at every x of the data
+  for (double v : xs) x_ticks.push_back({X(v), format_number(v, 6)});
+  draw_frame(cr, f.height_pt, {left, top, pw, ph}, x_ticks,
+             value_ticks(nice_ticks(f.y_min, f.y_max), Y, f.y_min, f.y_max), f.x_label, f.y_label,
+             f.title);
   if (f.reference_y) {
     cairo_save(cr);
     const double dash[] = {4.0, 3.0};
