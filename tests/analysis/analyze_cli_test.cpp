@@ -127,8 +127,10 @@ TEST(AnalyzeCli, RatingsOffTheScaleStopOrAreLeftOutAndCounted) {
   const auto j = nlohmann::json::parse(read_text(out / "results.json"));
   EXPECT_EQ(j["input"]["n_out_of_scale"], 4);
   EXPECT_EQ(j["input"]["n_ratings"], 90);
-  EXPECT_NEAR(j["anova"]["between"]["f"].get<double>(), 12.103487490523122,
-              1e-9);  // as the clean file
+  EXPECT_NEAR(
+      j["anova"]["between"]["f"].get<double>(),
+      natlab::test::RReference::read("r_reference.txt").block("strong.tsv").values("anova", 8)[6],
+      1e-9);  // as the clean file (strong.tsv), R's aov F
   // On a 0-100 scale the same values are in range except 3.5 and -1.
   r = run_natlab("analyze " + (d / "off.tsv") + " --out " + out.path.string() + " --scale 0,100");
   EXPECT_EQ(r.exit_code, 1);
@@ -228,12 +230,14 @@ TEST(AnalyzeCli, ManyLevelsStayFastAndLeaveOutTheFigure) {
 
 TEST(AnalyzeCli, StimuliAddsTheRatingsAndMotionCuesSection) {
   // A made-up stimulus set of 6 stimuli and two participants' ratings: the faster the planted
-  // foot, the lower the rating. R: x <- c(0.01, 0.02, 0.05, 0.06, 0.3, 0.4); y <- c(4.5, 4, 4, 3.5, 2, 1.5)
-  //   cor.test(x, y): r = -0.98273102786948907, p = 0.0004447511436952597 (R 4.2.2, digits = 17)
-  //   cor.test(x, y, method = "spearman", exact = FALSE): rho = -0.98561076060916231
-  TempDir d;
-  const double x[] = {0.01, 0.02, 0.05, 0.06, 0.3, 0.4};
+  // foot, the lower the rating. The cue x, the mean ratings y and R's cor.test of them: block
+  // "cli" of cue_correlations_reference.txt (cue_correlations.R).
+  const auto ref = natlab::test::RReference::read("cue_correlations_reference.txt");
+  const auto& cli = ref.block("cli");
+  const std::vector<double>& x = cli.values("x", 6);
   const int a[] = {5, 4, 4, 3, 2, 1}, b[] = {4, 4, 4, 4, 2, 2};
+  for (int i = 0; i < 6; ++i) ASSERT_EQ((a[i] + b[i]) / 2.0, cli.values("y", 6)[i]) << i;
+  TempDir d;
   const char* cat[] = {"Orig", "Orig", "Bln", "Bln", "Gen", "Gen"};
   nlohmann::json m = {{"format", "natlab-stimulus-set"},
                       {"stimuli", nlohmann::json::array()},
@@ -264,9 +268,9 @@ TEST(AnalyzeCli, StimuliAddsTheRatingsAndMotionCuesSection) {
   EXPECT_EQ(c["n_stimuli"], 6);
   EXPECT_EQ(c["strongest"], "planted_foot_speed_m_per_s");
   EXPECT_EQ(c["figure"], "cues.svg");
-  EXPECT_NEAR(c["cues"][0]["pearson"]["r"].get<double>(), -0.98273102786948907, 1e-12);
-  EXPECT_NEAR(c["cues"][0]["pearson"]["p"].get<double>(), 0.0004447511436952597, 1e-12);
-  EXPECT_NEAR(c["cues"][0]["spearman"]["r"].get<double>(), -0.98561076060916231, 1e-12);
+  EXPECT_NEAR(c["cues"][0]["pearson"]["r"].get<double>(), cli.values("pearson", 4)[0], 1e-12);
+  EXPECT_NEAR(c["cues"][0]["pearson"]["p"].get<double>(), cli.values("pearson", 4)[3], 1e-12);
+  EXPECT_NEAR(c["cues"][0]["spearman"]["r"].get<double>(), cli.values("spearman", 2)[0], 1e-12);
   EXPECT_TRUE(c["cues"][1]["pearson"]["r"].is_null());  // frozen frames never vary here
   EXPECT_DOUBLE_EQ(c["cues"][0]["medians"]["Gen"].get<double>(), 0.35);
   EXPECT_DOUBLE_EQ(c["spread_mm"]["Orig"].get<double>(), 150.0);

@@ -29,3 +29,8 @@ report("frozen",
 report("weak",
        c(0.61, 0.55, 0.72, 0.66, 0.58, 6.1, 5.2, 0.49, 0.80, 0.63),
        c(3.2, 3.8, 3.1, 3.5, 2.9, 3.3, 3.6, 3.4, 3.0, 3.7))
+# natlab analyze --stimuli on a made-up set of 6 stimuli (tests/analysis/analyze_cli_test.cpp):
+# y is the mean of two participants' ratings (5, 4, 4, 3, 2, 1 and 4, 4, 4, 4, 2, 2).
+report("cli",
+       c(0.01, 0.02, 0.05, 0.06, 0.3, 0.4),
+       c(4.5, 4, 4, 3.5, 2, 1.5))
