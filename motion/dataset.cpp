@@ -242,34 +242,37 @@ Dataset load_dataset(const std::string& path) {
     if (ds.skeleton.parents[j] < -1 || ds.skeleton.parents[j] >= static_cast<int>(j))
       throw Error(path + ": meta.json: skeleton.parents[" + std::to_string(j) +
                   "] = " + std::to_string(ds.skeleton.parents[j]) + " is not an earlier joint");
-  const int v = ds.file_version;
+  const int version = ds.file_version;
   // Version 1 holds the clips as they are, version 2 as codes (motion/clip_codes.hpp).
-  const auto& clips = member(a, v == 1 ? "clips" : kPositionCodesMember, path, v);
+  const auto& clips = member(a, version == 1 ? "clips" : kPositionCodesMember, path, version);
   if (clips.shape.size() != 3)
-    throw Error(path + (v == 1 ? ": member 'clips' must be N × window × dims"
-                               : ": member 'position_codes' must be N × 63 × window"));
+    throw Error(path + (version == 1 ? ": member 'clips' must be N × window × dims"
+                                     : ": member 'position_codes' must be N × 63 × window"));
   std::int64_t n = clips.shape[0];
-  if (v == 1) {
+  if (version == 1) {
     expect_shape(clips, {n, ds.window, ds.dims}, path, "clips");
   } else {
     expect_shape(clips, {n, kFirstVelocityChannel, ds.window}, path, kPositionCodesMember);
-    codes.positions = clips;
-    codes.velocities = member(a, kVelocityCodesMember, path, v);
-    expect_shape(codes.velocities, {n, ds.dims - kFirstVelocityChannel, ds.window}, path,
+    const auto& velocities = member(a, kVelocityCodesMember, path, version);
+    expect_shape(velocities, {n, ds.dims - kFirstVelocityChannel, ds.window}, path,
                  kVelocityCodesMember);
-    codes.negative_zeros = member(a, kNegativeZerosMember, path, v);
+    member(a, kNegativeZerosMember, path, version);
+    // Moved, not copied: the codes are tens of MB.
+    codes.positions = std::move(a.arrays.at(kPositionCodesMember));
+    codes.velocities = std::move(a.arrays.at(kVelocityCodesMember));
+    codes.negative_zeros = std::move(a.arrays.at(kNegativeZerosMember));
   }
-  const auto& labels = member(a, "labels", path, v);
+  const auto& labels = member(a, "labels", path, version);
   expect_shape(labels, {n}, path, "labels");
-  const auto& split = member(a, "split", path, v);
+  const auto& split = member(a, "split", path, version);
   expect_shape(split, {n}, path, "split");
-  const auto& origins = member(a, "origins", path, v);
+  const auto& origins = member(a, "origins", path, version);
   expect_shape(origins, {n, 3}, path, "origins");
-  expect_shape(member(a, "mean", path, v), {ds.dims}, path, "mean");
-  expect_shape(member(a, "std", path, v), {ds.dims}, path, "std");
+  expect_shape(member(a, "mean", path, version), {ds.dims}, path, "mean");
+  expect_shape(member(a, "std", path, version), {ds.dims}, path, "std");
   if (n > INT32_MAX) throw Error(path + ": too many clips");
-  ds.clips = v == 1 ? npy::to_f32(clips, path + ": clips")
-                    : decode_clip_codes(codes, static_cast<int>(n), ds.window, ds.dims, path);
+  ds.clips = version == 1 ? npy::to_f32(clips, path + ": clips")
+                          : decode_clip_codes(codes, static_cast<int>(n), ds.window, ds.dims, path);
   ds.labels = npy::to_i32(labels, path + ": labels");
   for (auto v : npy::to_i32(split, path + ": split")) {
     if (v != 0 && v != 1)
@@ -283,7 +286,7 @@ Dataset load_dataset(const std::string& path) {
   // Joint positions are metres and velocities metres or radians per frame: 1e6 is far beyond
   // any motion, while a NaN or 1e30 here would turn the model and every stimulus into NaN.
   // Decoded codes are finite and within ±2^24 × 2^-5 already (clip_codes.hpp).
-  if (v == 1)
+  if (version == 1)
     npy::check_finite(ds.clips, clips.shape, path + ": member 'clips' (clip, frame, channel)", 1e6);
   npy::check_finite(ds.origins, origins.shape, path + ": member 'origins' (clip, x/z/heading)",
                     1e6);
