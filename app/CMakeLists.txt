@@ -39,7 +39,8 @@ natlab_helper(natlab-study main_study.cpp SOURCES ${NATLAB_STUDY_COMMANDS} LIBS 
 
 add_executable(natlab main.cpp dispatch.cpp helper_commands.cpp ${COMMAND_SOURCES} ${HELPER_PARTS})
 target_link_libraries(natlab PRIVATE natlab_cli natlab::motion natlab::analysis natlab::web)
-target_link_libraries(natlab PRIVATE natlab::session)  # natlab power: the protocol's [session] table
+# natlab power: the whole protocol, its [session] table and the rest (torch- and GL-free readers)
+target_link_libraries(natlab PRIVATE natlab::session natlab::protocol)
 natlab_warnings(natlab)
 set_target_properties(natlab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 

@@ -1,7 +1,6 @@
 // natlab power: the power of a planned study by simulation (analysis/power.hpp), the design from
 // a protocol file. Runs no model, so it lives in natlab itself (no libtorch, no SDL).
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -21,6 +20,7 @@
 #include "core/error.hpp"
 #include "core/toml_section.hpp"
 #include "experiment/session_protocol.hpp"
+#include "generator/protocol.hpp"
 
 namespace natlab::cli {
 namespace {
@@ -119,32 +119,16 @@ void read_results(const std::string& path, const an::PowerDesign& design, an::Po
 }
 
 // The design from a protocol file: the stimulus counts of [stimuli.gen], [stimuli.orig] and
-// [stimuli.bln] (defaults 15), and the [session] table (repetitions, the scale) by the study
-// app's own parser, which rejects an unknown key there. natlab::protocol's full check of
-// [stimuli] and [render] needs the renderer (FFmpeg, EGL), which natlab's own commands do not
-// load; here an unknown top-level table is an error, and `natlab stimuli build` checks the rest.
+// [stimuli.bln], the [session] repetitions and scale. The whole file is checked by the readers
+// `stimuli build` and `run` use, so a typo anywhere in it is "FILE:LINE: KEY: what" here too.
 an::PowerDesign read_design(const std::string& path) {
   const TomlFile file = TomlFile::read(path, "protocol");
-  TomlSection root = file.root();
-  int version = 1;
-  root.integer("version", version, 1, 1);
-  std::string name;
-  root.string("name", name);
-  std::vector<std::pair<std::string, int>> counts{
-      {"Bln", 15}, {"Gen", 15}, {"Orig", 15}};  // sorted, as natlab analyze
-  if (auto stimuli = root.table("stimuli")) {
-    for (auto& [level, count] : counts) {
-      std::string key = level;
-      for (auto& c : key) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-      if (auto t = stimuli->table(key)) t->integer("count", count, 0, 10000);
-    }
-  }
-  root.skip("render");
-  root.skip("session");
-  root.finish();
+  const Protocol protocol = parse_protocol(file);
   const experiment::SessionProtocol session = experiment::parse_session_protocol(file);
   an::PowerDesign design;
-  for (const auto& [level, count] : counts)
+  for (const auto& [level, count] : {std::pair{"Bln", protocol.stimuli.bln},
+                                     {"Gen", protocol.stimuli.gen},
+                                     {"Orig", protocol.stimuli.orig}})  // sorted, as natlab analyze
     if (count > 0) design.levels.push_back(level), design.stimuli.push_back(count);
   design.repetitions = session.repetitions;
   design.scale_min = 1;

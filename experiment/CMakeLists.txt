@@ -13,7 +13,8 @@ natlab_warnings(natlab_session)
 # executable runs it; its browser files are experiment/web/.
 add_library(natlab_web web_export.cpp mp4_info.cpp)
 add_library(natlab::web ALIAS natlab_web)
-target_link_libraries(natlab_web PUBLIC natlab::session natlab::core PRIVATE natlab::stimulus_manifest tomlplusplus::tomlplusplus PkgConfig::LIBZIP)
+# natlab::protocol (generator/protocol.cpp) checks the protocol's other tables; torch- and GL-free.
+target_link_libraries(natlab_web PUBLIC natlab::session natlab::core PRIVATE natlab::protocol natlab::stimulus_manifest tomlplusplus::tomlplusplus PkgConfig::LIBZIP)
 natlab_warnings(natlab_web)
 
 add_library(natlab_experiment

@@ -18,6 +18,7 @@
 #include "core/paths.hpp"
 #include "experiment/mp4_info.hpp"
 #include "experiment/session_protocol.hpp"
+#include "generator/protocol.hpp"
 #include "stimuli/stimulus_manifest.hpp"
 
 namespace natlab::experiment {
@@ -34,38 +35,24 @@ std::string number(double v) {
   return buf;
 }
 
-// What the protocol's [stimuli] and [render] tables ask of the set and the screen: only the keys
-// export needs, type-checked (`stimuli build` and `render` check the rest of those tables).
+// What the protocol's [stimuli] and [render] tables ask of the set and the screen, read by the
+// reader `stimuli build` and `run` use (generator/protocol.hpp), so the whole file is checked.
 struct SetNeeds {
-  std::string name = "naturalness";
-  int frames = 240, fps = 60;
-  std::map<std::string, int> counts{{"Gen", 15}, {"Orig", 15}, {"Bln", 15}};
-  std::string background = "#000000", figure = "#ffffff";
+  std::string name;
+  int frames = 0, fps = 0;
+  std::map<std::string, int> counts;
+  std::string background, figure;  // "#rrggbb"
 };
 
 SetNeeds read_set_needs(const TomlFile& file) {
-  SetNeeds n;
-  TomlSection root = file.root();
-  root.string("name", n.name);
-  if (auto stimuli = root.table("stimuli")) {
-    stimuli->integer("frames", n.frames, 1, 100000);
-    stimuli->integer("fps", n.fps, 1, 1000);
-    for (const char* category : {"gen", "orig", "bln"})
-      if (auto t = stimuli->table(category)) {
-        const std::string name = category[0] == 'g' ? "Gen" : category[0] == 'o' ? "Orig" : "Bln";
-        t->integer("count", n.counts[name], 0, 100000);
-      }
-  }
-  if (auto render = root.table("render"))
-    for (auto [key, out] : {std::pair{"background", &n.background}, {"figure", &n.figure}}) {
-      std::string v;
-      if (!render->string(key, v)) continue;
-      const bool ok = v.size() == 7 && v[0] == '#' &&
-                      v.find_first_not_of("0123456789abcdefABCDEF", 1) == std::string::npos;
-      if (!ok) throw render->error(key, "expected a colour \"#rrggbb\"");
-      *out = v;
-    }
-  return n;
+  const Protocol p = parse_protocol(file);
+  const StimulusProtocol& st = p.stimuli;
+  return {p.name,
+          st.frames,
+          st.fps,
+          {{"Gen", st.gen}, {"Orig", st.orig}, {"Bln", st.bln}},
+          colour_text(p.render.style.background),
+          colour_text(p.render.style.figure)};
 }
 
 struct CheckedSet {

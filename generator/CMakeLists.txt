@@ -1,11 +1,12 @@
 find_package(Torch REQUIRED)
 find_package(tomlplusplus REQUIRED)
 
-# The protocol file's stimulus and render tables: plain C++ (TOML), no torch, so the commands
-# that only read a protocol (natlab run, render) stay free of libtorch.
+# The protocol file's top level and [stimuli] table, with the renderer's [render] table reader:
+# plain C++ (TOML), no torch, GL or FFmpeg, so every command that reads a protocol (natlab run,
+# render, power, export web) checks all of it without loading libtorch or the renderer.
 add_library(natlab_protocol protocol.cpp)
 add_library(natlab::protocol ALIAS natlab_protocol)
-target_link_libraries(natlab_protocol PUBLIC natlab::stimuli natlab::motion natlab::core PRIVATE tomlplusplus::tomlplusplus)
+target_link_libraries(natlab_protocol PUBLIC natlab::render_options natlab::motion natlab::core)
 natlab_warnings(natlab_protocol)
 
 add_library(natlab_generator

@@ -1,6 +1,9 @@
 #pragma once
 // The study protocol file (TOML, see docs/protocol.md): the stimulus set and how it is rendered.
-// The study app's issue adds the [session] table; this parser leaves [session] to it.
+// This reader reads the top level and [stimuli]; [render] is the renderer's table
+// (stimuli/render_table.hpp), [session] the study app's (experiment/session_protocol.hpp). No
+// libtorch, no GL, no FFmpeg: natlab's own commands (power, export web) check a whole protocol
+// with it.
 //
 // Every value has a default; an unknown key, a wrong type or an impossible value is a
 // natlab::Error of the form "FILE:LINE: KEY: what is wrong".
@@ -11,8 +14,7 @@
 
 #include "core/toml_section.hpp"
 #include "motion/foot_lock.hpp"
-#include "stimuli/render.hpp"
-#include "stimuli/video.hpp"
+#include "stimuli/render_table.hpp"
 
 namespace natlab {
 
@@ -37,12 +39,6 @@ struct StimulusProtocol {
   // every stimulus of every category, with the same options (motion/foot_lock.hpp).
   bool foot_lock = false;
   FootLockOptions foot_lock_options;
-};
-
-struct RenderProtocol {
-  RenderStyle style;
-  CameraOptions camera;
-  VideoOptions video;
 };
 
 struct Protocol {

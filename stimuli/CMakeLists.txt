@@ -1,5 +1,12 @@
+# What a stimulus looks like and how its video is encoded: the style, camera and encoder options,
+# their ranges and the protocol's [render] table reader. Plain C++ (no GL, FFmpeg or cairo), so
+# the protocol reader and natlab's own commands (power, export web) check them without the renderer.
+add_library(natlab_render_options camera.cpp render_style.cpp video_options.cpp render_table.cpp)
+add_library(natlab::render_options ALIAS natlab_render_options)
+target_link_libraries(natlab_render_options PUBLIC natlab::motion natlab::core)
+natlab_warnings(natlab_render_options)
+
 add_library(natlab_stimuli
-  camera.cpp
   gl_api.cpp
   render.cpp
   gl_context.cpp
@@ -14,7 +21,7 @@ find_package(Threads REQUIRED)
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libswscale libavutil)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
-target_link_libraries(natlab_stimuli PUBLIC natlab::motion natlab::core
+target_link_libraries(natlab_stimuli PUBLIC natlab::render_options natlab::motion natlab::core
   PRIVATE OpenGL::EGL PkgConfig::FFMPEG PkgConfig::CAIRO Threads::Threads)
 natlab_warnings(natlab_stimuli)
 

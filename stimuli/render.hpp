@@ -16,36 +16,12 @@
 #include "motion/skeleton.hpp"
 #include "motion/vec3.hpp"
 #include "stimuli/camera.hpp"
+#include "stimuli/render_style.hpp"
 
 namespace natlab {
 
 // Resolves a GL entry point by name (eglGetProcAddress, SDL_GL_GetProcAddress, …).
 using GlProcLoader = void* (*)(const char* name);
-
-struct Rgb {
-  float r = 1, g = 1, b = 1;  // 0..1
-  bool operator==(const Rgb&) const = default;
-};
-// "#rrggbb" → Rgb; throws natlab::Error otherwise.
-Rgb parse_colour(const std::string& hex);
-
-struct RenderStyle {
-  int width = 1280, height = 720;  // pixels of the video / offscreen image
-  int samples = 0;                 // MSAA samples of the offscreen framebuffer; 0: none, the shader
-                                   // anti-aliases edges (llvmpipe: at most 4, and 4× costs ~6×)
-  Rgb background{0, 0, 0};
-  Rgb figure{1, 1, 1};
-  double bone_width_px = 8;  // full width of every bone; joints are discs of this diameter
-  bool head_marker = true;   // a disc on the Head joint
-  double head_diameter_px = 28;
-  bool floor_line = false;  // a line along the floor (y = 0) through the target
-  Rgb floor_colour{0.5f, 0.5f, 0.5f};
-  double floor_width_px = 2;
-  bool shadow = false;  // the figure flattened onto the floor, drawn first
-  Rgb shadow_colour{0.25f, 0.25f, 0.25f};
-
-  void validate() const;  // throws natlab::FieldError naming the protocol key
-};
 
 class StickFigureRenderer {
  public:

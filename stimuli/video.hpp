@@ -7,15 +7,9 @@
 #include <string>
 #include <vector>
 
-namespace natlab {
+#include "stimuli/video_options.hpp"
 
-struct VideoOptions {
-  int fps = 60;
-  int crf = 18;                   // x264 constant rate factor, 0 (lossless) .. 51
-  std::string preset = "medium";  // x264 preset: ultrafast … veryslow
-  int threads = 0;                // encoder threads; 0: FFmpeg chooses
-  void validate() const;          // throws natlab::FieldError naming the protocol key
-};
+namespace natlab {
 
 class VideoWriter {
  public:

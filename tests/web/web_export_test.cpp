@@ -273,6 +273,20 @@ TEST(WebProtocol, OnlineKeysAreOptionalAndChecked) {
                    "s.toml:2: session.online.save_url: expected a string");
 }
 
+// The site's colours are the protocol's [render] colours, as the lab app draws them.
+TEST_F(WebExport, ColoursComeFromTheProtocolsRenderTable) {
+  std::ofstream(out_ / "colours.toml")
+      << kSmallProtocol << "[render]\nbackground = \"#1A2b3C\"\nfigure = \"#ffeedd\"\n";
+  natlab::experiment::WebExportOptions o;
+  o.protocol = out_ / "colours.toml";
+  o.stimuli = six();
+  const nlohmann::json config = natlab::experiment::web_study_config(o);
+  EXPECT_EQ(config["render"]["background"], "#1a2b3c");
+  EXPECT_EQ(config["render"]["figure"], "#ffeedd");
+  o.protocol = small_protocol();
+  EXPECT_EQ(natlab::experiment::web_study_config(o)["render"]["background"], "#000000");
+}
+
 TEST_F(WebExport, WritesASelfContainedSite) {
   const fs::path site = out_.path / "site";
   auto r = run_natlab("export web " + small_protocol() + " --stimuli " + six() + " --out " +
@@ -418,6 +432,10 @@ TEST_F(WebExport, BadInputIsAClearErrorAndWritesNothing) {
   std::ofstream(out_ / "typo.toml") << kSmallProtocol << "confirm = true\n";
   expect_error(out_ / "typo.toml" + " --stimuli " + six(), "session.online.confirm: unknown key",
                site);
+  // ...and one in the renderer's table: export checks the whole file, as `run` does.
+  std::ofstream(out_ / "render-typo.toml") << kSmallProtocol << "[render]\nbone_widht = 6\n";
+  expect_error(out_ / "render-typo.toml" + " --stimuli " + six(),
+               out_ / "render-typo.toml" + ":19: render.bone_widht: unknown key", site);
   // An output folder that exists is never written into.
   fs::create_directory(site);
   std::ofstream(site / "keep.txt") << "mine";
