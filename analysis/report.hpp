@@ -5,6 +5,7 @@
 //   report.md and report.html (tables as a paper writes them), figure.svg and figure.png; with the
 //   stimulus set's cues also cues.csv (one row per cue) and cues.svg, cues.png (the cue figure).
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -17,6 +18,17 @@ inline constexpr const char* results_format = "natlab-analysis-results";
 inline constexpr int results_version = 1;
 
 nlohmann::json to_json(const StudyResults& r);
+
+// What a planned study takes from an analysed one (natlab power --from): from its results.json the
+// mean rating per level and, where the linear mixed model was fitted, its SDs (R's VarCorr:
+// participant and stimulus intercepts, residual); else the ANOVA's residual SD (sqrt of MS within).
+struct FittedEffects {
+  std::map<std::string, double> means;  // level → mean of its ratings
+  double sd_participant = 0, sd_stimulus = 0, sd_residual = 1;
+  bool from_mixed_model = false;  // the SDs are the linear mixed model's
+};
+// Reads results.json as to_json writes it; throws natlab::Error "PATH: what is wrong".
+FittedEffects read_fitted_effects(const std::string& path);
 
 // A small document model rendered both as Markdown and as HTML. In text, *x* is italic.
 struct ReportTable {

@@ -6,6 +6,8 @@
 #include "analysis/format.hpp"
 #include "analysis/report.hpp"
 #include "core/build_info.hpp"
+#include "core/error.hpp"
+#include "core/output_file.hpp"
 
 namespace natlab::analysis {
 namespace fs = std::filesystem;
@@ -310,6 +312,56 @@ json to_json(const StudyResults& r) {
   j["ordinal_model"] = r.ordinal ? ordinal_json(r) : json(nullptr);
   j["notes"] = r.notes;
   return j;
+}
+
+FittedEffects read_fitted_effects(const std::string& path) {
+  json j;
+  try {
+    j = json::parse(output::read_text_file(path, path));
+  } catch (const json::exception& e) {
+    throw Error(path + ": not JSON (" + std::string(e.what()) + ")");
+  }
+  if (!j.is_object() || !j.contains("format") || j["format"] != results_format)
+    throw Error(path + ": not a natlab analysis (results.json of natlab analyze, format " +
+                results_format + ")");
+  const json version = j.value("version", json(nullptr));
+  if (!version.is_number_integer() || version.get<long long>() != results_version)
+    throw Error(path + ": results version " + version.dump() + ", but this natlab reads version " +
+                std::to_string(results_version));
+  for (const char* member : {"descriptives", "anova"})
+    if (!j.contains(member)) throw Error(path + ": no \"" + std::string(member) + "\" member");
+  FittedEffects f;
+  try {
+    for (const auto& d : j.at("descriptives"))
+      if (d.contains("ratings") && d["ratings"].contains("mean") &&
+          d["ratings"]["mean"].is_number())
+        f.means[d.at("level").get<std::string>()] = d["ratings"]["mean"].get<double>();
+    const auto& ms = j.at("anova").at("within").at("ms");
+    if (ms.is_number()) f.sd_residual = std::sqrt(ms.get<double>());
+    // The linear mixed model's variance components (as R's VarCorr: group, var1, var2, sd).
+    const json* vc = nullptr;
+    if (j.contains("linear_mixed_model") && j["linear_mixed_model"].is_object() &&
+        j["linear_mixed_model"].contains("variance_components"))
+      vc = &j["linear_mixed_model"]["variance_components"];
+    if (vc && vc->is_array()) {
+      auto text = [](const json& v, const char* key) {
+        return v.contains(key) && v[key].is_string() ? v[key].get<std::string>() : std::string();
+      };
+      for (const auto& v : *vc) {
+        if (!v.is_object() || !v.contains("sd") || !v["sd"].is_number() || !text(v, "var2").empty())
+          continue;
+        const std::string group = text(v, "group"), var1 = text(v, "var1");
+        const double sd = v["sd"].get<double>();
+        if (group == "participant" && var1 == "(Intercept)") f.sd_participant = sd;
+        if (group == "stimulus" && var1 == "(Intercept)") f.sd_stimulus = sd;
+        if (group == "Residual") f.sd_residual = sd;
+      }
+      f.from_mixed_model = true;
+    }
+  } catch (const json::exception& e) {
+    throw Error(path + ": " + e.what());
+  }
+  return f;
 }
 
 }  // namespace natlab::analysis

@@ -1,11 +1,14 @@
 #pragma once
 // Options that several commands share, parsed the same way everywhere.
 #include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <string>
 
 #include <CLI/CLI.hpp>
+
+#include "core/error.hpp"
 
 namespace natlab::cli {
 
@@ -24,6 +27,22 @@ inline CLI::Validator seed_validator() {
         return {};
       },
       "", "seed");
+}
+
+// A number given as text ("2.5", "-1e3"; "inf" only where `allow_infinity`), taken whole: "2.5x",
+// "" or "nan" are the error "WHAT: 'S' is not a number".
+inline double parse_number(const std::string& s, const std::string& what,
+                           bool allow_infinity = false) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(s, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (s.empty() || used != s.size() || std::isnan(v) || (std::isinf(v) && !allow_infinity))
+    throw natlab::Error(what + ": '" + s + "' is not a number");
+  return v;
 }
 
 inline CLI::Option* add_seed_option(CLI::App* app, std::uint64_t& seed,

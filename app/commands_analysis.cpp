@@ -2,9 +2,7 @@
 // range distribution (R's ptukey/qtukey) on the command line.
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
-#include <limits>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -15,7 +13,9 @@
 #include "analysis/report.hpp"
 #include "analysis/studentized_range.hpp"
 #include "analysis/study.hpp"
+#include "app/cli_options.hpp"
 #include "app/commands.hpp"
+#include "app/written_files.hpp"
 #include "core/error.hpp"
 
 namespace natlab::cli {
@@ -39,21 +39,8 @@ struct AnalyzeOptions {
   bool random_slopes = false;  // lmm: (1 + by | participant)
 };
 
-double parse_number(const std::string& s, const std::string& what) {
-  if (s == "inf" || s == "Inf" || s == "infinity") return std::numeric_limits<double>::infinity();
-  std::size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(s, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != s.size() || s.empty()) throw Error(what + " '" + s + "' is not a number");
-  return v;
-}
-
 int parse_k(const std::string& s) {
-  double k = parse_number(s, "K");
+  double k = parse_number(s, "K", true);
   if (k != std::floor(k) || k < 2 || k > 1e6)
     throw Error("K '" + s + "' must be a whole number of means >= 2");
   return static_cast<int>(k);
@@ -159,11 +146,7 @@ void run_analyze(const AnalyzeOptions& o) {
                 << ", rho = " << an::format_fixed(q.spearman.r, 3) << "\n";
   }
   for (const auto& n : r.notes) std::cout << "note: " << n << "\n";
-  std::cout << "wrote";
-  for (std::size_t i = 0; i < written.size(); ++i)
-    std::cout << (i ? ", " : " ")
-              << (i ? std::filesystem::path(written[i]).filename().string() : written[i]);
-  std::cout << "\n";
+  print_written(std::cout, written);
 }
 
 }  // namespace
@@ -255,9 +238,9 @@ void add_analysis_commands(CLI::App& app) {
   ptukey->add_flag("--upper", pt->upper,
                    "print the upper tail P(Q > q), accurate far out (not 1 - lower)");
   ptukey->callback([pt] {
-    double q = parse_number(pt->x, "Q");
+    double q = parse_number(pt->x, "Q", true);
     if (!(q >= 0) && !std::isinf(q)) throw Error("Q '" + pt->x + "' must be >= 0");
-    double v = an::ptukey(q, parse_k(pt->k), parse_number(pt->df, "DF"), !pt->upper);
+    double v = an::ptukey(q, parse_k(pt->k), parse_number(pt->df, "DF", true), !pt->upper);
     std::cout << (v == 0 && q > 0 && pt->upper ? std::string("< 1e-300") : print_value(v)) << "\n";
   });
   auto qt = std::make_shared<TukeyArgs>();
@@ -269,8 +252,8 @@ void add_analysis_commands(CLI::App& app) {
   qtukey->add_option("DF", qt->df, "degrees of freedom (>= 1, or inf)")->required();
   qtukey->add_flag("--upper", qt->upper, "P is an upper-tail probability P(Q > q)");
   qtukey->callback([qt] {
-    double v = an::qtukey(parse_number(qt->x, "P"), parse_k(qt->k), parse_number(qt->df, "DF"),
-                          !qt->upper);
+    double v = an::qtukey(parse_number(qt->x, "P", true), parse_k(qt->k),
+                          parse_number(qt->df, "DF", true), !qt->upper);
     std::cout << print_value(v) << "\n";
   });
 }

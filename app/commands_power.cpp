@@ -3,20 +3,18 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
-#include <map>
 #include <memory>
 #include <sstream>
 #include <thread>
 
-#include <nlohmann/json.hpp>
-
 #include "analysis/format.hpp"
 #include "analysis/power.hpp"
+#include "analysis/report.hpp"
 #include "app/cli_options.hpp"
 #include "app/commands.hpp"
 #include "app/progress.hpp"
+#include "app/written_files.hpp"
 #include "core/error.hpp"
 #include "core/toml_section.hpp"
 #include "experiment/session_protocol.hpp"
@@ -44,78 +42,36 @@ struct PowerCommandOptions {
   std::string out;
 };
 
-double parse_double(const std::string& s, const std::string& what) {
-  std::size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(s, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (s.empty() || used != s.size() || !std::isfinite(v))
-    throw Error(what + ": '" + s + "' is not a number");
-  return v;
-}
-
 // The fitted analysis's means per level, and SDs: from its linear mixed model's variance
 // components where results.json has them, else the ANOVA's residual SD only.
 void read_results(const std::string& path, const an::PowerDesign& design, an::PowerEffects& e,
                   std::vector<std::string>& notes, bool& have_sds) {
-  std::ifstream in(path);
-  if (!in) throw Error("--from: cannot open '" + path + "'");
-  nlohmann::json j;
+  an::FittedEffects fitted;
   try {
-    j = nlohmann::json::parse(in);
-  } catch (const std::exception& ex) {
-    throw Error("--from " + path + ": not JSON (" + std::string(ex.what()) + ")");
+    fitted = an::read_fitted_effects(path);
+  } catch (const Error& ex) {
+    throw Error("--from: " + std::string(ex.what()));
   }
-  if (!j.is_object() || j.value("format", "") != "natlab-analysis-results")
-    throw Error(
-        "--from " + path +
-        ": not a natlab analysis (results.json of natlab analyze, format natlab-analysis-results)");
-  std::map<std::string, double> means;
-  for (const auto& d : j.at("descriptives"))
-    if (d.contains("ratings") && d["ratings"].contains("mean") && d["ratings"]["mean"].is_number())
-      means[d.at("level").get<std::string>()] = d["ratings"]["mean"].get<double>();
   e.means.clear();
   for (const auto& l : design.levels) {
-    auto it = means.find(l);
-    if (it == means.end())
-      throw Error("--from " + path + ": has no mean rating for level '" + l + "' of the protocol");
+    auto it = fitted.means.find(l);
+    if (it == fitted.means.end())
+      throw Error("--from: " + path + ": has no mean rating for level '" + l + "' of the protocol");
     e.means.push_back(it->second);
   }
-  const auto& ms = j.at("anova").at("within").at("ms");
-  e.sd_residual = ms.is_number() ? std::sqrt(ms.get<double>()) : 1.0;
-  e.sd_participant = e.sd_stimulus = 0;
-  have_sds = false;
-  // The linear mixed model's variance components (as R's VarCorr: group, var1, var2, variance, sd).
-  const nlohmann::json* vc = nullptr;
-  if (j.contains("linear_mixed_model") && j["linear_mixed_model"].is_object() &&
-      j["linear_mixed_model"].contains("variance_components"))
-    vc = &j["linear_mixed_model"]["variance_components"];
-  if (vc && vc->is_array()) {
-    auto text = [](const nlohmann::json& v, const char* key) {
-      return v.contains(key) && v[key].is_string() ? v[key].get<std::string>() : std::string();
-    };
-    for (const auto& v : *vc) {
-      if (!v.is_object() || !v.contains("sd") || !v["sd"].is_number() || !text(v, "var2").empty())
-        continue;
-      const std::string group = text(v, "group"), var1 = text(v, "var1");
-      const double sd = v["sd"].get<double>();
-      if (group == "participant" && var1 == "(Intercept)") e.sd_participant = sd;
-      if (group == "stimulus" && var1 == "(Intercept)") e.sd_stimulus = sd;
-      if (group == "Residual") e.sd_residual = sd;
-    }
-    have_sds = true;
+  e.sd_participant = fitted.sd_participant;
+  e.sd_stimulus = fitted.sd_stimulus;
+  e.sd_residual = fitted.sd_residual;
+  have_sds = fitted.from_mixed_model;
+  if (fitted.from_mixed_model)
     notes.push_back(
         "means per level and SDs of participants, stimuli and residual from the linear mixed model "
         "in " +
         path);
-  } else {
+  else
     notes.push_back(
         "means per level and the residual SD (sqrt of the ANOVA's MS within) from " + path +
         "; it has no linear mixed model, so the participant and stimulus SDs are 0 unless given");
-  }
 }
 
 // The design from a protocol file: the stimulus counts of [stimuli.gen], [stimuli.orig] and
@@ -170,7 +126,7 @@ void run_power(const PowerCommandOptions& o) {
                     "' in the protocol's design (levels: " + known + ")");
       }
       e.means[static_cast<std::size_t>(it - design.levels.begin())] =
-          ref + parse_double(item.substr(eq + 1), "--effect " + level);
+          ref + parse_number(item.substr(eq + 1), "--effect " + level);
     }
   }
   if (o.sd_participant_set) e.sd_participant = o.sd_participant;
@@ -182,7 +138,7 @@ void run_power(const PowerCommandOptions& o) {
   std::stringstream list(o.participants);
   for (std::string item; std::getline(list, item, ',');) {
     if (item.empty()) continue;
-    const double v = parse_double(item, "--participants");
+    const double v = parse_number(item, "--participants");
     if (v != std::floor(v) || v < 2 || v > 1e6)
       throw Error("--participants: '" + item + "' is not a whole number of participants >= 2");
     po.participants.push_back(static_cast<int>(v));
@@ -271,10 +227,7 @@ void run_power(const PowerCommandOptions& o) {
   for (std::size_t i = notes.size(); i < r.notes.size(); ++i)
     std::cout << "note: " << r.notes[i] << "\n";
   if (!o.out.empty()) {
-    const auto written = an::write_power_report(r, o.out);
-    std::cout << "wrote";
-    for (std::size_t i = 0; i < written.size(); ++i) std::cout << (i ? ", " : " ") << written[i];
-    std::cout << "\n";
+    print_written(std::cout, an::write_power_report(r, o.out));
   } else {
     std::cout << "(--out DIR writes power.json, power.csv and the figure power.svg/png)\n";
   }

@@ -63,5 +63,57 @@ TEST(PowerProtocol, AWholeProtocolIsCheckedWithoutLibtorchOrTheRenderer) {
         << "natlab power loads " << library;
 }
 
+// --from reads results.json through analysis's one reader (beside its writer); what is wrong with
+// the file is named, and the files power writes are listed as analyze lists its own.
+TEST(PowerProtocol, FromResultsJsonNamesWhatIsWrongAndOutListsTheFiles) {
+  test::TempDir dir;
+  const std::string protocol = std::string(NATLAB_TEST_DATA) + "/../../protocols/naturalness.toml";
+  struct Case {
+    std::string file, text, message;
+  };
+  const std::vector<Case> cases = {
+      {"other.json", R"({"format": "natlab-power-results", "version": 1})",
+       "other.json: not a natlab analysis (results.json of natlab analyze, format "
+       "natlab-analysis-results)"},
+      {"v2.json", R"({"format": "natlab-analysis-results", "version": 2})",
+       "v2.json: results version 2, but this natlab reads version 1"},
+      {"text.json", "not json", "text.json: not JSON"},
+      {"empty.json", R"({"format": "natlab-analysis-results", "version": 1})",
+       "empty.json: no \"descriptives\" member"},
+      {"gen.json",
+       R"({"format": "natlab-analysis-results", "version": 1, "anova": {"within": {"ms": 1}},
+           "descriptives": [{"level": "Gen", "ratings": {"mean": 2.5}}]})",
+       "gen.json: has no mean rating for level 'Bln' of the protocol"},
+  };
+  for (const auto& c : cases) {
+    std::ofstream(dir / c.file) << c.text;
+    auto r = test::run_natlab("power " + protocol + " --from " + dir / c.file);
+    EXPECT_EQ(r.exit_code, 1) << c.file << "\n" << r.output;
+    EXPECT_NE(r.output.find("natlab: error: --from: " + dir / c.message), std::string::npos)
+        << c.file << "\n"
+        << r.output;
+  }
+  auto r = test::run_natlab("power " + protocol + " --from " + dir / "none.json");
+  EXPECT_NE(r.output.find("natlab: error: --from: cannot open " + dir / "none.json"),
+            std::string::npos)
+      << r.output;
+  // Three levels and the ANOVA's MS within (SDs 0, 0, sqrt 0.64), then the files power writes.
+  std::ofstream(dir / "three.json") << R"({"format": "natlab-analysis-results", "version": 1,
+      "anova": {"within": {"ms": 0.64}}, "descriptives": [
+      {"level": "Gen", "ratings": {"mean": 2.5}}, {"level": "Orig", "ratings": {"mean": 3.5}},
+      {"level": "Bln", "ratings": {"mean": 3.0}}]})";
+  r = test::run_natlab("power " + protocol + " --from " + dir / "three.json" +
+                       " --participants 3 --simulations 5 --out " + dir / "power");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("assumed: mean rating Bln 3.00, Gen 2.50, Orig 3.50; SD participant "
+                          "0.00, stimulus 0.00, residual 0.80"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(
+      r.output.find("wrote " + dir / "power/power.json" + ", power.csv, power.svg, power.png\n"),
+      std::string::npos)
+      << r.output;
+}
+
 }  // namespace
 }  // namespace natlab
