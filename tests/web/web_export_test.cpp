@@ -73,6 +73,22 @@ std::string chromium() {
   return "";
 }
 
+// Why a browser test cannot run here ("" when it can): it needs chromium and python3 (the
+// site's server and the driver, tests/web/run_browser.py).
+std::string browser_missing() {
+  if (chromium().empty())
+    return "chromium is absent: the exported study is not run in a browser (apt-get install "
+           "chromium)";
+  if (!have("python3")) return "python3 is absent: no server for the browser test";
+  return "";
+}
+
+// tests/web/run_browser.py in chromium with ARGS (" --site S --data D --participants …").
+natlab::test::CommandResult run_browser(const std::string& args) {
+  return run_shell("python3 " + repo() + "/tests/web/run_browser.py --chromium " + chromium() +
+                   args);
+}
+
 // Nothing of SITE left behind: neither the folder nor a temporary SITE.tmp-* beside it.
 bool nothing_written(const fs::path& site) {
   if (fs::exists(site)) return false;
@@ -455,22 +471,17 @@ TEST_F(WebExport, BadInputIsAClearErrorAndWritesNothing) {
 // trials in the schedule's order, natlab analyze reads them, and the rating screen looks as
 // expected. About 30 s.
 TEST_F(WebExport, ThreeSimulatedParticipantsInChromium) {
-  const std::string browser = chromium();
-  if (browser.empty())
-    GTEST_SKIP() << "chromium is absent: the exported study is not run in a browser (apt-get "
-                    "install chromium)";
-  if (!have("python3")) GTEST_SKIP() << "python3 is absent: no server for the browser test";
+  if (const std::string why = browser_missing(); !why.empty()) GTEST_SKIP() << why;
   const fs::path site = out_.path / "site", data = out_.path / "data",
                  shot = out_.path / "rating.png";
   auto r = run_natlab("export web " + small_protocol() + " --stimuli " + six() + " --out " +
                       site.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::vector<std::string> participants = {"p01", "p02", "5f1a2b3c4d5e6f7a8b9c0d1e"};
-  auto run = run_shell("python3 " + repo() + "/tests/web/run_browser.py --chromium " + browser +
-                       " --site " + site.string() + " --data " + data.string() +
-                       " --participants p01,p02,5f1a2b3c4d5e6f7a8b9c0d1e --query "
-                       "'sim_rate=8&sim_rt=150' --screenshot " +
-                       shot.string() + " --timeout 100");
+  auto run = run_browser(" --site " + site.string() + " --data " + data.string() +
+                         " --participants p01,p02,5f1a2b3c4d5e6f7a8b9c0d1e --query "
+                         "'sim_rate=8&sim_rt=150' --screenshot " +
+                         shot.string() + " --timeout 100");
   ASSERT_EQ(run.exit_code, 0) << run.output;
   auto m = nlohmann::json::parse(slurp(six() + "/manifest.json"));
   for (const auto& p : participants) {
@@ -538,11 +549,7 @@ TEST_F(WebExport, ThreeSimulatedParticipantsInChromium) {
 // (jsPsych's data-only simulation: no video plays, the timeline and schedule are the real ones),
 // sent as jsPsych's CSV, which natlab analyze reads together with JSON files and the lab app's TSV.
 TEST_F(WebExport, TheShippedDesignInChromium) {
-  const std::string browser = chromium();
-  if (browser.empty())
-    GTEST_SKIP() << "chromium is absent: the exported study is not run in a browser (apt-get "
-                    "install chromium)";
-  if (!have("python3")) GTEST_SKIP() << "python3 is absent: no server for the browser test";
+  if (const std::string why = browser_missing(); !why.empty()) GTEST_SKIP() << why;
   const fs::path site = out_.path / "site", data = out_.path / "data";
   auto r = run_natlab("export web " + *dir_ / "shipped.toml" + " --stimuli " + full() + " --out " +
                       site.string());
@@ -551,9 +558,8 @@ TEST_F(WebExport, TheShippedDesignInChromium) {
             std::string::npos)
       << r.output;
   auto run =
-      run_shell("python3 " + repo() + "/tests/web/run_browser.py --chromium " + browser +
-                " --site " + site.string() + " --data " + data.string() +
-                " --participants 01,02 --mode data-only --query data_format=csv --timeout 60");
+      run_browser(" --site " + site.string() + " --data " + data.string() +
+                  " --participants 01,02 --mode data-only --query data_format=csv --timeout 60");
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const std::string csv = (data / "natlab-naturalness-01-session1.csv").string();
   ASSERT_TRUE(fs::exists(csv)) << run.output;
@@ -597,19 +603,14 @@ TEST_F(WebExport, TheShippedDesignInChromium) {
 // The JATOS version in chromium, with a stand-in for JATOS's jatos.js (tests/web/jatos_stub.js):
 // the data goes through jatos.submitResultData and the study run ends with jatos.endStudy.
 TEST_F(WebExport, JatosVersionSavesThroughJatosJs) {
-  const std::string browser = chromium();
-  if (browser.empty())
-    GTEST_SKIP() << "chromium is absent: the exported study is not run in a browser (apt-get "
-                    "install chromium)";
-  if (!have("python3")) GTEST_SKIP() << "python3 is absent: no server for the browser test";
+  if (const std::string why = browser_missing(); !why.empty()) GTEST_SKIP() << why;
   const fs::path site = out_.path / "study", data = out_.path / "data";
   auto r = run_natlab("export web " + small_protocol() + " --stimuli " + six() + " --out " +
                       site.string() + " --target jatos");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  auto run = run_shell("python3 " + repo() + "/tests/web/run_browser.py --chromium " + browser +
-                       " --site " + site.string() + " --data " + data.string() +
-                       " --participants j01 --mode data-only --jatos-stub " + repo() +
-                       "/tests/web/jatos_stub.js --timeout 60");
+  auto run = run_browser(" --site " + site.string() + " --data " + data.string() +
+                         " --participants j01 --mode data-only --jatos-stub " + repo() +
+                         "/tests/web/jatos_stub.js --timeout 60");
   ASSERT_EQ(run.exit_code, 0) << run.output;
   EXPECT_NE(run.output.find("\"jatos_ended\": \"endStudy true\""), std::string::npos) << run.output;
   const std::string file = (data / "jatos-j01.json").string();
@@ -623,20 +624,15 @@ TEST_F(WebExport, JatosVersionSavesThroughJatosJs) {
 // A browser that cannot decode the videos stops with a clear message before any trial, saves
 // nothing and goes nowhere (here: one MP4 of the site replaced by bytes that are not a video).
 TEST_F(WebExport, AVideoTheBrowserCannotPlayStopsTheStudyBeforeAnyTrial) {
-  const std::string browser = chromium();
-  if (browser.empty())
-    GTEST_SKIP() << "chromium is absent: the exported study is not run in a browser (apt-get "
-                    "install chromium)";
-  if (!have("python3")) GTEST_SKIP() << "python3 is absent: no server for the browser test";
+  if (const std::string why = browser_missing(); !why.empty()) GTEST_SKIP() << why;
   const fs::path site = out_.path / "site", data = out_.path / "data";
   auto r = run_natlab("export web " + small_protocol() + " --stimuli " + six() + " --out " +
                       site.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const fs::path video = *fs::directory_iterator(site / "stimuli");
   std::ofstream(video, std::ios::trunc) << std::string(4096, 'x');
-  auto run = run_shell("python3 " + repo() + "/tests/web/run_browser.py --chromium " + browser +
-                       " --site " + site.string() + " --data " + data.string() +
-                       " --participants b01 --timeout 30");
+  auto run = run_browser(" --site " + site.string() + " --data " + data.string() +
+                         " --participants b01 --timeout 30");
   EXPECT_EQ(run.exit_code, 1) << run.output;
   EXPECT_NE(run.output.find("\"finished\": \"stopped\""), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("This browser cannot play the study's videos"), std::string::npos)
