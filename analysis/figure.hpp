@@ -96,4 +96,36 @@ std::optional<ItemFigureSpec> item_figure_spec(const StudyResults& r);
 void write_item_figure_svg(const ItemFigureSpec& f, const std::string& path);
 void write_item_figure_png(const ItemFigureSpec& f, const std::string& path, double scale = 3.0);
 
+// A figure of panels in a grid (row by row, `columns` wide), each an x–y plot with linear axes
+// (or a log₁₀ y axis), and one legend for the whole figure on the right: the model's latent,
+// trajectory and training figures. A series is a line, markers or both, in one of the 8 palette
+// colours; series with the same label share a legend entry.
+enum class PanelMark { none, filled, cross };
+struct PanelSeries {
+  std::string label;         // legend entry; empty: none
+  std::vector<double> x, y;  // a non-finite value: no point, and a line breaks there
+  std::size_t colour = 0;    // palette index (Okabe-Ito, 7 is black)
+  std::size_t shape = 0;     // of filled markers: 0 circle, 1 square, 2 triangle, 3 diamond
+  bool line = true, dashed = false;
+  PanelMark mark = PanelMark::none;
+  double marker_size = 3.0;
+};
+struct Panel {
+  std::string title, x_label, y_label;
+  std::vector<PanelSeries> series;
+  bool log_y = false;             // values ≤ 0 are left out
+  std::optional<double> guide_x;  // a dashed grey vertical line there (e.g. the chosen epoch)
+  std::string guide_label;        // written beside the guide line
+};
+struct PanelFigureSpec {
+  std::vector<Panel> panels;
+  int columns = 2;
+  double panel_width_pt = 250, panel_height_pt = 190;
+  std::string title;  // above the panels
+};
+void write_panels_svg(const PanelFigureSpec& f, const std::string& path);
+void write_panels_png(const PanelFigureSpec& f, const std::string& path, double scale = 3.0);
+// Either of the two by the file's extension (.svg, else PNG).
+void write_panels(const PanelFigureSpec& f, const std::string& path, double png_scale = 3.0);
+
 }  // namespace natlab::analysis
