@@ -23,6 +23,7 @@ add_library(natlab_analysis STATIC
   results_json.cpp
   statistics.cpp
   studentized_range.cpp
+  two_sample_test.cpp
   study.cpp
 )
 add_library(natlab::analysis ALIAS natlab_analysis)
