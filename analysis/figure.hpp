@@ -109,6 +109,7 @@ struct PanelSeries {
   bool line = true, dashed = false;
   PanelMark mark = PanelMark::none;
   double marker_size = 3.0;
+  int layer = 0;  // series are drawn by increasing layer (in order within one): lower is behind
 };
 struct Panel {
   std::string title, x_label, y_label;

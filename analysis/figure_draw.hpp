@@ -202,7 +202,7 @@ inline void marker(cairo_t* cr, std::size_t group, double x, double y, double si
 inline void marker_cross(cairo_t* cr, std::size_t colour, double x, double y, double size) {
   const auto& c = palette[colour % std::size(palette)];
   cairo_set_source_rgb(cr, c[0], c[1], c[2]);
-  cairo_set_line_width(cr, 1.1);
+  cairo_set_line_width(cr, 0.9);
   line(cr, x - size, y - size, x + size, y + size);
   line(cr, x - size, y + size, x + size, y - size);
 }

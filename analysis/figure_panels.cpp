@@ -127,7 +127,11 @@ void draw_panel(cairo_t* cr, const Panel& p, double width, double height) {
     cairo_set_dash(cr, nullptr, 0, 0);
     if (!p.guide_label.empty()) text_at(cr, p.guide_label, X(*p.guide_x) - 3, a.top + 2, 8.5, 1, 0);
   }
-  for (const auto& s : p.series) draw_series(cr, p, s, X, Y);
+  std::vector<const PanelSeries*> order;
+  for (const auto& s : p.series) order.push_back(&s);
+  std::stable_sort(order.begin(), order.end(),
+                   [](const PanelSeries* a, const PanelSeries* b) { return a->layer < b->layer; });
+  for (const PanelSeries* s : order) draw_series(cr, p, *s, X, Y);
   cairo_restore(cr);
 }
 

@@ -38,7 +38,8 @@ std::vector<PanelSeries> latent_series(const LatentPoints& p, const std::vector<
     g.colour = black;
     g.line = false;
     g.mark = PanelMark::cross;
-    g.marker_size = 2.4;
+    g.marker_size = 2.2;
+    g.layer = -1;  // behind the test clips: a dense cloud of Gen would hide them
     for (std::size_t i = n; i < n + m; ++i) g.x.push_back(xy[2 * i]), g.y.push_back(xy[2 * i + 1]);
     out.push_back(std::move(g));
   }
