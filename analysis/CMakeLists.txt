@@ -2,7 +2,7 @@
 # repeated measures, rank tests) and the report (JSON, CSV, Markdown/HTML, cairo figure).
 # Stands alone: links only natlab::core, Boost.Math (headers), cairo and nlohmann_json; the linear
 # mixed model (mixed_model.cpp) also Eigen (headers) and NLopt (BOBYQA, as lme4); the ordinal
-# mixed model (ordinal_model.cpp) Eigen.
+# mixed model (ordinal_model.cpp) and the embeddings of the model's figures (embedding.cpp) Eigen.
 find_package(Boost 1.71 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
@@ -11,9 +11,12 @@ pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 add_library(natlab_analysis STATIC
   correlation.cpp
   cues.cpp
+  embedding.cpp
   figure.cpp
+  figure_panels.cpp
   format.cpp
   mixed_model.cpp
+  model_figures.cpp
   ordinal_model.cpp
   power.cpp
   ratings.cpp

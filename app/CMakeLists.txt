@@ -6,8 +6,8 @@
 # natlab runs a helper's command from its own folder with execv, argv passed through.
 # Each area adds its subcommands from its own commands_*.cpp; a new file goes into natlab unless
 # a helper lists it here.
-set(NATLAB_MODEL_COMMANDS commands_model.cpp commands_stimuli.cpp)
-set(NATLAB_STUDY_COMMANDS commands_run.cpp commands_render.cpp)
+set(NATLAB_MODEL_COMMANDS commands_model.cpp commands_model_figures.cpp commands_stimuli.cpp)
+set(NATLAB_STUDY_COMMANDS commands_run.cpp commands_render.cpp commands_figure.cpp)
 file(GLOB COMMAND_SOURCES CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} commands_*.cpp)
 list(REMOVE_ITEM COMMAND_SOURCES ${NATLAB_MODEL_COMMANDS} ${NATLAB_STUDY_COMMANDS})
 
@@ -34,8 +34,8 @@ function(natlab_helper name main)
   set(HELPER_PARTS ${HELPER_PARTS} ${part} PARENT_SCOPE)
 endfunction()
 
-natlab_helper(natlab-model main_model.cpp SOURCES ${NATLAB_MODEL_COMMANDS} LIBS natlab::generator natlab::stimuli)
-natlab_helper(natlab-study main_study.cpp SOURCES ${NATLAB_STUDY_COMMANDS} LIBS natlab::protocol natlab::experiment)
+natlab_helper(natlab-model main_model.cpp SOURCES ${NATLAB_MODEL_COMMANDS} LIBS natlab::generator natlab::stimuli natlab::analysis)
+natlab_helper(natlab-study main_study.cpp SOURCES ${NATLAB_STUDY_COMMANDS} LIBS natlab::protocol natlab::experiment natlab::analysis)
 
 add_executable(natlab main.cpp dispatch.cpp helper_commands.cpp ${COMMAND_SOURCES} ${HELPER_PARTS})
 target_link_libraries(natlab PRIVATE natlab_cli natlab::motion natlab::analysis natlab::web)

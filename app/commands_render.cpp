@@ -1,12 +1,11 @@
-// natlab render | figure: videos, stills and paper figures of motions. They run in natlab-study
-// (OpenGL, FFmpeg, cairo), not in natlab-model: no model, so no libtorch.
+// natlab render: videos and stills of motions, and `figure` (commands_figure.cpp). They run in
+// natlab-study (OpenGL, FFmpeg, cairo), not in natlab-model: no model, so no libtorch.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <mutex>
-#include <sstream>
 #include <thread>
 
 #include "app/commands.hpp"
@@ -15,7 +14,6 @@
 #include "core/output_file.hpp"
 #include "generator/protocol.hpp"
 #include "motion/motion_io.hpp"
-#include "stimuli/figure.hpp"
 #include "stimuli/gl_context.hpp"
 #include "stimuli/render_video.hpp"
 
@@ -32,22 +30,6 @@ std::vector<fs::path> motion_files(const std::string& dir) {
   std::sort(files.begin(), files.end());
   if (files.empty()) throw Error("no motion .npy files in " + dir);
   return files;
-}
-
-std::vector<double> parse_times(const std::string& text) {
-  std::vector<double> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    try {
-      std::size_t used = 0;
-      out.push_back(std::stod(item, &used));
-      if (used != item.size() || !std::isfinite(out.back())) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw Error("--times: '" + item + "' is not a number of seconds");
-    }
-  }
-  return out;
 }
 
 }  // namespace
@@ -155,42 +137,7 @@ void add_render_commands(CLI::App& app) {
               << rp.style.width << "x" << rp.style.height << ")\n";
   });
 
-  // ---- natlab figure ----
-  struct FigureArgs {
-    std::string motion, style = "stroboscopic", out, times;
-    FigureOptions options;
-  };
-  auto f = std::make_shared<FigureArgs>();
-  auto* figure = app.add_subcommand(
-      "figure",
-      "Paper figure of a motion (SPEC §4), orthographic side view: stroboscopic (poses side "
-      "by side along the path) or rotoscopic (all poses overlaid, lighter early, darker late)");
-  figure->add_option("motion", f->motion, "motion .npy (T x 21 x 3, metres, 60 fps)")->required();
-  figure->add_option("--style", f->style, "stroboscopic or rotoscopic")
-      ->check(CLI::IsMember({"stroboscopic", "rotoscopic"}));
-  figure->add_option("--out,-o", f->out, "output FILE.png or FILE.svg (not the motion)")
-      ->required();
-  figure->add_option(
-      "--times", f->times,
-      "stroboscopic: comma-separated times in seconds (default: --poses evenly spaced)");
-  figure->add_option("--poses", f->options.poses, "stroboscopic: number of evenly spaced poses")
-      ->check(CLI::Range(1, 200));
-  figure->add_option("--stride", f->options.stride, "rotoscopic: frames between overlaid poses")
-      ->check(CLI::PositiveNumber);
-  figure->add_option("--scale", f->options.pixels_per_metre, "pixels per metre");
-  figure->callback([f] {
-    FigureOptions o = f->options;
-    o.style = f->style == "rotoscopic" ? FigureStyle::rotoscopic : FigureStyle::stroboscopic;
-    if (!f->times.empty()) o.times = parse_times(f->times);
-    if (!f->out.ends_with(".png") && !f->out.ends_with(".svg"))
-      throw Error("figure file must end in .png or .svg: " + f->out);
-    output::check_output_file(f->out, {{"motion", f->motion}});
-    Motion motion = load_motion_npy(f->motion);
-    output::write_atomically(
-        f->out, [&](const std::string& tmp) { write_figure(motion, tmp, o); },
-        /*keep_extension=*/true);
-    std::cout << "wrote " << f->out << "\n";
-  });
+  add_figure_commands(app);
 }
 
 }  // namespace natlab::cli

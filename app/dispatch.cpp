@@ -17,21 +17,6 @@ const HelperCommand* find_helper_command(int argc, char** argv) {
   return nullptr;
 }
 
-int exec_helper(const char* program, char** argv) {
-  std::error_code ec;
-  auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (ec) {
-    std::cerr << "natlab: error: cannot find the natlab executable: " << ec.message() << "\n";
-    return 1;
-  }
-  const std::string exe = (self.parent_path() / program).string();
-  execv(exe.c_str(), argv);
-  std::cerr << "natlab: error: cannot run " << exe << " (" << std::strerror(errno) << "): `natlab "
-            << argv[1] << "` runs in " << program
-            << ", which belongs beside natlab; build it with the " << program << " target\n";
-  return 1;
-}
-
 void add_helper_commands(CLI::App& app, std::string_view group, char** argv) {
   for (const auto& c : helper_commands) {
     if (group != c.group) continue;

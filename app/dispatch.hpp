@@ -44,7 +44,9 @@ void add_helper_commands(CLI::App& app, std::string_view group, char** argv);
 
 // A helper's main(): registers its commands (each function tagged with its group), then either
 // writes its entries of helper_commands (`PROGRAM --list-commands FILE`, a build step) or runs
-// the command line as natlab would.
+// the command line as natlab would. A group named "" is left out of helper_commands: another
+// helper hands its commands over with exec_helper (natlab-study's `figure latent` and `figure
+// trajectory` run in natlab-model, commands_figure.cpp).
 using CommandGroup = std::pair<const char*, void (*)(CLI::App&)>;
 int helper_main(const char* program, const std::vector<CommandGroup>& groups, int argc,
                 char** argv);
