@@ -216,6 +216,18 @@ std::vector<TrainingEpoch> read_training_log(const std::string& path) {
   return out;
 }
 
+namespace {
+
+bool spans_decades(const std::vector<PanelSeries>& series) {
+  double lo = INFINITY, hi = 0;
+  for (const auto& s : series)
+    for (double v : s.y)
+      if (std::isfinite(v) && v > 0) lo = std::min(lo, v), hi = std::max(hi, v);
+  return hi > 10 * lo;
+}
+
+}  // namespace
+
 PanelFigureSpec training_figure(const std::vector<TrainingEpoch>& log, const std::string& title) {
   if (log.empty()) throw Error("training figure needs at least one epoch");
   PanelFigureSpec f;
@@ -236,9 +248,11 @@ PanelFigureSpec training_figure(const std::vector<TrainingEpoch>& log, const std
     if (log.size() < 30) s.mark = PanelMark::filled, s.shape = 0, s.marker_size = 1.8;
     return s;
   };
+  // A log axis where the values span more than a decade (the first epochs' KL can be 10⁵ times
+  // the last's); within one, a linear axis shows the differences that matter.
   auto panel = [&](const char* t, const char* y_label, bool log_y, std::vector<PanelSeries> s) {
     Panel p;
-    p.title = t, p.x_label = "epoch", p.y_label = y_label, p.log_y = log_y;
+    p.title = t, p.x_label = "epoch", p.y_label = y_label, p.log_y = log_y && spans_decades(s);
     p.series = std::move(s);
     p.guide_x = best;
     return p;

@@ -120,6 +120,7 @@ TEST(TrainingLog, ReadsEveryColumnAndDrawsFourPanels) {
   const PanelFigureSpec f = training_figure(log, "m");
   ASSERT_EQ(f.panels.size(), 4u);
   EXPECT_TRUE(f.panels[1].log_y);       // KL spans orders of magnitude
+  EXPECT_FALSE(f.panels[0].log_y);      // the loss less than one
   EXPECT_EQ(f.panels[3].guide_x, 2.0);  // the last epoch marked best
   EXPECT_EQ(f.panels[3].series[0].y, (std::vector<double>{76.0, 48.5, 49.0}));
   expect_png_and_svg(f, dir);
