@@ -29,6 +29,8 @@ constexpr KnownCue known_cues[] = {
     {"frozen_frames", "Frozen frames"},
     {"mean_jerk_m_per_s3", "Mean jerk (m/s\u00B3)"},
     {"planted_fraction", "Planted fraction"},
+    {"planted_foot_vertical_speed_m_per_s", "Planted-foot vertical speed (m/s)"},
+    {"odd_even_acceleration_ratio", "Odd/even-frame acceleration ratio"},
 };
 
 int known_rank(const std::string& key) {

@@ -39,6 +39,7 @@ void add_dataset_commands(CLI::App& app) {
     int window = 240, hop = 120;
     unsigned threads = 0;
     bool store = false, quantize = false;
+    std::string resampling = "lanczos";
   };
   auto args = std::make_shared<BuildArgs>();
   auto* build = dataset->add_subcommand(
@@ -78,6 +79,11 @@ void add_dataset_commands(CLI::App& app) {
                    "standard: conform every take to the standard character (default); source: keep "
                    "each performer's")
       ->check(CLI::IsMember({"standard", "source"}));
+  build
+      ->add_option("--resample", args->resampling,
+                   "interpolant to 60 fps: lanczos (default; smooth, band-limited), cubic "
+                   "(Catmull-Rom) or linear (in-between frames without acceleration)")
+      ->check(CLI::IsMember({"lanczos", "cubic", "linear"}));
   add_seed_option(build, args->seed, "seed of the test split (0..2^64-1)");
   build->add_option("--window", args->window, "clip length in frames")->check(CLI::PositiveNumber);
   build->add_option("--hop", args->hop, "frames between window starts")->check(CLI::PositiveNumber);
@@ -103,6 +109,7 @@ void add_dataset_commands(CLI::App& app) {
     options.seed = args->seed;
     options.split_by = args->split_by;
     if (args->bone_lengths == "source") options.import.reference.reset();
+    options.import.resampling = parse_interpolation(args->resampling);
     options.threads = args->threads;
     options.quantize = args->quantize;
     if (!args->joint_map.empty()) options.import.joint_map = resolve_joint_map(args->joint_map);

@@ -116,6 +116,14 @@ std::vector<std::string> write_motions(const Model& model, const std::vector<flo
   return files;
 }
 
+// --classes walk,run (or repeated): only these classes, with the mixture prior.
+void add_classes_option(CLI::App* cmd, std::vector<std::string>& classes) {
+  cmd->add_option("--classes", classes,
+                  "with --sampling mixture: draw only from these classes of the training clips "
+                  "(comma-separated)")
+      ->delimiter(',');
+}
+
 int clip_index(const Dataset& ds, int i, const char* what) {
   if (i < 0 || i >= ds.size())
     throw Error(std::string(what) + ": clip " + std::to_string(i) + " out of range (dataset has " +
@@ -299,6 +307,14 @@ void add_model_commands(CLI::App& app) {
                 r.interrupted ? "interrupted" : "finished", r.epochs_done, r.seconds, best.c_str(),
                 ta->out.c_str(), last_path(ta->out).c_str(), log_path(ta->out).c_str());
     if (r.interrupted) throw CLI::RuntimeError(128 + (g_signal.load() ? g_signal.load() : SIGINT));
+    if (r.epochs_done > 0 && !ds.indices(false).empty()) {
+      // The mixture prior belongs to the kept snapshot's weights: fitted once, at the end.
+      Model best = Model::load(ta->out);
+      best.set_latent_prior(fit_mixture_prior(best, ds));
+      best.save(ta->out);
+      std::printf("fitted the mixture prior (%d components) into %s\n",
+                  best.latent_prior()->summary()["components"].get<int>(), ta->out.c_str());
+    }
   });
 
   // ------------------------------------------------------------------ sample
@@ -307,6 +323,8 @@ void add_model_commands(CLI::App& app) {
     int n = 15;
     std::uint64_t seed = 1;
     std::string sampling = "prior", dataset;
+    std::vector<std::string> classes;
+    int threads = 0;
     bool force = false;
   };
   auto sa = std::make_shared<SampleArgs>();
@@ -325,10 +343,13 @@ void add_model_commands(CLI::App& app) {
   sample
       ->add_option("--sampling", sa->sampling,
                    "prior: z ~ N(0, I) (the thesis); aggregate: z from a Gaussian fitted to the "
-                   "training clips' "
-                   "latent means (livelier, but only what the training set spans)")
+                   "training clips' latent means; mixture: the model's fitted mixture prior "
+                   "(natlab prior fit)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"prior", "aggregate"}));
+      ->check(CLI::IsMember({"prior", "aggregate", "mixture"}));
+  add_classes_option(sample, sa->classes);
+  sample->add_option("--threads", sa->threads, "torch threads (default: all cores)")
+      ->check(CLI::Range(0, 1024));
   sample->add_option("--dataset,-d", sa->dataset,
                      "with --sampling aggregate: the training dataset (default: the shipped one)");
   sample->add_option("--out,-o", sa->out, "output directory (new or empty)")->required();
@@ -342,17 +363,21 @@ void add_model_commands(CLI::App& app) {
       inputs.push_back({"--dataset", or_default(sa->dataset, paths::default_dataset())});
     output::check_output_folder(sa->out, sa->force, "sample", output::StimulusSetFolder::never,
                                 inputs);
+    set_model_threads(sa->threads);
     Model model = Model::load(path);
     std::optional<Dataset> ds;
     if (sa->sampling == "aggregate")
       ds = load_dataset(or_default(sa->dataset, paths::default_dataset()));
-    auto z = draw_latents(model, sa->sampling, sa->n, sa->seed, ds ? &*ds : nullptr);
+    auto z = draw_latents(model, sa->sampling, sa->n, sa->seed, ds ? &*ds : nullptr, sa->classes);
     auto folder = output::prepare_output_folder(sa->out, sa->force, "sample",
                                                 output::StimulusSetFolder::never, inputs);
-    write_motions(
-        model, z, sa->n, sa->out, "sample",
-        {{"model", path}, {"seed", sa->seed}, {"kind", "sample"}, {"sampling", sa->sampling}},
-        inputs, folder);
+    write_motions(model, z, sa->n, sa->out, "sample",
+                  {{"model", path},
+                   {"seed", sa->seed},
+                   {"kind", "sample"},
+                   {"sampling", sa->sampling},
+                   {"classes", sa->classes}},
+                  inputs, folder);
     std::cout << "wrote " << sa->n << " motions to " << sa->out << "\n";
   });
 
@@ -458,8 +483,9 @@ void add_model_commands(CLI::App& app) {
   // ------------------------------------------------------------------ evaluate
   struct EvalArgs {
     std::string model, dataset;
-    int k = 1;
+    int k = 1, threads = 0;
     bool all_clips = false;
+    SampleCheck check;
   };
   auto va = std::make_shared<EvalArgs>();
   auto* eval = app.add_subcommand("evaluate",
@@ -475,13 +501,26 @@ void add_model_commands(CLI::App& app) {
                  "reconstruct every clip of the dataset, not only its test split (e.g. takes from "
                  "another rig); "
                  "prints reconstruction figures only");
+  eval->add_option(
+          "--sampling", va->check.sampling,
+          "the sampling rule whose samples 'samples' measures: prior, aggregate or mixture")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"prior", "aggregate", "mixture"}));
+  add_classes_option(eval, va->check.classes);
+  eval->add_option("--samples", va->check.samples, "motions drawn for 'samples'")
+      ->capture_default_str()
+      ->check(CLI::Range(4, 100000));
+  add_seed_option(eval, va->check.seed, "seed of the draws for 'samples'")->capture_default_str();
+  eval->add_option("--threads", va->threads, "torch threads (default: all cores)")
+      ->check(CLI::Range(0, 1024));
   eval->callback([va] {
     std::string mpath = or_default(va->model, paths::default_model());
     std::string dpath = or_default(va->dataset, paths::default_dataset());
     Model model = Model::load(mpath);
     Dataset ds = load_dataset(dpath);
     if (va->all_clips) ds.is_test.assign(ds.is_test.size(), 1);
-    auto ev = evaluate(model, ds, va->k);
+    set_model_threads(va->threads);
+    auto ev = evaluate(model, ds, va->k, va->check);
     auto j = ev.to_json();
     j["model"] = mpath;
     j["dataset"] = dpath;
@@ -490,6 +529,54 @@ void add_model_commands(CLI::App& app) {
     j["dataset_matches_training"] =
         model.info().value("dataset_fingerprint", std::string()) == ds.fingerprint();
     std::cout << j.dump(2) << "\n";
+  });
+
+  // ------------------------------------------------------------------ prior fit
+  struct PriorArgs {
+    std::string model, dataset, out;
+    MixtureOptions options;
+    int threads = 0;
+  };
+  auto pa = std::make_shared<PriorArgs>();
+  auto* prior = app.add_subcommand(
+      "prior",
+      "The model's mixture prior (--sampling mixture, [stimuli.gen] sampling = \"mixture\")");
+  prior->require_subcommand(1);
+  auto* fit = prior->add_subcommand(
+      "fit",
+      "Encode every training clip of the dataset and fit a Gaussian mixture to the posterior "
+      "means, one per class (EM, k-means++ start, components by BIC); store it in MODEL (the "
+      "weights stay as they are) or, with --out, in a copy. Prints a JSON summary with the "
+      "mean log-likelihood of the training and test clips' means.");
+  fit->add_option("model", pa->model, "model file")->required();
+  fit->add_option("--dataset,-d", pa->dataset,
+                  "the model's training dataset (default: the shipped one)");
+  fit->add_option("--out,-o", pa->out, "write the model with its prior here instead of into MODEL");
+  fit->add_option("--covariance", pa->options.covariance, "full (the default) or diag")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"diag", "full"}));
+  fit->add_option("--max-components", pa->options.max_components,
+                  "BIC chooses among 1..N per class")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
+  add_seed_option(fit, pa->options.seed, "seed of the k-means++ starts")->capture_default_str();
+  fit->add_option("--threads", pa->threads, "torch threads (default: all cores)")
+      ->check(CLI::Range(0, 1024));
+  fit->callback([pa] {
+    const std::string dpath = or_default(pa->dataset, paths::default_dataset());
+    const std::string out = or_default(pa->out, pa->model);
+    if (!pa->out.empty())
+      output::check_output_file(out, {{"model", pa->model}, {"--dataset", dpath}});
+    set_model_threads(pa->threads);
+    Model model = Model::load(pa->model);
+    Dataset ds = load_dataset(dpath);
+    LatentPrior fitted = fit_mixture_prior(model, ds, pa->options);
+    auto summary = fitted.summary();
+    summary["log_likelihood_per_clip"] = mixture_log_likelihoods(model, ds, fitted);
+    model.set_latent_prior(std::move(fitted));
+    model.save(out);
+    summary["model"] = out;
+    std::cout << summary.dump(2) << "\n";
   });
 }
 

@@ -11,8 +11,11 @@ natlab_warnings(natlab_protocol)
 
 add_library(natlab_generator
   evaluation.cpp
+  latent_prior.cpp
+  latent_prior_classes.cpp
   model.cpp
   model_file.cpp
+  sample_check.cpp
   vae.cpp
   training.cpp
   stimulus_set.cpp

@@ -8,6 +8,7 @@
 #include "core/error.hpp"
 #include "core/median.hpp"
 #include "generator/model.hpp"
+#include "generator/sample_check.hpp"
 #include "generator/vae.hpp"
 #include "motion/naturalness_cues.hpp"
 
@@ -143,12 +144,98 @@ LatentGaussian fit_aggregate_posterior(const Model& model, const Dataset& ds) {
   return fit_latent_gaussian(mu, n, model.config().latent);
 }
 
+LatentPrior fit_mixture_prior(const Model& model, const Dataset& ds,
+                              const MixtureOptions& options) {
+  model.check_compatible(ds);
+  auto idx = ds.indices(false);
+  const int n = static_cast<int>(idx.size());
+  if (n < 1) throw Error("the mixture prior needs training clips");
+  std::vector<float> mu, lv;
+  model.encode(model.normalise(gather_clips(ds, idx).data(), n), n, mu, lv);
+  std::vector<int> labels;
+  for (int i : idx) labels.push_back(ds.labels[static_cast<std::size_t>(i)]);
+  LatentPrior prior =
+      fit_latent_prior(mu, n, model.config().latent, labels, ds.label_names, options);
+  prior.dataset_fingerprint = ds.fingerprint();
+  return prior;
+}
+
+nlohmann::json mixture_log_likelihoods(const Model& model, const Dataset& ds,
+                                       const LatentPrior& prior) {
+  model.check_compatible(ds);
+  const int L = model.config().latent;
+  const auto train_idx = ds.indices(false);
+  std::vector<float> tmu, tlv;
+  model.encode(
+      model.normalise(gather_clips(ds, train_idx).data(), static_cast<int>(train_idx.size())),
+      static_cast<int>(train_idx.size()), tmu, tlv);
+  const LatentGaussian aggregate = fit_latent_gaussian(tmu, static_cast<int>(train_idx.size()), L);
+  GaussianMixture one;  // the aggregate Gaussian as a mixture of one full component
+  one.dims = L, one.full = true, one.weights = {1.0}, one.means = aggregate.mean,
+  one.factors = aggregate.cholesky;
+  nlohmann::json out;
+  for (bool test : {false, true}) {
+    const auto idx = ds.indices(test);
+    if (idx.empty()) continue;
+    const int n = static_cast<int>(idx.size());
+    std::vector<float> mu, lv;
+    model.encode(model.normalise(gather_clips(ds, idx).data(), n), n, mu, lv);
+    double mix = 0, own = 0, agg = 0, normal = 0;
+    int own_n = 0;
+    for (int i = 0; i < n; ++i) {
+      const std::vector<double> z(mu.begin() + static_cast<std::ptrdiff_t>(i) * L,
+                                  mu.begin() + static_cast<std::ptrdiff_t>(i + 1) * L);
+      mix += prior.log_density(z.data());
+      agg += one.log_density(z.data());
+      for (double v : z) normal += -0.5 * (1.8378770664093454836 + v * v);
+      const int label = ds.labels[static_cast<std::size_t>(idx[static_cast<std::size_t>(i)])];
+      if (label >= 0 && static_cast<std::size_t>(label) < prior.mixtures.size() &&
+          prior.mixtures[static_cast<std::size_t>(label)].components() > 0) {
+        own += prior.mixtures[static_cast<std::size_t>(label)].log_density(z.data());
+        ++own_n;
+      }
+    }
+    out[test ? "test" : "train"] = {{"clips", n},
+                                    {"mixture", mix / n},
+                                    {"mixture_own_class", own_n ? own / own_n : 0.0},
+                                    {"aggregate", agg / n},
+                                    {"standard_normal", normal / n}};
+  }
+  return out;
+}
+
+namespace {
+const LatentPrior& require_prior(const Model& model) {
+  const LatentPrior* prior = model.latent_prior();
+  if (!prior)
+    throw Error(
+        "sampling 'mixture' needs the mixture prior, and this model has none: fit it with "
+        "`natlab prior fit MODEL --dataset D` (natlab train fits it at its end)");
+  return *prior;
+}
+}  // namespace
+
+std::vector<float> draw_mixture_latents(const Model& model, const std::vector<std::string>& classes,
+                                        std::uint64_t seed) {
+  const LatentPrior& prior = require_prior(model);
+  std::vector<int> which;
+  for (const auto& c : classes) which.push_back(prior.require_class(c));
+  return prior.draw(which, seed);
+}
+
 std::vector<float> draw_latents(const Model& model, const std::string& rule, int n,
-                                std::uint64_t seed, const Dataset* ds) {
+                                std::uint64_t seed, const Dataset* ds,
+                                const std::vector<std::string>& classes) {
+  if (rule == "mixture") {
+    const LatentPrior& prior = require_prior(model);
+    return prior.draw(prior.draw_classes(n, classes, seed), seed);
+  }
+  if (rule != "prior" && rule != "aggregate")
+    throw Error("unknown sampling rule '" + rule + "' (expected prior, aggregate or mixture)");
+  if (!classes.empty())
+    throw Error("drawing from chosen classes needs sampling 'mixture', not '" + rule + "'");
   std::vector<float> eps = model.sample_latents(n, seed);
   if (rule == "prior") return eps;
-  if (rule != "aggregate")
-    throw Error("unknown sampling rule '" + rule + "' (expected prior or aggregate)");
   if (!ds) throw Error("sampling from the aggregate posterior needs the training dataset");
   return draw_from(fit_aggregate_posterior(model, *ds), eps, n);
 }
@@ -221,7 +308,7 @@ static nlohmann::json evaluate_motion(const Model& model, const Dataset& ds,
   return j;
 }
 
-Evaluation evaluate(const Model& model, const Dataset& ds, int knn_k) {
+Evaluation evaluate(const Model& model, const Dataset& ds, int knn_k, const SampleCheck& check) {
   model.check_compatible(ds);
   if (knn_k < 1) throw Error("k-NN needs k >= 1");
   const auto& c = model.config();
@@ -337,6 +424,7 @@ Evaluation evaluate(const Model& model, const Dataset& ds, int knn_k) {
   ev.chance_uniform = ev.classes ? 1.0 / ev.classes : 0.0;
   ev.motion = evaluate_motion(model, ds, test_idx, raw, recon,
                               fit_latent_gaussian(tmu, ev.train_clips, c.latent));
+  ev.samples = check_samples(model, ds, check);
   // The goals of issue 9, on the raw model output (no foot lock).
   const auto& gen = ev.motion["gen"];
   auto goal = [](double value, const char* op, double target) {

@@ -102,7 +102,8 @@ nlohmann::json Evaluation::to_json() const {
           {"chance_majority", chance_majority},
           {"chance_uniform", chance_uniform},
           {"knn_accuracy_other_takes", knn_accuracy_other_takes},
-          {"motion", motion}};
+          {"motion", motion},
+          {"samples", samples}};
 }
 
 // ---------------------------------------------------------------- helpers
@@ -125,6 +126,11 @@ torch::Tensor to_tensor(const std::vector<float>& v, std::vector<std::int64_t> s
 std::vector<float> to_vector(const torch::Tensor& t) {
   auto c = t.contiguous().to(torch::kFloat32);
   return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+}
+
+void set_model_threads(int threads) {
+  detail::init_threads();
+  if (threads > 0) torch::set_num_threads(threads);
 }
 
 void Model::Impl::make_optimizer(double learning_rate) {
@@ -156,6 +162,16 @@ const std::vector<float>& Model::std() const { return impl_->std; }
 const Skeleton& Model::skeleton() const { return impl_->skeleton; }
 double Model::fps() const { return impl_->fps; }
 const nlohmann::json& Model::info() const { return impl_->info; }
+const LatentPrior* Model::latent_prior() const {
+  return impl_->latent_prior ? &*impl_->latent_prior : nullptr;
+}
+void Model::set_latent_prior(LatentPrior prior) {
+  if (prior.dims != impl_->config.latent)
+    throw Error("a latent prior of " + std::to_string(prior.dims) +
+                " dimensions does not fit a model with latent size " +
+                std::to_string(impl_->config.latent));
+  impl_->latent_prior = std::move(prior);
+}
 
 std::int64_t Model::parameter_count() const {
   std::int64_t n = 0;

@@ -16,6 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "generator/latent_prior.hpp"
 #include "motion/dataset.hpp"
 
 namespace natlab {
@@ -128,6 +129,10 @@ struct Evaluation {
   // ("gen_aggregate"), reconstructions of the test clips ("recon") and the clean test clips
   // themselves ("orig"), each decoded to global positions; spreads (mm) and the goals of issue 9.
   nlohmann::json motion;
+  // How samples of one sampling rule compare with the training clips (SampleCheck below):
+  // k-NN precision/recall, class coverage, standing, backwards, gait and nearest-clip distances,
+  // beside the same figures of the test clips.
+  nlohmann::json samples;
   nlohmann::json to_json() const;
 };
 
@@ -148,6 +153,10 @@ class Model {
   double fps() const;
   const nlohmann::json& info() const;  // dataset fingerprint, epoch, best test error, …
   void set_normalisation(const Dataset& dataset);  // mean, std, skeleton, fps, fingerprint
+  // The mixture prior stored with the model (generator/latent_prior.hpp); null when none was
+  // fitted. Saved in the model file; training new weights drops it.
+  const LatentPrior* latent_prior() const;
+  void set_latent_prior(LatentPrior prior);
 
   // Throws natlab::Error when T, D or the skeleton differ from the dataset's.
   void check_compatible(const Dataset& dataset) const;
@@ -188,7 +197,16 @@ LossTerms vae_loss(const std::vector<float>& x, const std::vector<float>& recon,
                    const std::vector<float>& mu, const std::vector<float>& logvar, int n,
                    double alpha, int window = 1, double velocity_weight = 0.0);
 
-Evaluation evaluate(const Model& model, const Dataset& dataset, int knn_k = 1);
+// What `evaluate` draws for Evaluation::samples.
+struct SampleCheck {
+  std::string sampling = "prior";    // a rule of draw_latents
+  std::vector<std::string> classes;  // with "mixture": only these classes; empty: all
+  int samples = 300;
+  std::uint64_t seed = 1;
+};
+
+Evaluation evaluate(const Model& model, const Dataset& dataset, int knn_k = 1,
+                    const SampleCheck& check = {});
 
 // The aggregate posterior as one Gaussian: mean and covariance of the latent means of the
 // training clips. Sampling from it instead of N(0, I) draws where the encoder really puts
@@ -202,11 +220,32 @@ struct LatentGaussian {
 };
 LatentGaussian fit_aggregate_posterior(const Model& model, const Dataset& dataset);
 
-// Latents for `n` motions by a sampling rule: "prior" (z ~ N(0, I), the thesis) or
-// "aggregate" (z ~ the training set's aggregate posterior; needs `dataset`). Same seed, same
-// latents. Throws natlab::Error for another rule.
+// The mixture prior of the model's posterior means of the dataset's training clips (one
+// mixture per class; generator/latent_prior.hpp). Store it with Model::set_latent_prior.
+LatentPrior fit_mixture_prior(const Model& model, const Dataset& dataset,
+                              const MixtureOptions& options = {});
+
+// Held-out check of a prior: the mean log-density per clip of the training and of the test clips'
+// posterior means under the mixture ("mixture"), under its own class's mixture
+// ("mixture_own_class"), under the aggregate Gaussian and under N(0, I).
+nlohmann::json mixture_log_likelihoods(const Model& model, const Dataset& dataset,
+                                       const LatentPrior& prior);
+
+// Latents for `n` motions by a sampling rule: "prior" (z ~ N(0, I), the thesis), "aggregate"
+// (z ~ the training set's aggregate posterior as one Gaussian; needs `dataset`) or "mixture" (the
+// model's fitted mixture prior; `classes`: only from those classes, each drawn by its share of
+// the training clips; empty: all). Same seed, same latents. Throws natlab::Error for another
+// rule, for classes with another rule, and for "mixture" when the model has no fitted prior.
 std::vector<float> draw_latents(const Model& model, const std::string& rule, int n,
-                                std::uint64_t seed, const Dataset* dataset = nullptr);
+                                std::uint64_t seed, const Dataset* dataset = nullptr,
+                                const std::vector<std::string>& classes = {});
+// With the mixture prior: one latent per entry of `classes` (a class name each), e.g. the class
+// mix of the Orig set.
+std::vector<float> draw_mixture_latents(const Model& model, const std::vector<std::string>& classes,
+                                        std::uint64_t seed);
+
+// Torch threads of this process from now on (0: all cores); train has its own --threads.
+void set_model_threads(int threads);
 
 struct TrainCallbacks {
   std::function<void(int epoch, int batch, int batches, double loss, double alpha)> on_batch;

@@ -33,6 +33,7 @@ void save_model_file(const Model::Impl& impl, const std::string& path, bool with
   meta["skeleton"] = {{"names", impl.skeleton.names}, {"parents", impl.skeleton.parents}};
   meta["fps"] = impl.fps;
   meta["info"] = impl.info;
+  if (impl.latent_prior) meta["latent_prior"] = impl.latent_prior->to_json();
 
   torch::serialize::OutputArchive archive;
   archive.write("meta", c10::IValue(meta.dump()));
@@ -305,6 +306,9 @@ Model Model::load(const std::string& path) {
   impl.fps = json_get<double>(meta, "fps", "a number", context);
   impl.info = meta.contains("info") ? meta["info"] : nlohmann::json();
   check_info(impl.info, context);
+  if (meta.contains("latent_prior"))
+    impl.latent_prior =
+        LatentPrior::from_json(meta["latent_prior"], impl.config.latent, context + " latent_prior");
   if (impl.mean.size() != static_cast<std::size_t>(impl.config.dims) ||
       impl.std.size() != impl.mean.size())
     throw Error("model '" + path + "': normalisation statistics do not have " +

@@ -44,7 +44,16 @@ void read_stimuli(TomlSection& top, StimulusProtocol& s) {
   sec->seed("seed", s.seed);
   if (auto gs = sec->table("gen")) {
     gs->integer("count", s.gen, 0, 10000);
-    gs->choice("sampling", s.gen_sampling, {"prior", "aggregate"});
+    gs->choice("sampling", s.gen_sampling, {"prior", "aggregate", "mixture"});
+    gs->strings("classes", s.gen_classes);
+    gs->choice("match", s.gen_match, {"none", "orig"});
+    for (const char* key : {"classes", "match"})
+      if (s.gen_sampling != "mixture" &&
+          (std::string(key) == "classes" ? !s.gen_classes.empty() : s.gen_match != "none"))
+        throw gs->error(key, "needs sampling = \"mixture\" (the model's mixture prior), not \"" +
+                                 s.gen_sampling + "\"");
+    if (!s.gen_classes.empty() && s.gen_match != "none")
+      throw gs->error("match", "give classes or match = \"orig\", not both");
     gs->finish();
   }
   if (auto os = sec->table("orig")) {

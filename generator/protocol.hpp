@@ -28,9 +28,14 @@ struct StimulusProtocol {
   int fps = 60;
   std::uint64_t seed = 1;
   int gen = 15;  // [stimuli.gen] count
-  // [stimuli.gen] sampling: "prior" (z ~ N(0, I), the thesis) or "aggregate" (z from a Gaussian
-  // fitted to the training clips' latent means; see draw_latents in generator/model.hpp).
+  // [stimuli.gen] sampling: "prior" (z ~ N(0, I), the thesis), "aggregate" (z from a Gaussian
+  // fitted to the training clips' latent means) or "mixture" (the model's fitted mixture prior);
+  // see draw_latents in generator/model.hpp.
   std::string gen_sampling = "prior";
+  // [stimuli.gen] classes (mixture only): draw from these classes of the training clips; empty:
+  // all. match = "orig" (mixture only): Gen gets the class mix of the set's Orig clips.
+  std::vector<std::string> gen_classes;
+  std::string gen_match = "none";
   int orig = 15;                          // [stimuli.orig] count
   std::vector<std::string> orig_classes;  // [stimuli.orig] classes; empty: any class
   int bln = 15;                           // [stimuli.bln] count

@@ -66,6 +66,49 @@ bool is_clean_orig(const Dataset& ds, int clip) {
   return count_frozen_frames(m) == 0;
 }
 
+// With the mixture prior, the class of every Gen stimulus: drawn by its share of the training
+// clips among [stimuli.gen] classes (all when none are given), or the Orig set's class mix
+// (match = "orig"). Empty for the other sampling rules.
+std::vector<std::string> gen_class_list(const Protocol& protocol, const Dataset& ds,
+                                        const Model& model, const std::vector<int>& orig,
+                                        std::uint64_t seed) {
+  const StimulusProtocol& p = protocol.stimuli;
+  if (p.gen_sampling != "mixture") return {};
+  auto at = [&](const char* key) {
+    const std::string w = protocol.where(key);
+    return w.empty() ? std::string(key) + ": " : w;
+  };
+  std::vector<std::string> names;
+  if (p.gen_match == "orig") {
+    if (orig.empty())
+      throw Error(at("stimuli.gen.match") +
+                  "match = \"orig\" needs Orig stimuli, the protocol asks for none");
+    std::vector<std::string> reference;
+    for (int i : orig)
+      reference.push_back(
+          ds.label_names[static_cast<std::size_t>(ds.labels[static_cast<std::size_t>(i)])]);
+    names = matching_class_mix(reference, p.gen);
+  } else {
+    for (const auto& name : p.gen_classes)
+      if (std::find(ds.label_names.begin(), ds.label_names.end(), name) == ds.label_names.end()) {
+        std::string known;
+        for (const auto& n : ds.label_names) known += (known.empty() ? "" : ", ") + n;
+        throw Error(at("stimuli.gen.classes") + "the dataset has no class '" + name + "' (it has " +
+                    known + ")");
+      }
+    const LatentPrior* prior = model.latent_prior();
+    if (!prior) return {};  // draw_latents names what is missing
+    std::vector<int> which;
+    try {
+      which = prior->draw_classes(p.gen, p.gen_classes, seed);
+    } catch (const Error& e) {
+      throw Error(at("stimuli.gen.classes") + e.what());
+    }
+    for (int c : which) names.push_back(prior->classes[static_cast<std::size_t>(c)]);
+  }
+  return names;
+}
+
 }  // namespace
 
 std::map<std::string, double> category_spread(const StimulusSet& set) {
@@ -196,7 +239,11 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
     const Model& model = *src.model;
     model.check_compatible(ds);
     const int latent = model.config().latent;
-    std::vector<float> z = draw_latents(model, p.gen_sampling, p.gen, gen_seed, &ds);
+    const std::vector<std::string> gen_classes =
+        gen_class_list(protocol, ds, model, orig, gen_seed);
+    std::vector<float> z = gen_classes.empty()
+                               ? draw_latents(model, p.gen_sampling, p.gen, gen_seed, &ds)
+                               : draw_mixture_latents(model, gen_classes, gen_seed);
     std::vector<float> clips = model.unnormalise(model.decode(z, p.gen));
     const std::size_t per = static_cast<std::size_t>(T) * D;
     if (clips.size() != per * static_cast<std::size_t>(p.gen))
@@ -209,6 +256,7 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
                              {"sampling", p.gen_sampling},
                              {"index", k},
                              {"latent", zk}};
+      if (!gen_classes.empty()) prov["class"] = gen_classes[static_cast<std::size_t>(k)];
       if (model.info().is_object()) prov["model_info"] = model.info();
       std::vector<float> rep(clips.begin() + static_cast<std::ptrdiff_t>(per * k),
                              clips.begin() + static_cast<std::ptrdiff_t>(per * (k + 1)));

@@ -187,6 +187,7 @@ class TrainingRun {
                : !config.init_from.empty() ? Model::load(config.init_from)
                                            : Model(model_config, config.seed)),
         impl_(model_.impl()) {
+    impl_.latent_prior.reset();  // fitted to the weights this run changes
     if (!resume.empty())
       restore(ds);
     else if (!config.init_from.empty())

@@ -3,7 +3,10 @@
 // include it; everything outside generator/ uses generator/model.hpp.
 #include <torch/torch.h>
 
+#include <optional>
+
 #include "core/error.hpp"
+#include "generator/latent_prior.hpp"
 #include "generator/model.hpp"
 
 namespace natlab::detail {
@@ -84,6 +87,8 @@ struct Model::Impl {
   Skeleton skeleton = standard_skeleton();
   double fps = 60.0;
   nlohmann::json info = nlohmann::json::object();
+  // The mixture prior fitted to these weights' posterior means (meta key "latent_prior").
+  std::optional<LatentPrior> latent_prior;
   // Training state carried in the file (empty for a fresh model).
   std::unique_ptr<torch::optim::Adam> optimizer;
   torch::Tensor generator_state;  // CPU generator state at the save point (undefined if none)

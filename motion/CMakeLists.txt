@@ -16,6 +16,7 @@ add_library(natlab_motion
   clip_codes.cpp
   dataset_builder.cpp
   naturalness_cues.cpp
+  motion_measures.cpp
   foot_lock.cpp
 )
 add_library(natlab::motion ALIAS natlab_motion)

@@ -285,6 +285,7 @@ Dataset build_dataset(const std::vector<std::string>& inputs, const DatasetBuild
               {"reference_skeleton",
                options.import.reference ? options.import.reference->to_json() : nlohmann::json()},
               {"split_seed", options.seed},
+              {"resampling", interpolation_name(options.import.resampling)},
               {"quantized", options.quantize}};
   return ds;
 }

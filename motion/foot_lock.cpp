@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "core/field_check.hpp"
 #include "motion/skeleton.hpp"
+#include "motion/two_bone_ik.hpp"
 #include "motion/vec3.hpp"
 
 namespace natlab {
@@ -131,40 +132,9 @@ std::pair<double, double> step(const Motion& m, const FootState& st, int foot, i
   return {double(q[0]) - p[0], double(q[2]) - p[2]};
 }
 
-// Two-bone IK: the knee and ankle that put the ankle at `target` (or as near as the leg
-// reaches) with the frame's own thigh and shin lengths, the knee in the plane through the hip,
-// the target and the original knee. Returns how far the ankle stays from the target (> 0 when
-// the target is out of reach and the leg is stretch-limited towards it).
-double leg_ik(const Vec3& hip, const Vec3& knee0, const Vec3& ankle0, const Vec3& target,
-              const Vec3& forward, Vec3& knee, Vec3& ankle) {
-  const double l1 = (knee0 - hip).norm(), l2 = (ankle0 - knee0).norm();
-  Vec3 v = target - hip;
-  double d = v.norm();
-  if (d < 1e-9) {  // target on the hip: keep the leg's direction, shortest reach
-    v = ankle0 - hip;
-    d = v.norm();
-    if (d < 1e-9) {
-      knee = knee0, ankle = ankle0;
-      return (target - ankle0).norm();
-    }
-  }
-  const Vec3 u = v * (1.0 / d);
-  const double hi = l1 + l2, lo = std::abs(l1 - l2);
-  d = std::clamp(d, lo, hi);
-  const double a = d > 1e-12 ? (l1 * l1 - l2 * l2 + d * d) / (2 * d) : 0.0;
-  const double h = std::sqrt(std::max(0.0, l1 * l1 - a * a));
-  Vec3 pole = knee0 - hip;
-  pole = pole - u * pole.dot(u);
-  if (pole.norm() < 1e-6 * std::max(l1, 1e-3))
-    pole = forward - u * forward.dot(u);  // a straight leg: bend forward
-  double pn = pole.norm();
-  Vec3 n = pn > 1e-12 ? pole * (1.0 / pn) : Vec3{};
-  knee = hip + u * a + n * h;
-  ankle = hip + u * d;
-  return (target - ankle).norm();
-}
-
 constexpr double kReachTolerance = 1e-3;  // metres: a shorter miss is not counted as out of reach
+// A leg is let go of before it is straight: a fully stretched knee snaps visibly.
+constexpr double kMaxStretch = 0.995;
 
 // Gaussian smoothing (sigma in frames; 0: none) that keeps the sum: a step near the clip's
 // ends is spread over the frames that exist.
@@ -185,12 +155,122 @@ std::vector<double> gaussian(const std::vector<double>& v, double sigma) {
   return out;
 }
 
-double smoothstep(double t) { return t * t * (3 - 2 * t); }
+// 0 → 1 with zero first and second derivatives at both ends, so a ramp adds no jerk spike.
+double smootherstep(double t) { return t * t * t * (t * (6 * t - 15) + 10); }
+
+// The correction that holds one contact run's contact joint still (x, y and z): the negative of
+// its accumulated step, centred on the run so the foot stays where it is on average, carried on
+// unchanged into the ramps around the run.
+struct RunCorrection {
+  int first, last;                // the run
+  int ramp_in_from, ramp_out_to;  // the ramps' outer ends
+  std::vector<Vec3> inside;       // per frame of the run
+};
+
+RunCorrection run_correction(const Motion& m, const FootState& fs, int foot, int a, int b) {
+  RunCorrection r{a, b, a, b, std::vector<Vec3>(static_cast<std::size_t>(b - a + 1))};
+  Vec3 mean;
+  for (int f = a + 1; f <= b; ++f) {
+    const int j = fs.contact_joint(foot, f);
+    r.inside[static_cast<std::size_t>(f - a)] =
+        r.inside[static_cast<std::size_t>(f - a - 1)] - (m.position(f, j) - m.position(f - 1, j));
+  }
+  for (const Vec3& c : r.inside) mean = mean + c * (1.0 / static_cast<double>(r.inside.size()));
+  for (Vec3& c : r.inside) c = c - mean;
+  return r;
+}
+
+// The ramps of neighbouring runs share the gap between them: each gets at most half.
+void place_ramps(std::vector<RunCorrection>& runs, int frames, int blend) {
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const int before = k == 0 ? runs[k].first : (runs[k].first - runs[k - 1].last - 1) / 2;
+    const int after = k + 1 == runs.size() ? frames - 1 - runs[k].last
+                                           : (runs[k + 1].first - runs[k].last - 1) / 2;
+    runs[k].ramp_in_from = runs[k].first - std::min(blend, before);
+    runs[k].ramp_out_to = runs[k].last + std::min(blend, after);
+  }
+}
+
+// Per frame, the correction of the foot: the run's own inside a run, faded by the ramps outside.
+std::vector<Vec3> foot_correction(const std::vector<RunCorrection>& runs, int frames) {
+  std::vector<Vec3> c(static_cast<std::size_t>(frames));
+  for (const RunCorrection& r : runs) {
+    for (int f = r.first; f <= r.last; ++f)
+      c[static_cast<std::size_t>(f)] = r.inside[static_cast<std::size_t>(f - r.first)];
+    const int in = r.first - r.ramp_in_from, out = r.ramp_out_to - r.last;
+    for (int i = 1; i <= in; ++i)
+      c[static_cast<std::size_t>(r.first - i)] =
+          r.inside.front() * smootherstep(1.0 - static_cast<double>(i) / (in + 1));
+    for (int i = 1; i <= out; ++i)
+      c[static_cast<std::size_t>(r.last + i)] =
+          r.inside.back() * smootherstep(1.0 - static_cast<double>(i) / (out + 1));
+  }
+  return c;
+}
+
+// Where the leg cannot reach the whole correction, the foot is let go of smoothly: per frame the
+// reachable share, eroded (a running minimum over ±window) and then averaged over ±window, so the
+// share falls before the frame that needs it and no frame gets more than it can reach by much.
+std::vector<double> reach_weights(const std::vector<double>& share, int window) {
+  const int n = static_cast<int>(share.size());
+  std::vector<double> eroded(share.size()), smooth(share.size());
+  for (int f = 0; f < n; ++f) {
+    double lo = 1;
+    for (int g = std::max(0, f - window); g <= std::min(n - 1, f + window); ++g)
+      lo = std::min(lo, share[static_cast<std::size_t>(g)]);
+    eroded[static_cast<std::size_t>(f)] = lo;
+  }
+  for (int f = 0; f < n; ++f) {
+    double sum = 0;
+    int k = 0;
+    for (int g = std::max(0, f - window); g <= std::min(n - 1, f + window); ++g)
+      sum += eroded[static_cast<std::size_t>(g)], ++k;
+    smooth[static_cast<std::size_t>(f)] = sum / k;
+  }
+  return smooth;
+}
+
+void lock_one_foot(Motion& out, const FootState& fs, int foot, const FootLockOptions& o,
+                   FootLockReport& rep) {
+  const int n = out.frames;
+  std::vector<RunCorrection> runs;
+  for (auto [a, b] : runs_of(fs.contact)) runs.push_back(run_correction(out, fs, foot, a, b));
+  if (runs.empty()) return;
+  place_ramps(runs, n, o.blend_frames);
+  std::vector<Vec3> c = foot_correction(runs, n);
+  const double thigh = (out.position(0, kKnee[foot]) - out.position(0, kHip[foot])).norm();
+  const double shin = (out.position(0, kAnkle[foot]) - out.position(0, kKnee[foot])).norm();
+  std::vector<double> share(static_cast<std::size_t>(n), 1.0);
+  for (int f = 0; f < n; ++f)
+    share[static_cast<std::size_t>(f)] =
+        reachable_share(out.position(f, kHip[foot]), out.position(f, kAnkle[foot]),
+                        c[static_cast<std::size_t>(f)], kMaxStretch * (thigh + shin));
+  const std::vector<double> weight = reach_weights(share, std::max(1, o.blend_frames));
+  for (int f = 0; f < n; ++f) {
+    const Vec3 d = c[static_cast<std::size_t>(f)] * weight[static_cast<std::size_t>(f)];
+    if (d.norm() == 0) continue;
+    rep.foot_correction_max = std::max(rep.foot_correction_max, d.norm());
+    const Vec3 hip = out.position(f, kHip[foot]), knee0 = out.position(f, kKnee[foot]);
+    const Vec3 ankle0 = out.position(f, kAnkle[foot]), toe0 = out.position(f, kToe[foot]);
+    const Vec3 lateral = out.position(f, kHip[0]) - out.position(f, kHip[1]);  // towards the left
+    const LimbPose leg = solve_two_bone(hip, (knee0 - hip).norm(), (ankle0 - knee0).norm(),
+                                        ankle0 + d, knee0, lateral.cross({0, 1, 0}));
+    if (leg.miss > kReachTolerance) ++rep.out_of_reach_frames;
+    if (weight[static_cast<std::size_t>(f)] < 1 - 1e-9 &&
+        c[static_cast<std::size_t>(f)].norm() > 0 && share[static_cast<std::size_t>(f)] < 1)
+      ++rep.released_frames;
+    out.set(f, kKnee[foot], leg.middle);
+    out.set(f, kAnkle[foot], leg.end);
+    out.set(f, kToe[foot], toe0 + (leg.end - ankle0));
+  }
+}
 
 }  // namespace
 
 nlohmann::json FootLockOptions::to_json() const {
-  return {{"algorithm", "contacts + root correction + two-bone leg IK (natlab foot_lock 1)"},
+  return {{"algorithm",
+           "contacts + run-centred hold with smootherstep ramps + two-bone leg IK (natlab "
+           "foot_lock 2)"},
           {"contact_height", contact_height},
           {"contact_speed", contact_speed},
           {"speed_smoothing", speed_smoothing},
@@ -208,7 +288,8 @@ nlohmann::json FootLockReport::to_json() const {
           {"max_correction_m", max_correction},
           {"root_offset_max_m", root_offset_max},
           {"foot_correction_max_m", foot_correction_max},
-          {"out_of_reach_frames", out_of_reach_frames}};
+          {"out_of_reach_frames", out_of_reach_frames},
+          {"released_frames", released_frames}};
 }
 
 int FootContacts::frames(int foot) const {
@@ -284,43 +365,10 @@ FootLockResult lock_feet(const Motion& m, const FootLockOptions& o) {
     }
   }
 
-  // Step 3: each foot's remaining slide, undone by the leg IK, released smoothly after its run.
-  for (int foot = 0; foot < 2; ++foot) {
-    const FootState& fs = st[static_cast<std::size_t>(foot)];
-    std::vector<double> cx(static_cast<std::size_t>(n), 0.0), cz(static_cast<std::size_t>(n), 0.0);
-    auto runs = runs_of(fs.contact);
-    for (std::size_t k = 0; k < runs.size(); ++k) {
-      auto [a, b] = runs[k];
-      for (int f = a + 1; f <= b; ++f) {
-        auto [dx, dz] = step(out, fs, foot, f);
-        cx[static_cast<std::size_t>(f)] = cx[static_cast<std::size_t>(f - 1)] - dx;
-        cz[static_cast<std::size_t>(f)] = cz[static_cast<std::size_t>(f - 1)] - dz;
-      }
-      const int next = k + 1 < runs.size() ? runs[k + 1].first : n;
-      const int blend = std::min(o.blend_frames, next - b - 1);
-      for (int i = 1; i <= blend; ++i) {
-        double w = 1.0 - smoothstep(static_cast<double>(i) / (blend + 1));
-        cx[static_cast<std::size_t>(b + i)] = w * cx[static_cast<std::size_t>(b)];
-        cz[static_cast<std::size_t>(b + i)] = w * cz[static_cast<std::size_t>(b)];
-      }
-    }
-    for (int f = 0; f < n; ++f) {
-      const double dx = cx[static_cast<std::size_t>(f)], dz = cz[static_cast<std::size_t>(f)];
-      if (dx == 0 && dz == 0) continue;
-      rep.foot_correction_max = std::max(rep.foot_correction_max, std::hypot(dx, dz));
-      const Vec3 hip = out.position(f, kHip[foot]), knee0 = out.position(f, kKnee[foot]);
-      const Vec3 ankle0 = out.position(f, kAnkle[foot]), toe0 = out.position(f, kToe[foot]);
-      const Vec3 lateral = out.position(f, kHip[0]) - out.position(f, kHip[1]);  // towards the left
-      const Vec3 forward = lateral.cross({0, 1, 0});
-      Vec3 knee, ankle;
-      if (leg_ik(hip, knee0, ankle0, ankle0 + Vec3{dx, 0, dz}, forward, knee, ankle) >
-          kReachTolerance)
-        ++rep.out_of_reach_frames;
-      out.set(f, kKnee[foot], knee);
-      out.set(f, kAnkle[foot], ankle);
-      out.set(f, kToe[foot], toe0 + (ankle - ankle0));
-    }
-  }
+  // Step 3: each foot held where its contact joint is on average over the run, released and
+  // caught again by smooth ramps, placed by the leg IK.
+  for (int foot = 0; foot < 2; ++foot)
+    lock_one_foot(out, st[static_cast<std::size_t>(foot)], foot, o, rep);
 
   double sum = 0;
   for (std::size_t i = 0; i < out.xyz.size(); i += 3) {

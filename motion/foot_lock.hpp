@@ -1,21 +1,22 @@
 #pragma once
-// Foot lock (issue 9): planted feet held still on global joint positions of the standard
-// skeleton (metres, Y up). Three steps, all horizontal (x, z); heights are kept:
+// Foot lock: planted feet held still on global joint positions of the standard skeleton
+// (metres, Y up), adding no motion of its own:
 //
 //  1. contacts: per foot (ankle + toe), a frame is in contact when the toe or the ankle is
 //     within `contact_height` of that joint's lowest height in the clip and its (smoothed)
 //     horizontal speed is below `contact_speed`; short gaps are filled, short runs dropped;
-//  2. root correction: the slide that the planted feet share is taken out of the whole body
-//     (every joint shifted by the accumulated mean slide of the planted feet; the offset is
-//     carried on unchanged while no foot is planted). The per-frame slide is smoothed first
-//     (Gaussian, `root_smoothing`), so frame-to-frame jitter of the feet is not handed on to
-//     the whole body; the leg IK of step 3 takes up what the smoothing leaves;
-//  3. per-foot lock: what is left of a planted foot's slide is undone by moving the foot
-//     (ankle and toe rigidly) back to where its contact joint was when the run began, with a
-//     two-bone IK of the leg (hip → knee → ankle, bone lengths kept, knee in the plane of the
-//     original knee) and a smooth release over `blend_frames` after the run.
+//  2. root correction (off by default): the slide that the planted feet share is taken out of the
+//     whole body (every joint shifted by the accumulated, Gaussian-smoothed mean slide of the
+//     planted feet, carried on while no foot is planted). It moves the root path, so it is only
+//     for motions whose feet slide together by more than a leg can take up;
+//  3. per-foot lock: during a run the contact joint is held, in all three axes, where it is on
+//     average over the run, by moving the foot (ankle and toe rigidly) with a two-bone IK of the
+//     leg (hip → knee → ankle, bone lengths kept, knee in the plane of the original knee). The
+//     correction fades in before the run and out after it over `blend_frames` (a smootherstep
+//     ramp, so no jerk is added), and where the leg cannot reach the target the foot is let go of
+//     smoothly over `blend_frames` rather than the leg being stretched straight.
 //
-// No learning, no change to frames far from contacts other than the root offset of step 2.
+// No learning; frames outside the runs and their ramps are not changed.
 #include <array>
 #include <vector>
 
@@ -30,10 +31,10 @@ struct FootLockOptions {
   double contact_speed = 0.5;    // m/s, horizontal, on the smoothed speed
   int speed_smoothing =
       3;  // frames of the moving average over the central-difference speed (1: none)
-  int min_gap_frames = 3;       // gaps in contact shorter than this are filled
-  int min_contact_frames = 4;   // contact runs shorter than this (after filling) are dropped
-  int blend_frames = 5;         // frames over which a foot is released after its run
-  bool root_correction = true;  // step 2; off: every planted foot is fixed by the leg IK alone
+  int min_gap_frames = 3;      // gaps in contact shorter than this are filled
+  int min_contact_frames = 4;  // contact runs shorter than this (after filling) are dropped
+  int blend_frames = 10;       // frames over which a foot is caught before and let go after its run
+  bool root_correction = false;  // step 2; off: every planted foot is fixed by the leg IK alone
   double root_smoothing =
       3.0;  // frames: sigma of the Gaussian over the root correction's steps (0: none)
 
@@ -57,6 +58,7 @@ struct FootLockReport {
   double root_offset_max = 0;      // metres: largest horizontal root offset of step 2
   double foot_correction_max = 0;  // metres: largest horizontal ankle correction of step 3
   int out_of_reach_frames = 0;     // leg-IK frames whose target was out of reach by more than 1 mm
+  int released_frames = 0;         // frames where a foot was let go of because the leg was short
 
   nlohmann::json to_json() const;
 };

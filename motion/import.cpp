@@ -3,7 +3,6 @@
 #include "core/error.hpp"
 #include "motion/bvh.hpp"
 #include "motion/kinematics.hpp"
-#include "motion/resample.hpp"
 
 namespace natlab {
 
@@ -15,9 +14,10 @@ Motion import_bvh(const std::string& path, const ImportOptions& options) {
     throw Error(path + ": no built-in joint map fits this rig (joints like '" +
                 skeleton.names.front() +
                 "'); write a joint map file and pass it with --joint-map (see docs/joint-maps.md)");
-  Motion standard = retarget(forward_kinematics(clip), skeleton, *map, path);
+  Motion standard = resample(retarget(forward_kinematics(clip), skeleton, *map, path), options.fps,
+                             options.resampling);
   if (options.reference) standard = conform_to_reference(standard, *options.reference);
-  return resample(standard, options.fps);
+  return standard;
 }
 
 }  // namespace natlab

@@ -15,7 +15,7 @@ namespace {
 
 void planted_feet(const Motion& m, const CueOptions& o, NaturalnessCues& c) {
   if (m.frames < 3) return;
-  std::vector<double> speeds;
+  std::vector<double> speeds, vertical;
   long pairs = 0;
   const double half_fps = m.fps / 2;
   for (int j : {joint::LeftFoot, joint::LeftToeBase, joint::RightFoot, joint::RightToeBase}) {
@@ -29,8 +29,10 @@ void planted_feet(const Motion& m, const CueOptions& o, NaturalnessCues& c) {
       speeds.push_back(
           std::hypot(static_cast<double>(b[0]) - a[0], static_cast<double>(b[2]) - a[2]) *
           half_fps);
+      vertical.push_back(std::abs(static_cast<double>(b[1]) - a[1]) * half_fps);
     }
   }
+  c.planted_foot_vertical_speed = vertical.empty() ? 0.0 : median(vertical);
   c.planted_fraction = pairs ? static_cast<double>(speeds.size()) / static_cast<double>(pairs) : 0;
   c.planted_foot_speed = speeds.empty() ? 0.0 : median(speeds);
 }
@@ -80,6 +82,15 @@ void high_frequency(const Motion& m, const CueOptions& o, NaturalnessCues& c) {
       }
     }
   c.high_frequency_share = total > 0 ? high / total : 0;
+}
+
+// Mean |second difference| over all joints on odd frames, over that on even frames.
+void odd_even_acceleration(const Motion& m, NaturalnessCues& c) {
+  double sum[2] = {0, 0};
+  for (int f = 1; f + 1 < m.frames; ++f)
+    for (int j = 0; j < m.joints; ++j)
+      sum[f % 2] += (m.position(f - 1, j) + m.position(f + 1, j) - m.position(f, j) * 2).norm();
+  c.odd_even_acceleration_ratio = sum[0] > 0 ? sum[1] / sum[0] : 1.0;
 }
 
 void root_acceleration(const Motion& m, NaturalnessCues& c) {
@@ -170,8 +181,10 @@ int count_frozen_frames(const Motion& m, const CueOptions& o) {
 
 nlohmann::json NaturalnessCues::to_json() const {
   return {{"planted_foot_speed_m_per_s", planted_foot_speed},
+          {"planted_foot_vertical_speed_m_per_s", planted_foot_vertical_speed},
           {"planted_fraction", planted_fraction},
           {"high_frequency_share", high_frequency_share},
+          {"odd_even_acceleration_ratio", odd_even_acceleration_ratio},
           {"root_jitter_m_per_s2", root_jitter},
           {"bone_length_cv", bone_length_cv},
           {"bone_length_cv_max", bone_length_cv_max},
@@ -185,6 +198,7 @@ NaturalnessCues measure_cues(const Motion& m, const CueOptions& o) {
   NaturalnessCues c;
   planted_feet(m, o, c);
   high_frequency(m, o, c);
+  odd_even_acceleration(m, c);
   root_acceleration(m, c);
   bone_lengths(m, c);
   jerk(m, c);

@@ -24,12 +24,18 @@ struct NaturalnessCues {
   double planted_foot_speed = 0;
   double planted_fraction =
       0;  // planted (joint, frame) pairs / all pairs with a central difference
+  // The same median of the planted joints' vertical speed, m/s: a held foot does not bob.
+  double planted_foot_vertical_speed = 0;
   // Jitter: the share of joint-velocity power above CueOptions::high_frequency_hz. Velocities are
   // the frame differences of all 21 joints x 3 axes; per channel the mean is removed, a Hann
   // window applied and the one-sided power spectrum taken (DFT); the power at frequencies above
   // the cut-off, summed over channels, over the total power summed over channels. In [0, 1];
   // 0 for a motion without velocity variation.
   double high_frequency_share = 0;
+  // Mean magnitude of the joints' second difference on odd frames over that on even frames: 1
+  // for motion captured at the rate it is shown; about 0.2 for 30 fps capture brought to 60 fps
+  // by linear interpolation (every in-between frame lies on a straight line).
+  double odd_even_acceleration_ratio = 1;
   // RMS of the Hips' 3-D acceleration (second difference x fps²), m/s².
   double root_jitter = 0;
   // Bone-length drift: coefficient of variation (std / mean) of each bone's length over the
@@ -45,8 +51,9 @@ struct NaturalnessCues {
   // repeated frames produces such runs; real standing still has sway and noise.
   int frozen_frames = 0;
 
-  // Keys: planted_foot_speed_m_per_s, planted_fraction, high_frequency_share,
-  // root_jitter_m_per_s2, bone_length_cv, bone_length_cv_max, mean_jerk_m_per_s3, frozen_frames.
+  // Keys: planted_foot_speed_m_per_s, planted_foot_vertical_speed_m_per_s, planted_fraction,
+  // high_frequency_share, odd_even_acceleration_ratio, root_jitter_m_per_s2, bone_length_cv,
+  // bone_length_cv_max, mean_jerk_m_per_s3, frozen_frames.
   nlohmann::json to_json() const;
 };
 

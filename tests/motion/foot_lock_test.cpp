@@ -1,5 +1,7 @@
-// Foot lock (issue 9): contacts, root correction and the leg IK on synthetic walks with a known
-// slide, clips that must come back unchanged, and a real take that barely changes.
+// Foot lock: contacts, the leg IK (and the optional root correction) on synthetic walks with a
+// known slide, clips that must come back unchanged, and a real take that barely changes. The lock
+// must add no motion of its own: no new high-frequency power, no vertical motion of a planted
+// foot, no root offset, and no snap where a leg is too short.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,6 +11,7 @@
 #include "core/error.hpp"
 #include "motion/foot_lock.hpp"
 #include "motion/import.hpp"
+#include "motion/naturalness_cues.hpp"
 #include "motion/skeleton.hpp"
 #include "test_support.hpp"
 
@@ -163,7 +166,9 @@ TEST(FootLock, RootCorrectionStopsASlidingWalk) {
   const Motion m = walk(0.2);
   const double before = planted_foot_speed(m);
   EXPECT_NEAR(before, 0.2, 0.02);
-  FootLockResult r = lock_feet(m);
+  FootLockOptions with_root;
+  with_root.root_correction = true;
+  FootLockResult r = lock_feet(m, with_root);
   const double after = planted_foot_speed(r.motion);
   std::printf(
       "synthetic walk sliding at 0.2 m/s: planted-foot speed %.4f -> %.4f m/s; mean correction "
@@ -213,9 +218,10 @@ TEST(FootLock, JitteryFeetDoNotShakeTheBody) {
                     foot ? joint::RightToeBase : joint::LeftToeBase})
         m.set(f, j, m.position(f, j) + d);
     }
-  FootLockOptions raw;
+  FootLockOptions smoothed, raw;
+  smoothed.root_correction = raw.root_correction = true;
   raw.root_smoothing = 0;
-  const double smooth = root_acceleration_rms(lock_feet(m).motion),
+  const double smooth = root_acceleration_rms(lock_feet(m, smoothed).motion),
                rough = root_acceleration_rms(lock_feet(m, raw).motion);
   std::printf(
       "jittery sliding walk: root acceleration RMS %.2f m/s² unlocked, %.2f locked, %.2f without "
@@ -227,16 +233,15 @@ TEST(FootLock, JitteryFeetDoNotShakeTheBody) {
 
 TEST(FootLock, LegIkAloneStopsASlidingWalk) {
   const Motion m = walk(0.2);
-  FootLockOptions o;
-  o.root_correction = false;
+  FootLockOptions o;  // the default: no root correction
   FootLockResult r = lock_feet(m, o);
   EXPECT_LT(planted_foot_speed(r.motion), 0.005);
   FootContacts c = detect_foot_contacts(m, o);
   EXPECT_LT(max_planted_step(r.motion, c), 1e-3);
   expect_leg_bones_kept(m, r.motion);
   EXPECT_EQ(r.report.root_offset_max, 0.0);
-  EXPECT_NEAR(r.report.foot_correction_max, 0.2 * (kStance + 1) / kFps,
-              0.03);  // a whole stance of slide
+  // The foot is held where it is on average over the stance: half a stance of slide either way.
+  EXPECT_NEAR(r.report.foot_correction_max, 0.5 * 0.2 * (kStance + 1) / kFps, 0.015);
   EXPECT_EQ(r.report.out_of_reach_frames, 0);
   for (int foot = 0; foot < 2; ++foot)
     for (int f : far_from_contact(c, foot, o.blend_frames + 1))
@@ -313,16 +318,60 @@ TEST(FootLock, AnUnreachableTargetIsStretchLimited) {
     double a = 2 * M_PI * f / kFps;  // the right foot circles at 1.3 m/s: never in contact
     leg(m, f, 1, hips, {hips.x - 0.1 + 0.2 * std::cos(a), 0.3, 0.05 + 0.2 * std::sin(a)});
   }
-  FootLockOptions o;
-  o.root_correction = false;
-  FootLockResult r = lock_feet(m, o);
-  EXPECT_GT(r.report.out_of_reach_frames, 100);
+  FootLockResult r = lock_feet(m);
+  EXPECT_GT(r.report.released_frames, 50);
+  EXPECT_EQ(r.report.out_of_reach_frames, 0);  // let go of, not stretched straight
   expect_leg_bones_kept(m, r.motion);
-  const int f = 239;  // straight leg from the hip towards where the foot was planted
-  Vec3 hip = r.motion.position(f, joint::LeftUpLeg), ankle = r.motion.position(f, joint::LeftFoot);
-  EXPECT_NEAR((ankle - hip).norm(), kThigh + kShin, 1e-4);
-  EXPECT_LT(ankle.x, hip.x);
+  double stretch = 0, fastest = 0;
+  for (int f = 0; f < m.frames; ++f) {
+    const Vec3 hip = r.motion.position(f, joint::LeftUpLeg),
+               ankle = r.motion.position(f, joint::LeftFoot);
+    stretch = std::max(stretch, (ankle - hip).norm() / (kThigh + kShin));
+    if (f > 0) fastest = std::max(fastest, horizontal_step(r.motion, f, joint::LeftFoot));
+  }
+  std::printf(
+      "unreachable slide: %d frames let go of, leg at most %.3f of its length, ankle at "
+      "most %.2f m/s (slide 0.40)\n",
+      r.report.released_frames, stretch, fastest);
+  EXPECT_LT(stretch, 0.996);
+  EXPECT_LT(fastest, 1.0);  // no snap back: the foot is let go of over blend_frames
   EXPECT_EQ(r.report.contact_runs[1], 0);
+}
+
+// Share of joint-velocity power above 8 Hz (NaturalnessCues::high_frequency_share).
+double high_share(const Motion& m) { return measure_cues(m).high_frequency_share; }
+
+TEST(FootLock, AddsNoMotionOfItsOwn) {
+  // A walk whose planted feet slide at 0.2 m/s and bob 5 mm up and down: the lock holds them in
+  // all three axes, adds no power above 8 Hz (within 10 % of the unlocked motion's), and leaves
+  // the root path alone.
+  Motion m = walk(0.2);
+  const FootContacts contacts = detect_foot_contacts(m);
+  for (int f = 0; f < m.frames; ++f)
+    for (int foot = 0; foot < 2; ++foot)
+      if (contacts.contact[static_cast<std::size_t>(foot)][static_cast<std::size_t>(f)])
+        for (int j : {foot ? joint::RightFoot : joint::LeftFoot,
+                      foot ? joint::RightToeBase : joint::LeftToeBase})
+          m.at(f, j)[1] += static_cast<float>(0.005 * std::sin(2 * M_PI * 2 * f / kFps));
+  const FootLockResult r = lock_feet(m);
+  double vertical = 0;
+  for (int foot = 0; foot < 2; ++foot)
+    for (int f = 1; f < m.frames; ++f)
+      if (contacts.contact[static_cast<std::size_t>(foot)][static_cast<std::size_t>(f - 1)] &&
+          contacts.contact[static_cast<std::size_t>(foot)][static_cast<std::size_t>(f)]) {
+        const int j = foot ? joint::RightToeBase : joint::LeftToeBase;
+        vertical =
+            std::max(vertical, std::abs(r.motion.at(f, j)[1] - r.motion.at(f - 1, j)[1]) * kFps);
+      }
+  std::printf(
+      "bobbing sliding walk: >8 Hz share %.4f unlocked, %.4f locked; planted toe at most "
+      "%.4f m/s vertically\n",
+      high_share(m), high_share(r.motion), vertical);
+  EXPECT_LT(vertical, 0.01);
+  EXPECT_LT(high_share(r.motion), 1.1 * high_share(m));
+  for (int f = 0; f < m.frames; ++f)
+    ASSERT_EQ(r.motion.position(f, joint::Hips).z, m.position(f, joint::Hips).z);
+  EXPECT_EQ(r.report.root_offset_max, 0.0);
 }
 
 TEST(FootLock, OptionsAndReportAsJson) {
@@ -330,14 +379,15 @@ TEST(FootLock, OptionsAndReportAsJson) {
   nlohmann::json j = o.to_json();
   EXPECT_EQ(j["contact_height"], 0.03);
   EXPECT_EQ(j["contact_speed"], 0.5);
-  EXPECT_EQ(j["blend_frames"], 5);
+  EXPECT_EQ(j["blend_frames"], 10);
   EXPECT_EQ(j["min_contact_frames"], 4);
   EXPECT_EQ(j["min_gap_frames"], 3);
-  EXPECT_EQ(j["root_correction"], true);
+  EXPECT_EQ(j["root_correction"], false);
   EXPECT_EQ(j["root_smoothing"], 3.0);
   nlohmann::json rep = lock_feet(walk(0.2)).report.to_json();
-  for (const char* k : {"contact_frames", "contact_runs", "mean_correction_m", "max_correction_m",
-                        "root_offset_max_m", "foot_correction_max_m", "out_of_reach_frames"})
+  for (const char* k :
+       {"contact_frames", "contact_runs", "mean_correction_m", "max_correction_m",
+        "root_offset_max_m", "foot_correction_max_m", "out_of_reach_frames", "released_frames"})
     EXPECT_TRUE(rep.contains(k)) << k;
   EXPECT_GT(rep["contact_frames"]["left"].get<int>(), 0);
   o.contact_speed = 0;
@@ -364,15 +414,16 @@ TEST(FootLock, ARealTakeBarelyChanges) {
   const Motion m = import_bvh(path);
   double travelled = 0;
   for (int f = 1; f < m.frames; ++f) travelled += horizontal_step(m, f, joint::Hips) / m.fps;
-  FootLockResult r = lock_feet(m);
-  FootLockOptions ik_only;
-  ik_only.root_correction = false;
-  FootLockResult k = lock_feet(m, ik_only);
+  FootLockOptions with_root;
+  with_root.root_correction = true;
+  FootLockResult r = lock_feet(m, with_root);
+  FootLockResult k = lock_feet(m);
   const double before = planted_foot_speed(m), after = planted_foot_speed(r.motion);
   std::printf(
-      "%s: %d frames, hips travel %.2f m; planted-foot speed %.4f m/s -> %.4f (default) / %.4f "
-      "(leg IK only)\n"
-      "  default: pose change %.2f mm, root offset max %.0f mm, foot correction max %.1f mm, "
+      "%s: %d frames, hips travel %.2f m; planted-foot speed %.4f m/s -> %.4f (root correction) / "
+      "%.4f (default, leg IK only)\n"
+      "  root correction: pose change %.2f mm, root offset max %.0f mm, foot correction max %.1f "
+      "mm, "
       "contact frames %d/%d\n"
       "  leg IK only: mean correction %.2f mm, max %.1f mm\n",
       std::filesystem::path(path).filename().c_str(), m.frames, travelled, before, after,

@@ -197,11 +197,12 @@ TEST(NaturalnessCues, BoneLengthsAndJerkAsBefore) {
 
 TEST(NaturalnessCues, JsonNamesAndErrors) {
   nlohmann::json j = measure_cues(posed(240, sway)).to_json();
-  for (const char* key : {"planted_foot_speed_m_per_s", "planted_fraction", "high_frequency_share",
-                          "root_jitter_m_per_s2", "bone_length_cv", "bone_length_cv_max",
-                          "mean_jerk_m_per_s3", "frozen_frames"})
+  for (const char* key :
+       {"planted_foot_speed_m_per_s", "planted_fraction", "high_frequency_share",
+        "root_jitter_m_per_s2", "bone_length_cv", "bone_length_cv_max", "mean_jerk_m_per_s3",
+        "frozen_frames", "planted_foot_vertical_speed_m_per_s", "odd_even_acceleration_ratio"})
     EXPECT_TRUE(j.contains(key)) << key;
-  EXPECT_EQ(j.size(), 8u);
+  EXPECT_EQ(j.size(), 10u);
   EXPECT_TRUE(j["frozen_frames"].is_number_integer());
   EXPECT_THROW(measure_cues(Motion(60.0, 10, 5)), Error);
   // Too short for any difference: all zero, no throw.
