@@ -18,6 +18,9 @@ add_library(natlab_motion
   naturalness_cues.cpp
   motion_measures.cpp
   foot_lock.cpp
+  two_bone_ik.cpp
+  bone_conform.cpp
+  stimulus_steps.cpp
 )
 add_library(natlab::motion ALIAS natlab_motion)
 find_package(tomlplusplus REQUIRED)
