@@ -21,6 +21,7 @@ add_library(natlab_analysis STATIC
   power.cpp
   ratings.cpp
   report.cpp
+  report_check.cpp
   report_files.cpp
   report_render.cpp
   results_json.cpp

@@ -433,6 +433,7 @@ std::vector<ReportBlock> report_document(const StudyResults& r) {
            "the least-squares line.");
     }
   }
+  if (r.stimulus_check) append_check_section(*r.stimulus_check, doc);
   if (!r.notes.empty()) {
     heading("Notes");
     for (const auto& n : r.notes) para(n);

@@ -43,6 +43,11 @@ struct ReportBlock {
   ReportTable table;
 };
 std::vector<ReportBlock> report_document(const StudyResults& r);
+// The section "Can the categories be told apart?" from a stimulus set's check.json
+// (`natlab stimuli check`, docs/stimulus-check.md), and its summary for results.json (every pair
+// and the control without the per-feature lists). report_check.cpp.
+void append_check_section(const nlohmann::json& check, std::vector<ReportBlock>& doc);
+nlohmann::json stimulus_check_summary(const nlohmann::json& check);
 std::string render_markdown(const std::vector<ReportBlock>& doc);
 std::string render_html(const std::vector<ReportBlock>& doc);
 

@@ -299,6 +299,8 @@ json to_json(const StudyResults& r) {
     j["friedman"] = nullptr;
   }
   j["motion_cues"] = r.cues ? cues_json(*r.cues) : json(nullptr);
+  j["stimulus_check"] =
+      r.stimulus_check ? stimulus_check_summary(*r.stimulus_check) : json(nullptr);
   j["linear_mixed_model"] = r.lmm ? lmm_json(r) : json(nullptr);
   {
     json sm = json::array();

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "analysis/anova.hpp"
 #include "analysis/cues.hpp"
 #include "analysis/descriptives.hpp"
@@ -69,6 +71,8 @@ struct StudyResults {
   std::vector<std::string> excluded_participants;  // lacking some level, left out of the above
   // Per-stimulus mean ratings against the stimulus set's motion cues; absent without a manifest.
   std::optional<CueAnalysis> cues;
+  // The stimulus set's check.json (`natlab stimuli check`), which the report shows as it is.
+  std::optional<nlohmann::json> stimulus_check;
   // The ordinal mixed model; absent when not asked for or when the data cannot support it (a
   // note names the problem).
   std::optional<OrdinalAnalysis> ordinal;

@@ -34,11 +34,14 @@ function(natlab_helper name main)
   set(HELPER_PARTS ${HELPER_PARTS} ${part} PARENT_SCOPE)
 endfunction()
 
-natlab_helper(natlab-model main_model.cpp SOURCES ${NATLAB_MODEL_COMMANDS} LIBS natlab::generator natlab::stimuli natlab::analysis)
+# (natlab-model lists `stimuli check` beside `stimuli build`; natlab runs it: app/dispatch.hpp)
+natlab_helper(natlab-model main_model.cpp SOURCES ${NATLAB_MODEL_COMMANDS} commands_stimuli_check.cpp
+  LIBS natlab::generator natlab::stimuli natlab::stimulus_check natlab::analysis)
 natlab_helper(natlab-study main_study.cpp SOURCES ${NATLAB_STUDY_COMMANDS} LIBS natlab::protocol natlab::experiment natlab::analysis)
 
 add_executable(natlab main.cpp dispatch.cpp helper_commands.cpp ${COMMAND_SOURCES} ${HELPER_PARTS})
-target_link_libraries(natlab PRIVATE natlab_cli natlab::motion natlab::analysis natlab::web)
+target_link_libraries(natlab PRIVATE natlab_cli natlab::motion natlab::analysis natlab::web
+  natlab::stimulus_check)
 # natlab power: the whole protocol, its [session] table and the rest (torch- and GL-free readers)
 target_link_libraries(natlab PRIVATE natlab::session natlab::protocol)
 natlab_warnings(natlab)

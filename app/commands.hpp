@@ -14,6 +14,11 @@ void add_power_command(CLI::App& app);      // power (planning a study by simula
 void add_stimuli_commands(CLI::App& app);   // stimuli build
 void add_render_commands(CLI::App& app);    // render, figure
 void add_export_commands(CLI::App& app);    // export web (the online study)
+
+// stimuli check, added to an app's `stimuli` subcommand: natlab-model's beside build, and natlab's
+// own for `natlab stimuli check` (no model, so natlab runs it without libtorch).
+void add_stimuli_check_command(CLI::App& stimuli);
+
 // natlab figure: MOTION and training in natlab-study (commands_figure.cpp, added by
 // add_render_commands); latent and trajectory in natlab-model (commands_model_figures.cpp).
 void add_figure_commands(CLI::App& app);

@@ -17,11 +17,32 @@
 #include "app/commands.hpp"
 #include "app/written_files.hpp"
 #include "core/error.hpp"
+#include "stimuli/stimulus_check.hpp"
 
 namespace natlab::cli {
+
 namespace {
 
 namespace an = natlab::analysis;
+
+// The set's check (docs/stimulus-check.md): its check.json when that is current, else run now.
+// A set whose motions are not here (an online study's copy) gets a note instead.
+void attach_stimulus_check(an::StudyResults& r, const std::string& dir) {
+  const StimulusCheckOptions options;
+  try {
+    if (auto current = read_current_check(dir, options)) {
+      std::cout << "stimulus check from " << dir << "/check.json\n";
+      r.stimulus_check = std::move(current);
+      return;
+    }
+    std::cout << "checking whether the categories of " << dir << " can be told apart\n";
+    r.stimulus_check = check_stimulus_set(dir, options, &std::cout);
+  } catch (const Error& e) {
+    r.notes.push_back(std::string("The check whether the categories can be told apart did not "
+                                  "run: ") +
+                      e.what());
+  }
+}
 
 struct AnalyzeOptions {
   std::vector<std::string> inputs;
@@ -83,6 +104,7 @@ void run_analyze(const AnalyzeOptions& o) {
   }
   an::StudyResults r = an::analyze_study(table, config, manifest ? &*manifest : nullptr);
   r.notes.insert(r.notes.end(), cue_notes.begin(), cue_notes.end());
+  if (manifest) attach_stimulus_check(r, manifest->dir);
   const std::vector<std::string> written = an::write_report(r, o.out);
 
   const auto& a = r.anova;

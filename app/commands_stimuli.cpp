@@ -1,4 +1,5 @@
-// natlab stimuli build (runs in natlab-model: Gen needs the model)
+// natlab stimuli build (runs in natlab-model: Gen needs the model); stimuli check beside it
+// (commands_stimuli_check.cpp, which natlab runs itself)
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -18,8 +19,8 @@ namespace fs = std::filesystem;
 
 void add_stimuli_commands(CLI::App& app) {
   // ---- natlab stimuli build ----
-  auto* stimuli =
-      app.add_subcommand("stimuli", "Build the stimulus sets of a study (Gen, Orig, Bln)");
+  auto* stimuli = app.add_subcommand(
+      "stimuli", "Build the stimulus sets of a study (Gen, Orig, Bln) and check them");
   stimuli->require_subcommand(1);
   struct BuildArgs {
     std::string protocol, out;
@@ -88,7 +89,8 @@ void add_stimuli_commands(CLI::App& app) {
               << describe_cues(set);
   });
 
-  // ---- natlab render ----
+  // ---- natlab stimuli check (natlab runs it itself: app/dispatch.hpp) ----
+  add_stimuli_check_command(*stimuli);
 }
 
 }  // namespace natlab::cli

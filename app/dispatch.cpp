@@ -10,8 +10,12 @@
 
 namespace natlab::cli {
 
+bool runs_in_natlab(int argc, char** argv) {
+  return argc >= 3 && std::strcmp(argv[1], "stimuli") == 0 && std::strcmp(argv[2], "check") == 0;
+}
+
 const HelperCommand* find_helper_command(int argc, char** argv) {
-  if (argc < 2) return nullptr;
+  if (argc < 2 || runs_in_natlab(argc, argv)) return nullptr;
   for (const auto& c : helper_commands)
     if (std::strcmp(argv[1], c.name) == 0) return &c;
   return nullptr;

@@ -32,8 +32,13 @@ struct HelperCommand {
 // so names and descriptions are the helpers' own and cannot drift.
 extern const std::vector<HelperCommand> helper_commands;
 
-// The helper command that argv[1] names, or nullptr.
+// The helper command that argv[1] names, or nullptr; nullptr also for a subcommand of a helper's
+// command that natlab runs itself (runs_in_natlab).
 const HelperCommand* find_helper_command(int argc, char** argv);
+
+// Whether argv names a subcommand of a helper's command that needs none of the helper's
+// libraries and runs in natlab itself: `stimuli check` (stimuli build needs the model).
+bool runs_in_natlab(int argc, char** argv);
 
 // Replaces this process with `program` (beside this executable), argv unchanged. Returns only
 // when that fails, after printing why; the return value is the exit status to use.

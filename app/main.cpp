@@ -9,6 +9,14 @@ int main(int argc, char** argv) {
   using namespace natlab::cli;
   if (const HelperCommand* c = find_helper_command(argc, argv))
     return exec_helper(c->program, argv);
+  if (runs_in_natlab(argc, argv)) {  // stimuli check: natlab's own, under the helper's stimuli
+    CLI::App app{kDescription};
+    auto* stimuli = app.add_subcommand(
+        "stimuli", "Build the stimulus sets of a study (Gen, Orig, Bln) and check them");
+    stimuli->require_subcommand(1);
+    add_stimuli_check_command(*stimuli);
+    return run_app(app, argc, argv);
+  }
 
   CLI::App app{kDescription};
   app.set_version_flag("--version", natlab::build_info::version);

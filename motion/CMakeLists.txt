@@ -21,6 +21,7 @@ add_library(natlab_motion
   two_bone_ik.cpp
   bone_conform.cpp
   stimulus_steps.cpp
+  clip_features.cpp
 )
 add_library(natlab::motion ALIAS natlab_motion)
 find_package(tomlplusplus REQUIRED)

@@ -31,3 +31,11 @@ add_library(natlab_stimulus_manifest stimulus_manifest.cpp)
 add_library(natlab::stimulus_manifest ALIAS natlab_stimulus_manifest)
 target_link_libraries(natlab_stimulus_manifest PUBLIC natlab::core)
 natlab_warnings(natlab_stimulus_manifest)
+
+# natlab stimuli check: per-clip features and the classifier two-sample test of a stimulus set
+# (torch- and GL-free, so it runs in natlab itself).
+add_library(natlab_stimulus_check stimulus_check.cpp)
+add_library(natlab::stimulus_check ALIAS natlab_stimulus_check)
+target_link_libraries(natlab_stimulus_check
+  PUBLIC natlab::stimulus_manifest natlab::motion natlab::analysis natlab::core)
+natlab_warnings(natlab_stimulus_check)

@@ -50,3 +50,8 @@ file(GLOB WEB_TESTS CONFIGURE_DEPENDS web/*.cpp)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 natlab_add_test(test_web LIBS natlab::web natlab::session natlab::analysis PkgConfig::CAIRO SOURCES ${WEB_TESTS})
 target_compile_definitions(test_web PRIVATE NATLAB_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
+
+# natlab stimuli check: clip features, the classifier two-sample test (against scikit-learn) and
+# the command.
+file(GLOB CHECK_TESTS CONFIGURE_DEPENDS check/*.cpp)
+natlab_add_test(test_check LIBS natlab::stimulus_check SOURCES ${CHECK_TESTS} analysis/r_reference.cpp)

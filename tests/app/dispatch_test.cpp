@@ -18,8 +18,9 @@ bool loads(const test::CommandResult& r, const std::string& library) {
 }
 
 TEST(Dispatch, CommandsWithoutAModelDoNotLoadLibtorch) {
-  for (const char* args : {"stats ptukey 3 4 10", "--help", "analyze --help", "power --help",
-                           "dataset --help", "run --help", "render --help", "figure --help"}) {
+  for (const char* args :
+       {"stats ptukey 3 4 10", "--help", "analyze --help", "power --help", "dataset --help",
+        "run --help", "render --help", "figure --help", "stimuli check --help"}) {
     auto r = run_natlab_listing_libraries(args);
     EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.output;
     EXPECT_TRUE(loads(r, "libstdc++")) << "LD_DEBUG had no effect:\n" << r.output;
@@ -33,6 +34,16 @@ TEST(Dispatch, CommandsWithoutAModelDoNotLoadLibtorch) {
     }
   }
   EXPECT_NE(test::run_natlab("stats ptukey 3 4 10").output.find("0.78888"), std::string::npos);
+}
+
+TEST(Dispatch, StimuliCheckRunsInNatlabAndIsListedBesideBuild) {
+  auto r = test::run_natlab("stimuli check /nonexistent/set");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("/nonexistent/set: not a stimulus set"), std::string::npos) << r.output;
+  r = test::run_natlab("stimuli --help");  // natlab-model's stimuli, which lists both
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("build"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("check"), std::string::npos) << r.output;
 }
 
 TEST(Dispatch, ModelCommandsRunInNatlabModel) {
