@@ -1,8 +1,10 @@
 # Three executables, the way git runs its subcommands (app/dispatch.hpp), so that each command
 # loads only the libraries it uses:
 #   natlab        dataset, analyze, stats, demo, and the help of every command
-#   natlab-model  the commands of commands_model.cpp and commands_stimuli.cpp (generator/: libtorch)
-#   natlab-study  run (experiment/: SDL2, OpenGL, video), render and figure (stimuli/: OpenGL, video)
+#   natlab-model  the commands of commands_model.cpp and commands_stimuli.cpp, and the model's
+#                 figures (figure latent, trajectory: commands_model_figures.cpp) (generator/: libtorch)
+#   natlab-study  run (experiment/: SDL2, OpenGL, video), render and figure (stimuli/: OpenGL, video;
+#                 figure training; it hands figure latent and trajectory to natlab-model)
 # natlab runs a helper's command from its own folder with execv, argv passed through.
 # Each area adds its subcommands from its own commands_*.cpp; a new file goes into natlab unless
 # a helper lists it here.
