@@ -19,6 +19,7 @@ add_library(natlab_motion
   motion_measures.cpp
   foot_lock.cpp
   two_bone_ik.cpp
+  smoothing.cpp
   bone_conform.cpp
   stimulus_steps.cpp
   clip_features.cpp

@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "motion/skeleton.hpp"
+#include "motion/smoothing.hpp"
 #include "motion/two_bone_ik.hpp"
 
 namespace natlab {
@@ -13,6 +14,7 @@ namespace natlab {
 namespace {
 
 constexpr double kReachTolerance = 1e-3;  // metres: a shorter miss is not counted
+constexpr double kCorrectionSigma = 2.0;  // frames: the IK correction's smoothing over time
 
 struct Limb {
   int base, middle, end;
@@ -21,12 +23,6 @@ constexpr std::array<Limb, 4> kLimbs = {{{joint::LeftUpLeg, joint::LeftLeg, join
                                          {joint::RightUpLeg, joint::RightLeg, joint::RightFoot},
                                          {joint::LeftArm, joint::LeftForeArm, joint::LeftHand},
                                          {joint::RightArm, joint::RightForeArm, joint::RightHand}}};
-
-bool is_limb_joint(int j) {
-  for (const Limb& l : kLimbs)
-    if (j == l.middle || j == l.end) return true;
-  return false;
-}
 
 double length(const ReferenceSkeleton& r, int j) {
   return r.bone_length[static_cast<std::size_t>(j)];
@@ -73,39 +69,76 @@ double max_bone_length_error(const Motion& m, const ReferenceSkeleton& r) {
   return worst;
 }
 
+namespace {
+
+// Every bone rebuilt from the root outwards along its direction in `in`, with the reference
+// lengths; the root as in `in`.
+Motion rescaled(const Motion& in, const ReferenceSkeleton& r) {
+  Motion out(in.fps, in.frames, in.joints);
+  for (int f = 0; f < in.frames; ++f) {
+    out.set(f, joint::Hips, in.position(f, joint::Hips));
+    for (int j = 1; j < joint::count; ++j) place_along_bone(in, out, f, j, length(r, j));
+  }
+  return out;
+}
+
+// The limbs of `in` solved by two-bone IK on the rescaled trunk: wrists and ankles where `in`
+// has them, toes along their own direction.
+Motion limbs_by_ik(const Motion& in, const ReferenceSkeleton& r, BoneConformReport& rep) {
+  Motion out = rescaled(in, r);
+  for (int f = 0; f < in.frames; ++f) {
+    // Facing, for a straight limb's bend: forward = across-the-hips (towards the left) × up.
+    const Vec3 lateral = in.position(f, joint::LeftUpLeg) - in.position(f, joint::RightUpLeg);
+    const Vec3 forward = lateral.cross({0, 1, 0});
+    for (std::size_t k = 0; k < kLimbs.size(); ++k) {
+      const Limb& l = kLimbs[k];
+      const Vec3 bend = k < 2 ? forward : forward * -1.0;  // knees bend forward, elbows back
+      const LimbPose pose =
+          solve_two_bone(out.position(f, l.base), length(r, l.middle), length(r, l.end),
+                         in.position(f, l.end), in.position(f, l.middle), bend);
+      if (pose.miss > kReachTolerance) ++rep.out_of_reach_frames;
+      out.set(f, l.middle, pose.middle);
+      out.set(f, l.end, pose.end);
+    }
+    place_along_bone(in, out, f, joint::LeftToeBase, length(r, joint::LeftToeBase));
+    place_along_bone(in, out, f, joint::RightToeBase, length(r, joint::RightToeBase));
+  }
+  return out;
+}
+
+// Per joint, `from` moved towards `to` by the Gaussian-smoothed difference.
+Motion smoothly_towards(const Motion& from, const Motion& to, double sigma) {
+  Motion out = from;
+  std::vector<Vec3> d(static_cast<std::size_t>(from.frames));
+  for (int j = 1; j < from.joints; ++j) {
+    for (int f = 0; f < from.frames; ++f)
+      d[static_cast<std::size_t>(f)] = to.position(f, j) - from.position(f, j);
+    d = gaussian_smoothed(d, sigma);
+    for (int f = 0; f < from.frames; ++f)
+      out.set(f, j, from.position(f, j) + d[static_cast<std::size_t>(f)]);
+  }
+  return out;
+}
+
+}  // namespace
+
 Motion conform_bone_lengths(const Motion& m, const ReferenceSkeleton& r, ConformMethod method,
                             BoneConformReport* report) {
   if (m.joints != joint::count)
     throw Error("conform: the motion is not on the 21-joint standard skeleton");
   BoneConformReport rep;
   rep.max_bone_error_before = max_bone_length_error(m, r);
-  Motion out(m.fps, m.frames, m.joints);
-  for (int f = 0; f < m.frames; ++f) {
-    out.set(f, joint::Hips, m.position(f, joint::Hips));
-    for (int j = 1; j < joint::count; ++j)  // parents come before children
-      if (method == ConformMethod::rescale || !is_limb_joint(j))
-        place_along_bone(m, out, f, j, length(r, j));
-    if (method == ConformMethod::ik) {
-      // Facing, for a straight limb's bend: forward = across-the-hips (towards the left) × up.
-      const Vec3 lateral = m.position(f, joint::LeftUpLeg) - m.position(f, joint::RightUpLeg);
-      const Vec3 forward = lateral.cross({0, 1, 0});
-      for (std::size_t k = 0; k < kLimbs.size(); ++k) {
-        const Limb& l = kLimbs[k];
-        const Vec3 bend = k < 2 ? forward : forward * -1.0;  // knees bend forward, elbows back
-        const LimbPose pose =
-            solve_two_bone(out.position(f, l.base), length(r, l.middle), length(r, l.end),
-                           m.position(f, l.end), m.position(f, l.middle), bend);
-        if (pose.miss > kReachTolerance) ++rep.out_of_reach_frames;
-        out.set(f, l.middle, pose.middle);
-        out.set(f, l.end, pose.end);
-      }
-      place_along_bone(m, out, f, joint::LeftToeBase, length(r, joint::LeftToeBase));
-      place_along_bone(m, out, f, joint::RightToeBase, length(r, joint::RightToeBase));
-    }
+  // IK: near a straight limb the knee or elbow it solves for moves by centimetres for a tenth of
+  // a millimetre of length, frame by frame, so its correction is smoothed over time first (no
+  // power above ~5 Hz), and the bones are then given their exact lengths by a rescale, which now
+  // moves the ends by the little the smoothing left.
+  Motion out = method == ConformMethod::rescale
+                   ? rescaled(m, r)
+                   : rescaled(smoothly_towards(m, limbs_by_ik(m, r, rep), kCorrectionSigma), r);
+  for (int f = 0; f < m.frames; ++f)
     for (int j : {joint::LeftFoot, joint::RightFoot, joint::LeftHand, joint::RightHand})
       rep.max_end_shift =
           std::max(rep.max_end_shift, (out.position(f, j) - m.position(f, j)).norm());
-  }
   rep.max_bone_error_after = max_bone_length_error(out, r);
   if (report) *report = rep;
   return out;

@@ -97,11 +97,15 @@ Motion resample(const Motion& in, double fps, Interpolation method) {
   if (in.frames == 0) return Motion(fps, 0, in.joints);
   if (std::abs(in.fps - fps) < 1e-9) return in;
   const double span = (in.frames - 1) / in.fps;
-  const int frames = static_cast<int>(std::floor(span * fps + 1e-6)) + 1;
   const double scale = std::min(1.0, fps / in.fps);
+  // Going up in rate, the Lanczos output frames sit half a frame late (t = (k + ½) / fps), so
+  // none falls on a source frame: a frame that copies its source keeps all of the capture's
+  // noise while its neighbours are interpolated, and every other frame would move differently.
+  const double shift = method == Interpolation::lanczos && scale == 1.0 ? 0.5 : 0.0;
+  const int frames = static_cast<int>(std::floor(span * fps - shift + 1e-6)) + 1;
   Motion out(fps, frames, in.joints);
   for (int k = 0; k < frames; ++k) {
-    const double src = k * in.fps / fps;  // position in source frames
+    const double src = (k + shift) * in.fps / fps;  // position in source frames
     const double nearest = std::round(src);
     if (std::abs(src - nearest) < 1e-9 && scale == 1.0) {  // a source frame: kept exactly
       const int j = std::min(static_cast<int>(nearest), in.frames - 1);

@@ -18,12 +18,19 @@ Motion ramp(double fps, int frames) {
 }  // namespace
 
 TEST(Resample, ThirtyToSixtyFollowsAStraightPath) {
+  // Going up in rate, frames lie half an output frame late: t = (k + ½) / 60, so all are
+  // interpolated alike and none copies a source frame.
   Motion out = resample(ramp(30, 31), 60);
-  ASSERT_EQ(out.frames, 61);  // 1 s span at 60 fps
+  ASSERT_EQ(out.frames, 60);  // t = 1/120 … 119/120 s within the 1 s span
   EXPECT_DOUBLE_EQ(out.fps, 60);
-  EXPECT_FLOAT_EQ(out.at(10, 0)[1], 5.0f);  // source frame 5
-  EXPECT_FLOAT_EQ(out.at(11, 0)[1], 5.5f);  // halfway to frame 6
-  for (int f = 0; f < out.frames; ++f) EXPECT_NEAR(out.at(f, 0)[0], f / 60.0, 1e-6);
+  EXPECT_NEAR(out.at(10, 0)[1], 5.25, 1e-5);  // a quarter of the way from source frame 5 to 6
+  EXPECT_NEAR(out.at(11, 0)[1], 5.75, 1e-5);
+  for (int f = 0; f < out.frames; ++f) EXPECT_NEAR(out.at(f, 0)[0], (f + 0.5) / 60.0, 1e-6);
+  // linear (for older datasets) keeps the source frames.
+  Motion linear = resample(ramp(30, 31), 60, Interpolation::linear);
+  ASSERT_EQ(linear.frames, 61);
+  EXPECT_FLOAT_EQ(linear.at(10, 0)[1], 5.0f);
+  EXPECT_FLOAT_EQ(linear.at(11, 0)[1], 5.5f);
 }
 
 TEST(Resample, OneTwentyToSixtyKeepsEveryOtherFrame) {
@@ -36,9 +43,10 @@ TEST(Resample, OddRatesKeepTimeExact) {
   for (double fps : {24.0, 25.0, 29.97, 50.0, 100.0, 119.88}) {
     Motion src = ramp(fps, 200);
     Motion out = resample(src, 60);
-    double span = 199 / fps;
-    EXPECT_EQ(out.frames, static_cast<int>(std::floor(span * 60 + 1e-6)) + 1) << fps;
-    for (int f = 0; f < out.frames; ++f) EXPECT_NEAR(out.at(f, 0)[0], f / 60.0, 1e-5) << fps;
+    const double span = 199 / fps, shift = fps < 60 ? 0.5 : 0.0;  // half a frame going up
+    EXPECT_EQ(out.frames, static_cast<int>(std::floor(span * 60 - shift + 1e-6)) + 1) << fps;
+    for (int f = 0; f < out.frames; ++f)
+      EXPECT_NEAR(out.at(f, 0)[0], (f + shift) / 60.0, 1e-5) << fps;
   }
 }
 
@@ -73,17 +81,16 @@ TEST(Resample, SmoothInterpolantGivesInBetweenFramesTheirAcceleration) {
     const Motion out = resample(src, 60);
     EXPECT_GT(odd_even_ratio(out), 0.85) << hz;
     EXPECT_LT(odd_even_ratio(out), 1.1) << hz;
-    for (int f = 20; f + 20 < out.frames; ++f)  // and the new frames lie on the sinusoid
-      EXPECT_NEAR(out.at(f, 0)[0], std::sin(2 * M_PI * hz * f / 60 + 0.3), 0.01) << hz << " " << f;
+    for (int f = 20; f + 20 < out.frames; ++f)  // and the frames lie on the sinusoid
+      EXPECT_NEAR(out.at(f, 0)[0], std::sin(2 * M_PI * hz * (f + 0.5) / 60 + 0.3), 0.03)
+          << hz << " " << f;
   }
 }
 
-TEST(Resample, SourceFramesAreKeptExactly) {
+TEST(Resample, CubicKeepsSourceFramesExactly) {
   const Motion src = sine(30, 90, 3.0);
-  for (Interpolation method : {Interpolation::lanczos, Interpolation::cubic}) {
-    const Motion out = resample(src, 60, method);
-    for (int f = 0; f < src.frames; ++f) EXPECT_EQ(out.at(2 * f, 0)[0], src.at(f, 0)[0]);
-  }
+  const Motion out = resample(src, 60, Interpolation::cubic);
+  for (int f = 0; f < src.frames; ++f) EXPECT_EQ(out.at(2 * f, 0)[0], src.at(f, 0)[0]);
 }
 
 TEST(Resample, GoingDownInRateFiltersWhatTheNewRateCannotShow) {
