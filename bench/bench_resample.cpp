@@ -1,7 +1,9 @@
 // Resampling to 60 fps, measured on the motion the pipeline makes (retargeted joint positions):
 //  1. a 60 fps take (the CMU fixture) cut to every other frame (30 fps) and brought back to
-//     60 fps by each interpolant: the error against the frames that were left out, and the
-//     odd/even-frame acceleration ratio of the result against that of the real 60 fps take;
+//     60 fps by each interpolant: the odd/even-frame acceleration ratio of the result against
+//     that of the real 60 fps take, and for linear and cubic, which keep the source frames, the
+//     error against the frames that were left out (Lanczos's frames lie half a frame later,
+//     between the real ones, so it has no such pairs);
 //  2. the Bandai takes (30 fps): the odd/even ratio at 60 fps and the joint-velocity power per
 //     band, at 60 fps against the same takes at their native 30 fps (up to 15 Hz, as shares of
 //     the native total; the 15–30 Hz row is what the interpolant adds above the source's Nyquist).
@@ -84,6 +86,11 @@ void against_real_60fps(const std::string& path, const std::string& map_path) {
   std::printf("  %-8s %14s %14s %16.3f\n", "real", "-", "-", odd_even_ratio(real));
   for (Interpolation method : kMethods) {
     const Motion back = resample(half, real.fps, method);
+    if (method == Interpolation::lanczos) {  // its frames lie between the real ones: no pair
+      std::printf("  %-8s %14s %14s %16.3f\n", interpolation_name(method), "(between)", "(between)",
+                  odd_even_ratio(back));
+      continue;
+    }
     double sum = 0, worst = 0;
     long count = 0;
     for (int f = 1; f < std::min(back.frames, real.frames); f += 2)  // the frames left out

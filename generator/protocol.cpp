@@ -34,6 +34,32 @@ void read_foot_lock(TomlSection& sec, StimulusProtocol& s) {
   fs.finish();
 }
 
+// stimuli.conform: a table with `enabled`, `method` (ik, rescale) and `categories`.
+void read_conform(TomlSection& sec, StimulusProtocol& s) {
+  auto cs = sec.table("conform");
+  if (!cs) return;
+  ConformOptions& c = s.conform;
+  cs->boolean("enabled", c.enabled);
+  std::string method = conform_method_name(c.method);
+  cs->choice("method", method, {"ik", "rescale"});
+  c.method = parse_conform_method(method);
+  cs->strings("categories", c.categories);
+  for (const auto& category : c.categories)
+    if (category != "Gen" && category != "Orig" && category != "Bln")
+      throw cs->error("categories",
+                      "'" + category + "' is not a category (expected Gen, Orig, Bln)");
+  cs->finish();
+}
+
+// stimuli.floor: a table with `enabled` and `height` (metres).
+void read_floor(TomlSection& sec, StimulusProtocol& s) {
+  auto fs = sec.table("floor");
+  if (!fs) return;
+  fs->boolean("enabled", s.floor.enabled);
+  fs->number("height", s.floor.height, -1.0, 1.0);
+  fs->finish();
+}
+
 void read_stimuli(TomlSection& top, StimulusProtocol& s) {
   auto sec = top.table("stimuli");
   if (!sec) return;
@@ -67,6 +93,8 @@ void read_stimuli(TomlSection& top, StimulusProtocol& s) {
     bs->finish();
   }
   read_foot_lock(*sec, s);
+  read_conform(*sec, s);
+  read_floor(*sec, s);
   sec->finish();
 }
 

@@ -14,6 +14,7 @@
 
 #include "core/toml_section.hpp"
 #include "motion/foot_lock.hpp"
+#include "motion/stimulus_steps.hpp"
 #include "stimuli/render_table.hpp"
 
 namespace natlab {
@@ -44,6 +45,12 @@ struct StimulusProtocol {
   // every stimulus of every category, with the same options (motion/foot_lock.hpp).
   bool foot_lock = false;
   FootLockOptions foot_lock_options;
+  // [stimuli.conform]: bone lengths of the standard character (enabled, method, categories);
+  // [stimuli.floor]: one floor height for every stimulus (enabled, height). Both on by default.
+  ConformOptions conform;
+  FloorOptions floor;
+  // Everything a decoded motion goes through before participants see it.
+  StimulusSteps steps() const { return {conform, foot_lock, foot_lock_options, floor}; }
 };
 
 struct Protocol {

@@ -265,16 +265,16 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
     }
   }
 
-  // Foot lock (issue 9, stimuli.foot_lock): the same step on every category; cues are measured after it.
-  if (p.foot_lock)
-    for (Stimulus& s : out) {
-      FootLockResult locked = lock_feet(s.motion, p.foot_lock_options);
-      s.foot_lock = {{"options", p.foot_lock_options.to_json()},
-                     {"report", locked.report.to_json()},
-                     {"cues_unlocked", s.cues.to_json()}};
-      s.motion = std::move(locked.motion);
-      s.cues = measure_cues(s.motion);
-    }
+  // The same steps after decoding for every category (conform, foot lock, floor); the cues are
+  // measured on what participants see, and kept as decoded for comparison.
+  const StimulusSteps steps = p.steps();
+  for (Stimulus& s : out) {
+    PreparedMotion prepared = prepare_stimulus_motion(s.motion, steps, s.category);
+    if (prepared.report.empty()) continue;
+    s.steps = {{"report", std::move(prepared.report)}, {"cues_decoded", s.cues.to_json()}};
+    s.motion = std::move(prepared.motion);
+    s.cues = measure_cues(s.motion);
+  }
 
   shuffle(out, rng);
   set.header = {{"format", kStimulusSetFormat},
@@ -296,9 +296,7 @@ StimulusSet build_stimulus_set(const Protocol& protocol, const StimulusSources& 
   for (const auto& [category, mm] : category_spread(set))
     spread[category] = std::isfinite(mm) ? nlohmann::json(mm) : nlohmann::json(nullptr);
   set.header["spread_mm"] = spread;
-  set.header["foot_lock"] =
-      p.foot_lock ? nlohmann::json{{"enabled", true}, {"options", p.foot_lock_options.to_json()}}
-                  : nlohmann::json{{"enabled", false}};
+  set.header["steps"] = steps.to_json();
   return set;
 }
 
@@ -313,9 +311,8 @@ nlohmann::json StimulusSet::manifest() const {
                             {"frames", s.motion.frames},
                             {"provenance", s.provenance},
                             {"cues", s.cues.to_json()}});
-  for (std::size_t i = 0; i < stimuli.size();
-       ++i)  // issue 9: options and report where foot lock was applied
-    if (!stimuli[i].foot_lock.is_null()) m["stimuli"][i]["foot_lock"] = stimuli[i].foot_lock;
+  for (std::size_t i = 0; i < stimuli.size(); ++i)  // what each step did, where one ran
+    if (!stimuli[i].steps.is_null()) m["stimuli"][i]["steps"] = stimuli[i].steps;
   return m;
 }
 

@@ -32,8 +32,9 @@ struct Stimulus {
   std::vector<float> representation;  // frames × 66, what was decoded
   nlohmann::json provenance;
   NaturalnessCues cues;
-  nlohmann::json
-      foot_lock;  // null, or the options, report and unlocked cues of the foot lock (issue 9)
+  // null, or what the steps after decoding did ("report": conform, foot_lock, floor) and the
+  // cues of the motion as decoded ("cues_decoded").
+  nlohmann::json steps;
 };
 
 struct StimulusSet {

@@ -76,6 +76,23 @@ std::string error_of(const std::string& text) {
   return message == "(no error)" ? "no error" : message;
 }
 
+TEST(Protocol, ThesisProtocolHasNoStepsAfterDecoding) {
+  Protocol t = load_protocol(paths::home() + "/protocols/thesis.toml");
+  EXPECT_EQ(t.stimuli.steps().to_json(), StimulusSteps::thesis().to_json());
+  EXPECT_EQ(t.stimuli.gen_sampling, "prior");
+  Protocol p = load_protocol(paths::home() + "/protocols/naturalness.toml");
+  EXPECT_TRUE(p.stimuli.conform.enabled);
+  EXPECT_TRUE(p.stimuli.floor.enabled);
+  EXPECT_TRUE(p.stimuli.foot_lock);
+  EXPECT_EQ(error_of("[stimuli.conform]\nmethod = \"bend\"\n"),
+            "study.toml:2: stimuli.conform.method: must be one of ik, rescale, not 'bend'");
+  EXPECT_EQ(error_of("[stimuli.conform]\ncategories = [\"Gen\", \"Fake\"]\n"),
+            "study.toml:2: stimuli.conform.categories: 'Fake' is not a category (expected Gen, "
+            "Orig, Bln)");
+  EXPECT_EQ(error_of("[stimuli.floor]\nheigth = 0.04\n"),
+            "study.toml:2: stimuli.floor.heigth: unknown key (did you mean 'height'?)");
+}
+
 TEST(Protocol, ShippedProtocolIsTheThesisStudy) {
   Protocol p = load_protocol(paths::home() + "/protocols/naturalness.toml");
   EXPECT_EQ(p.stimuli.gen, 15);
@@ -193,7 +210,10 @@ TEST(StimulusSet, BlnIsTheBlendOfItsSourcesDecoded) {
     const float* b = dataset().clip(s.provenance["clips"][1]);
     std::vector<float> blend(dataset().clip_floats());
     for (std::size_t i = 0; i < blend.size(); ++i) blend[i] = 0.5f * a[i] + 0.5f * b[i];
-    Motion expected = decode_motion(blend.data(), 240, 60.0, RootState{});
+    // Decoded, then the steps every stimulus goes through (conform, floor: the defaults).
+    Motion expected = prepare_stimulus_motion(decode_motion(blend.data(), 240, 60.0, RootState{}),
+                                              no_gen().stimuli.steps(), "Bln")
+                          .motion;
     ASSERT_EQ(expected.xyz.size(), s.motion.xyz.size());
     for (std::size_t i = 0; i < expected.xyz.size(); ++i)
       ASSERT_FLOAT_EQ(expected.xyz[i], s.motion.xyz[i]) << i;
@@ -352,7 +372,7 @@ TEST(Protocol, FootLockIsOffByDefaultTrueOrATable) {
             "study.toml:2: stimuli.foot_lock.contact_speed: must be in (0, 100], not 0");
 }
 
-TEST(StimulusSet, FootLockIsAppliedToEveryStimulusAndRecorded) {
+TEST(StimulusSet, EveryStimulusGoesThroughTheSameStepsAndTheyAreRecorded) {
   test::TempDir dir;
   {
     std::ofstream(dir / "p.toml") << "[stimuli]\nfoot_lock = true\n[stimuli.gen]\ncount = "
@@ -363,34 +383,38 @@ TEST(StimulusSet, FootLockIsAppliedToEveryStimulusAndRecorded) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::ifstream in(dir / "set/manifest.json");
   nlohmann::json m = nlohmann::json::parse(in);
-  EXPECT_EQ(m["foot_lock"]["enabled"], true);
-  EXPECT_EQ(m["foot_lock"]["options"], FootLockOptions{}.to_json());
+  const StimulusSteps steps = StimulusSteps::from_manifest(m);
+  EXPECT_TRUE(steps.foot_lock);
+  EXPECT_EQ(steps.foot_lock_options.to_json(), FootLockOptions{}.to_json());
+  EXPECT_TRUE(steps.conform.enabled);
+  EXPECT_TRUE(steps.floor.enabled);
   ASSERT_EQ(m["stimuli"].size(), 9u);
   std::vector<double> gen_before, gen_after;
   for (const auto& s : m["stimuli"]) {
-    ASSERT_TRUE(s.contains("foot_lock")) << s["id"];
-    EXPECT_EQ(s["foot_lock"]["options"], m["foot_lock"]["options"]);
-    EXPECT_TRUE(s["foot_lock"]["report"].contains("mean_correction_m"));
-    double before = s["foot_lock"]["cues_unlocked"]["planted_foot_speed_m_per_s"],
-           after = s["cues"]["planted_foot_speed_m_per_s"];
-    if (s["category"] == "Gen") {
-      EXPECT_LE(after, before + 1e-9) << s["id"];
-      gen_before.push_back(before), gen_after.push_back(after);
-    }
+    const nlohmann::json& report = s.at("steps").at("report");
+    EXPECT_TRUE(report.at("foot_lock").contains("mean_correction_m")) << s["id"];
+    EXPECT_LT(report.at("conform").at("max_bone_error_after").get<double>(), 1e-4) << s["id"];
+    const double before = s["steps"]["cues_decoded"]["planted_foot_speed_m_per_s"],
+                 after = s["cues"]["planted_foot_speed_m_per_s"];
+    EXPECT_LT(s["cues"]["bone_length_cv_max"].get<double>(), 1e-4) << s["id"];
+    if (s["category"] == "Gen") gen_before.push_back(before), gen_after.push_back(after);
+    // One floor: the lowest foot joint of every stimulus at the floor height, none below it.
+    const Motion motion = load_motion_npy((dir / "set") + "/" + s["file"].get<std::string>());
+    EXPECT_NEAR(lowest_foot_height(motion), FloorOptions{}.height, 1e-6) << s["id"];
   }
   ASSERT_EQ(gen_before.size(), 4u);
   double sum_before = 0, sum_after = 0;
   for (std::size_t i = 0; i < gen_before.size(); ++i)
     sum_before += gen_before[i], sum_after += gen_after[i];
   EXPECT_LE(sum_after, sum_before);
-  if (sum_before > 0.1 * 4) {
-    EXPECT_LT(sum_after, 0.8 * sum_before);  // feet that slide visibly: a clear fall
-  }
-  // Off (the default): recorded as off, no stimulus carries a foot_lock entry.
-  StimulusSet off = build_stimulus_set(no_gen(3, 2), {&dataset(), "d", nullptr, ""}, 3);
+  // Off: the thesis's steps recorded as such, no stimulus carries a report.
+  Protocol thesis = no_gen(3, 2);
+  thesis.stimuli.conform.enabled = false;
+  thesis.stimuli.floor.enabled = false;
+  StimulusSet off = build_stimulus_set(thesis, {&dataset(), "d", nullptr, ""}, 3);
   nlohmann::json mo = off.manifest();
-  EXPECT_EQ(mo["foot_lock"]["enabled"], false);
-  for (const auto& s : mo["stimuli"]) EXPECT_FALSE(s.contains("foot_lock"));
+  EXPECT_EQ(StimulusSteps::from_manifest(mo).to_json(), StimulusSteps::thesis().to_json());
+  for (const auto& s : mo["stimuli"]) EXPECT_FALSE(s.contains("steps"));
 }
 
 // ---- issue 13: outputs never destroy inputs
