@@ -155,9 +155,6 @@ std::vector<double> gaussian(const std::vector<double>& v, double sigma) {
   return out;
 }
 
-// 0 → 1 with zero first and second derivatives at both ends, so a ramp adds no jerk spike.
-double smootherstep(double t) { return t * t * t * (t * (6 * t - 15) + 10); }
-
 // The correction that holds one contact run's contact joint still (x, y and z): the negative of
 // its accumulated step, centred on the run so the foot stays where it is on average, carried on
 // unchanged into the ramps around the run.
@@ -191,19 +188,29 @@ void place_ramps(std::vector<RunCorrection>& runs, int frames, int blend) {
   }
 }
 
-// Per frame, the correction of the foot: the run's own inside a run, faded by the ramps outside.
+// Per frame, the correction of the foot. Inside a run it holds the contact joint still. In the
+// ramps around it, a cubic Hermite curve takes it from its value and rate of change at the run's
+// end to zero: the foot's velocity runs on continuously (from zero inside the run to its own
+// path's), where fading a constant would stop a moving foot dead at the run's first frame; and a
+// foot that was planted still is not changed at all.
 std::vector<Vec3> foot_correction(const std::vector<RunCorrection>& runs, int frames) {
   std::vector<Vec3> c(static_cast<std::size_t>(frames));
+  auto hermite = [](const Vec3& value, const Vec3& rate, int length, int i) {
+    const double t = static_cast<double>(i) / (length + 1);
+    return value * (2 * t * t * t - 3 * t * t + 1) +
+           rate * ((t * t * t - 2 * t * t + t) * (length + 1));
+  };
   for (const RunCorrection& r : runs) {
+    const std::size_t n = r.inside.size();
     for (int f = r.first; f <= r.last; ++f)
       c[static_cast<std::size_t>(f)] = r.inside[static_cast<std::size_t>(f - r.first)];
+    const Vec3 rate_in = n > 1 ? r.inside[0] - r.inside[1] : Vec3{};  // per frame, backwards
+    const Vec3 rate_out = n > 1 ? r.inside[n - 1] - r.inside[n - 2] : Vec3{};
     const int in = r.first - r.ramp_in_from, out = r.ramp_out_to - r.last;
     for (int i = 1; i <= in; ++i)
-      c[static_cast<std::size_t>(r.first - i)] =
-          r.inside.front() * smootherstep(1.0 - static_cast<double>(i) / (in + 1));
+      c[static_cast<std::size_t>(r.first - i)] = hermite(r.inside.front(), rate_in, in, i);
     for (int i = 1; i <= out; ++i)
-      c[static_cast<std::size_t>(r.last + i)] =
-          r.inside.back() * smootherstep(1.0 - static_cast<double>(i) / (out + 1));
+      c[static_cast<std::size_t>(r.last + i)] = hermite(r.inside.back(), rate_out, out, i);
   }
   return c;
 }
@@ -269,7 +276,7 @@ void lock_one_foot(Motion& out, const FootState& fs, int foot, const FootLockOpt
 
 nlohmann::json FootLockOptions::to_json() const {
   return {{"algorithm",
-           "contacts + run-centred hold with smootherstep ramps + two-bone leg IK (natlab "
+           "contacts + run-centred hold with Hermite ramps + two-bone leg IK (natlab "
            "foot_lock 2)"},
           {"contact_height", contact_height},
           {"contact_speed", contact_speed},

@@ -12,9 +12,10 @@
 //  3. per-foot lock: during a run the contact joint is held, in all three axes, where it is on
 //     average over the run, by moving the foot (ankle and toe rigidly) with a two-bone IK of the
 //     leg (hip → knee → ankle, bone lengths kept, knee in the plane of the original knee). The
-//     correction fades in before the run and out after it over `blend_frames` (a smootherstep
-//     ramp, so no jerk is added), and where the leg cannot reach the target the foot is let go of
-//     smoothly over `blend_frames` rather than the leg being stretched straight.
+//     correction goes to zero before the run and after it over `blend_frames` along a cubic
+//     Hermite curve that starts with the hold's own rate of change, so the foot's velocity stays
+//     continuous; where the leg cannot reach the target the foot is let go of smoothly over
+//     `blend_frames` rather than the leg being stretched straight.
 //
 // No learning; frames outside the runs and their ramps are not changed.
 #include <array>
