@@ -95,7 +95,13 @@ const char* interpolation_name(Interpolation method) {
 Motion resample(const Motion& in, double fps, Interpolation method) {
   if (fps <= 0 || in.fps <= 0) throw Error("resample: frame rates must be positive");
   if (in.frames == 0) return Motion(fps, 0, in.joints);
-  if (std::abs(in.fps - fps) < 1e-9) return in;
+  // BVH files round the frame time to 6 digits (0.016667 s is 59.9988 fps): a rate within
+  // 0.01 % of the target is the target, and the frames are kept as they are.
+  if (std::abs(in.fps - fps) <= 1e-4 * fps) {
+    Motion same = in;
+    same.fps = fps;
+    return same;
+  }
   const double span = (in.frames - 1) / in.fps;
   const double scale = std::min(1.0, fps / in.fps);
   // Going up in rate, the Lanczos output frames sit half a frame late (t = (k + ½) / fps), so

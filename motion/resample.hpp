@@ -23,7 +23,8 @@ const char* interpolation_name(Interpolation method);
 
 // Frames at t = k / fps (lanczos going up in rate: (k + ½) / fps) for every k with t within the
 // source's time span [0, (n-1)/fps_src].
-// Works for any source rate (30, 60, 120 fps, odd rates); a same-rate call copies. Beyond the
+// Works for any source rate (30, 60, 120 fps, odd rates); a call at the same rate (within 0.01 %,
+// as BVH frame times are rounded) copies the frames. Beyond the
 // ends the source is extended by point reflection (2 p₀ − p₋ₖ), so the first and last frames keep
 // their velocity instead of stopping.
 Motion resample(const Motion& motion, double fps, Interpolation method = Interpolation::lanczos);

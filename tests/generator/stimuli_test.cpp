@@ -345,13 +345,15 @@ TEST(StimulusSet, CliBuildsWritesMotionFilesAndPrintsMedians) {
   EXPECT_EQ(bad.exit_code, 1);
 }
 
-// Issue 9: foot lock, off unless a protocol asks (the shipped one does); on, applied to every
-// stimulus and recorded in the manifest.
+// Foot lock, off unless a protocol asks (the shipped one does); on, applied to every stimulus and
+// recorded in the manifest.
 TEST(Protocol, FootLockIsOffByDefaultTrueOrATable) {
   EXPECT_FALSE(parse_protocol("", "p.toml").stimuli.foot_lock);
   EXPECT_TRUE(load_protocol(paths::home() + "/protocols/naturalness.toml").stimuli.foot_lock);
+  // The shipped protocol samples where the training clips encode, with the Orig set's content.
   EXPECT_EQ(load_protocol(paths::home() + "/protocols/naturalness.toml").stimuli.gen_sampling,
-            "prior");
+            "mixture");
+  EXPECT_EQ(load_protocol(paths::home() + "/protocols/naturalness.toml").stimuli.gen_match, "orig");
   EXPECT_EQ(
       parse_protocol("[stimuli.gen]\nsampling = \"aggregate\"\n", "p.toml").stimuli.gen_sampling,
       "aggregate");
