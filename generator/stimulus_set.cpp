@@ -11,6 +11,7 @@
 
 #include "core/error.hpp"
 #include "core/median.hpp"
+#include "core/splitmix64.hpp"
 #include "generator/model.hpp"
 #include "motion/motion_io.hpp"
 #include "motion/representation.hpp"
@@ -19,18 +20,7 @@ namespace natlab {
 
 namespace {
 
-// splitmix64: a small, fully specified generator, so a seed means the same set everywhere.
-struct Rng {
-  std::uint64_t state;
-  explicit Rng(std::uint64_t seed) : state(seed) {}
-  std::uint64_t next() {
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  std::size_t below(std::size_t n) { return static_cast<std::size_t>(next() % n); }
-};
+using Rng = SplitMix64;  // a seed means the same set everywhere
 
 template <class T>
 void shuffle(std::vector<T>& v, Rng& rng) {
