@@ -32,6 +32,25 @@ void check_figure_path(const std::string& out) {
     throw Error("figure file must end in .png or .svg: " + out);
 }
 
+// What both model figures read: the model and dataset (defaults where not given), checked
+// against each other, once the output path is known to be neither of them.
+struct FigureInputs {
+  std::string model_path, dataset_path;
+  Model model;
+  Dataset dataset;
+};
+
+FigureInputs load_figure_inputs(const std::string& model, const std::string& dataset,
+                                const std::string& out) {
+  check_figure_path(out);
+  const std::string mpath = or_default(model, paths::default_model()),
+                    dpath = or_default(dataset, paths::default_dataset());
+  output::check_output_file(out, {{"--model", mpath}, {"--dataset", dpath}});
+  FigureInputs in{mpath, dpath, Model::load(mpath), load_dataset(dpath)};
+  in.model.check_compatible(in.dataset);
+  return in;
+}
+
 // The latent means of normalised clips (n × T × D), chunk by chunk.
 std::vector<float> latent_means(const Model& model, const std::vector<float>& clips, int n) {
   const std::size_t per = static_cast<std::size_t>(model.config().window) * model.config().dims;
@@ -76,13 +95,10 @@ struct LatentArgs {
 };
 
 void run_latent(const LatentArgs& a) {
-  check_figure_path(a.out);
-  const std::string mpath = or_default(a.model, paths::default_model()),
-                    dpath = or_default(a.dataset, paths::default_dataset());
-  output::check_output_file(a.out, {{"--model", mpath}, {"--dataset", dpath}});
-  const Model model = Model::load(mpath);
-  const Dataset ds = load_dataset(dpath);
-  model.check_compatible(ds);
+  const FigureInputs in = load_figure_inputs(a.model, a.dataset, a.out);
+  const std::string &mpath = in.model_path, &dpath = in.dataset_path;
+  const Model& model = in.model;
+  const Dataset& ds = in.dataset;
   const std::vector<int> idx = ds.indices(true);
   const int n = static_cast<int>(idx.size()), m = a.samples;
   if (n < 4)
@@ -158,13 +174,10 @@ std::vector<double> joint_track(const float* clip, int window, int dims, int j, 
 }
 
 void run_trajectory(const TrajectoryArgs& a) {
-  check_figure_path(a.out);
-  const std::string mpath = or_default(a.model, paths::default_model()),
-                    dpath = or_default(a.dataset, paths::default_dataset());
-  output::check_output_file(a.out, {{"--model", mpath}, {"--dataset", dpath}});
-  const Model model = Model::load(mpath);
-  const Dataset ds = load_dataset(dpath);
-  model.check_compatible(ds);
+  const FigureInputs in = load_figure_inputs(a.model, a.dataset, a.out);
+  const std::string &mpath = in.model_path, &dpath = in.dataset_path;
+  const Model& model = in.model;
+  const Dataset& ds = in.dataset;
   const std::vector<int> joints = joint_indices(ds.skeleton, a.joints);
   const std::vector<int> idx = ds.indices(true);
   if (a.clip < 0 || a.clip >= static_cast<int>(idx.size()))
