@@ -10,6 +10,7 @@
 
 #include "generator/model.hpp"
 #include "test_support.hpp"
+#include "dataset_subset.hpp"
 
 namespace natlab {
 namespace {
@@ -29,9 +30,7 @@ class MixtureCli : public ::testing::Test {
         load_dataset((std::filesystem::path(NATLAB_TEST_DATA).parent_path().parent_path() / "data" /
                       "bandai-namco.npz")
                          .string());
-    Dataset ds = full;
-    ds.clips.clear(), ds.labels.clear(), ds.is_test.clear(), ds.origins.clear(),
-        ds.provenance.clear();
+    std::vector<int> picked;
     for (const char* name : {"walk", "raise-up-both-hands"}) {
       const int label =
           static_cast<int>(std::find(full.label_names.begin(), full.label_names.end(), name) -
@@ -42,16 +41,12 @@ class MixtureCli : public ::testing::Test {
           if (full.labels[static_cast<std::size_t>(i)] != label ||
               full.provenance[static_cast<std::size_t>(i)].padded)
             continue;
-          ds.clips.insert(ds.clips.end(), full.clip(i), full.clip(i) + full.clip_floats());
-          ds.labels.push_back(label);
-          ds.is_test.push_back(test);
-          ds.origins.insert(ds.origins.end(), &full.origins[static_cast<std::size_t>(i) * 3],
-                            &full.origins[static_cast<std::size_t>(i) * 3] + 3);
-          ds.provenance.push_back(full.provenance[static_cast<std::size_t>(i)]);
+          picked.push_back(i);
           if (++taken == (test ? 3 : 10)) break;
         }
       }
     }
+    const Dataset ds = test::dataset_subset(full, picked);
     save_dataset(*dir_ / "two.npz", ds, false);
     train_output_ = new std::string;
     auto r = test::run_natlab("train --dataset " + *dir_ / "two.npz" + " --out " + *dir_ / "m.pt" +

@@ -13,6 +13,7 @@
 #include "generator/model.hpp"
 #include "motion/motion_io.hpp"
 #include "test_support.hpp"
+#include "dataset_subset.hpp"
 
 namespace natlab {
 namespace {
@@ -34,21 +35,13 @@ class ModelCli : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new test::TempDir;
     Dataset full = load_dataset(repo_dataset());
-    Dataset ds = full;
-    ds.clips.clear(), ds.labels.clear(), ds.is_test.clear(), ds.origins.clear(),
-        ds.provenance.clear();
+    std::vector<int> picked;
     for (bool test : {false, true}) {
       auto idx = full.indices(test);
-      for (int k = 0; k < (test ? 3 : 6); ++k) {
-        int i = idx[static_cast<std::size_t>(k * 13) % idx.size()];
-        ds.clips.insert(ds.clips.end(), full.clip(i), full.clip(i) + full.clip_floats());
-        ds.labels.push_back(full.labels[static_cast<std::size_t>(i)]);
-        ds.is_test.push_back(test);
-        ds.origins.insert(ds.origins.end(), &full.origins[static_cast<std::size_t>(i) * 3],
-                          &full.origins[static_cast<std::size_t>(i) * 3] + 3);
-        ds.provenance.push_back(full.provenance[static_cast<std::size_t>(i)]);
-      }
+      for (int k = 0; k < (test ? 3 : 6); ++k)
+        picked.push_back(idx[static_cast<std::size_t>(k * 13) % idx.size()]);
     }
+    const Dataset ds = test::dataset_subset(full, picked);
     save_dataset(*dir_ / "small.npz", ds, false);
     auto r =
         test::run_natlab("train --dataset " + *dir_ / "small.npz" + " --out " + *dir_ / "m.pt" +

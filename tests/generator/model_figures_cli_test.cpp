@@ -9,6 +9,7 @@
 
 #include "generator/model.hpp"
 #include "test_support.hpp"
+#include "dataset_subset.hpp"
 
 namespace natlab {
 namespace {
@@ -33,21 +34,13 @@ class FigureCli : public ::testing::Test {
         load_dataset((std::filesystem::path(NATLAB_TEST_DATA).parent_path().parent_path() / "data" /
                       "bandai-namco.npz")
                          .string());
-    Dataset ds = full;
-    ds.clips.clear(), ds.labels.clear(), ds.is_test.clear(), ds.origins.clear(),
-        ds.provenance.clear();
+    std::vector<int> picked;
     for (bool test : {false, true}) {
       const auto idx = full.indices(test);
-      for (int k = 0; k < (test ? 6 : 8); ++k) {
-        const int i = idx[static_cast<std::size_t>(k * 29) % idx.size()];
-        const auto u = static_cast<std::size_t>(i);
-        ds.clips.insert(ds.clips.end(), full.clip(i), full.clip(i) + full.clip_floats());
-        ds.labels.push_back(full.labels[u]);
-        ds.is_test.push_back(test);
-        ds.origins.insert(ds.origins.end(), &full.origins[u * 3], &full.origins[u * 3] + 3);
-        ds.provenance.push_back(full.provenance[u]);
-      }
+      for (int k = 0; k < (test ? 6 : 8); ++k)
+        picked.push_back(idx[static_cast<std::size_t>(k * 29) % idx.size()]);
     }
+    const Dataset ds = test::dataset_subset(full, picked);
     save_dataset(*dir_ / "small.npz", ds, false);
     const auto r =
         test::run_natlab("train --dataset " + *dir_ / "small.npz" + " --out " + *dir_ / "m.pt" +
