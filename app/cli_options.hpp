@@ -13,7 +13,7 @@
 namespace natlab::cli {
 
 // A seed is a whole number 0..2^64-1 in decimal digits, taken exactly: "-1", "2^64", "1e3"
-// or "18446744073709551616" are errors, never a wrapped or clamped value (issue 13).
+// or "18446744073709551616" are errors, never a wrapped or clamped value.
 inline CLI::Validator seed_validator() {
   return CLI::Validator(
       [](std::string& s) -> std::string {

@@ -1,4 +1,4 @@
-// natlab train | sample | encode | interpolate | evaluate: the DGHMM (SPEC §2, issue 3).
+// natlab train | sample | encode | interpolate | evaluate: the DGHMM (SPEC §2).
 #include <algorithm>
 #include <cmath>
 #include <unistd.h>

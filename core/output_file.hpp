@@ -1,5 +1,5 @@
 #pragma once
-// How natlab writes its outputs (issue 13, "outputs never destroy inputs"):
+// How natlab writes its outputs ("outputs never destroy inputs"):
 //   - an output file is never one of the command's inputs, nor an existing device, fifo or folder
 //     (check_output_file);
 //   - it is written under a temporary name beside it (OUT.tmp-PID) and renamed at the end, so a

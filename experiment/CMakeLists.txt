@@ -9,7 +9,7 @@ add_library(natlab::session ALIAS natlab_session)
 target_link_libraries(natlab_session PUBLIC natlab::core PRIVATE tomlplusplus::tomlplusplus)
 natlab_warnings(natlab_session)
 
-# `natlab export web` (issue 12): the study as a jsPsych site. No SDL, GL or FFmpeg, so the natlab
+# `natlab export web`: the study as a jsPsych site. No SDL, GL or FFmpeg, so the natlab
 # executable runs it; its browser files are experiment/web/.
 add_library(natlab_web web_export.cpp mp4_info.cpp)
 add_library(natlab::web ALIAS natlab_web)

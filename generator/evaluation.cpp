@@ -1,6 +1,6 @@
 // What a trained model is worth: the loss terms, joint error in millimetres, the sampling rules
 // (prior, aggregate posterior) and `evaluate`, with k-NN accuracy and the naturalness cues of
-// what participants would see (issue 9's goals).
+// What participants would see.
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -425,7 +425,7 @@ Evaluation evaluate(const Model& model, const Dataset& ds, int knn_k, const Samp
   ev.motion = evaluate_motion(model, ds, test_idx, raw, recon,
                               fit_latent_gaussian(tmu, ev.train_clips, c.latent));
   ev.samples = check_samples(model, ds, check);
-  // The goals of issue 9, on the raw model output (no foot lock).
+  // The goals for generated motion, on the raw model output (no foot lock).
   const auto& gen = ev.motion["gen"];
   auto goal = [](double value, const char* op, double target) {
     bool met = std::string(op) == "<=" ? value <= target : value >= target;

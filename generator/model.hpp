@@ -40,7 +40,7 @@ struct ModelConfig {
       0.1;  // std of the additive Gaussian input noise (normalised units), training only
   // How the decoder doubles the time axis: "transposed" (the thesis: ConvTranspose1d k4 s2 p1)
   // or "linear" (linear interpolation ×2, then Conv1d k3 p1: no checkerboard pattern, so no
-  // frame-to-frame jitter from the up-sampling; issue 9).
+  // frame-to-frame jitter from the up-sampling).
   // Weight of an extra L2 loss on the first time difference of the clip (frame-to-frame
   // velocity, normalised units): 0 is the thesis's loss; > 0 penalises jitter directly.
   // Defaults: "linear" and 1, because trained side by side on the same data they took the
@@ -124,10 +124,10 @@ struct Evaluation {
   // k-NN accuracy with neighbours from other takes only (equal to knn_accuracy when the split
   // is by take; stricter for a split by clip, where a clip's neighbour may be its own take).
   double knn_accuracy_other_takes = 0;
-  // What participants would see (issue 9): naturalness cues (motion/naturalness_cues.hpp),
+  // What participants would see: naturalness cues (motion/naturalness_cues.hpp),
   // medians over motions, of prior samples ("gen"), aggregate-posterior samples
   // ("gen_aggregate"), reconstructions of the test clips ("recon") and the clean test clips
-  // themselves ("orig"), each decoded to global positions; spreads (mm) and the goals of issue 9.
+  // themselves ("orig"), each decoded to global positions; spreads (mm) and the goals for generated motion.
   nlohmann::json motion;
   // How samples of one sampling rule compare with the training clips (SampleCheck below):
   // k-NN precision/recall, class coverage, standing, backwards, gait and nearest-clip distances,

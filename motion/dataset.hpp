@@ -70,7 +70,7 @@ Dataset load_dataset(const std::string& path);
 // Per-channel mean and standard deviation over all frames of the training clips. A channel that
 // never varies (the root's own body-local x and z) gets std 0: normalised it is 0, and
 // un-normalised it is its mean exactly, whatever the network outputs there (std 1 would let
-// the decoder's noise through as metres of spurious hip motion; issue 9).
+// the decoder's noise through as metres of spurious hip motion).
 void compute_normalisation(Dataset& dataset);
 
 // The clip played backwards, re-encoded so its velocities are those of the reversed motion

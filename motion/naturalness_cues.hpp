@@ -3,7 +3,7 @@
 // motion away to a viewer, computed on global joint positions (metres, Y up, the 21-joint
 // standard skeleton, any frame rate). No torch, no GL.
 //
-// Typical values (issue 9, 240-frame clips at 60 fps): real motion capture scores a planted-foot
+// Typical values (240-frame clips at 60 fps): real motion capture scores a planted-foot
 // speed of ~0.01 m/s, a high-frequency share of ~0.01, a root jitter of ~0.6 m/s² and no frozen
 // frames; a jittery model scores ~0.35 m/s, ~0.5 and ~6 m/s².
 #include <vector>

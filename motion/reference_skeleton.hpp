@@ -1,5 +1,5 @@
 #pragma once
-// The standard character (issue 9): every take is conformed to one set of bone lengths, as the
+// The standard character: every take is conformed to one set of bone lengths, as the
 // thesis's data came on one standard character, so a take from another rig looks to the model
 // like a take of the training data. Joint angles (bone directions) are kept; only lengths and
 // the root's translation scale change.

@@ -2,7 +2,7 @@
 // Cutting takes into fixed-length training windows (SPEC §1): T = 240 frames, hop 120.
 // A take shorter than T is padded by appending its time-reversed copy, then a forward copy,
 // and so on, the last copy cut at T (the thesis's rule without its final repeated frames, so
-// no window holds frozen frames; issue 9).
+// no window holds frozen frames).
 #include <vector>
 
 #include "motion/motion.hpp"

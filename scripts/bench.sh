@@ -4,7 +4,7 @@ set -euo pipefail
 build=${1:-build}
 
 # Start-up (app/dispatch.hpp): natlab's own commands and every --help start without libtorch,
-# SDL or FFmpeg (goals of issue 10: stats ≤ 50 ms, --help ≤ 30 ms); `run` and `render` start natlab-study
+# SDL or FFmpeg (goals: stats ≤ 50 ms, --help ≤ 30 ms); `run` and `render` start natlab-study
 # and the model commands natlab-model (libtorch).
 echo "== start-up"
 startup=("$build/natlab stats ptukey 3 4 10" "$build/natlab --help" "$build/natlab run --help" "$build/natlab render --help"
@@ -24,7 +24,7 @@ else  # hyperfine is in Debian (apt-get install hyperfine); else bash's clock, 2
   done
 fi
 
-# analyze with many levels (issue 13: 100 levels took 21 s, 1,000 ran past 120 s): Likert means
+# analyze with many levels (100 levels took 21 s, 1,000 ran past 120 s): Likert means
 # repeat, so Tukey's p-values are computed once per distinct q.
 echo "== analyze, many levels (3 ratings each)"
 tmp=$(mktemp -d)

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Robustness sweep of natlab (issue 13): feed every command bad and edge inputs, one per case,
+"""Robustness sweep of natlab: feed every command bad and edge inputs, one per case,
 and classify each outcome as clear / vague / bad.
 
     scripts/robustness-sweep.py [--natlab build/natlab] [--out out/robustness-sweep.md]
@@ -550,7 +550,7 @@ def define_cases():
              note="a recursive parser must not overflow the stack")
     bvh_case("one 2 MB line", lambda t: t.replace("MOTION", "MOTION" + " " * 10 + "x" * (2 << 20), 1), line=True)
     bvh_case("CR-only line endings", lambda t: t.replace("\n", "\r"), expect="any", line=True,
-             note="issue 13 §8: 'line 0 for CR-only BVH'; fine if it reads, else a real line number")
+             note="'line 0 for CR-only BVH'; fine if it reads, else a real line number")
     bvh_case("CRLF line endings", lambda t: t.replace("\n", "\r\n"), expect="ok")
     bvh_case("tabs for spaces", lambda t: t.replace(" ", "\t"), expect="ok")
     bvh_case("UTF-8 BOM", lambda t: "\ufeff" + t, expect="any", line=True)

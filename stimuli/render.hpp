@@ -1,5 +1,5 @@
 #pragma once
-// The one stick-figure renderer of natlab (issue 4): bones as screen-space quads of constant
+// The one stick-figure renderer of natlab: bones as screen-space quads of constant
 // pixel width with round caps and joints, an optional head marker, floor line and ground shadow.
 //
 // The renderer does not own a GL context. It draws into whatever OpenGL 3.3 core (or GLES 3.0)

@@ -105,7 +105,7 @@ std::string read_text(const std::string& path) {
   return std::string((std::istreambuf_iterator<char>(in)), {});
 }
 
-// Issue 13: ratings of 0, -1, 6, 99 or 3.5 on a 1-5 scale were averaged in (F 12.1 became 1.40).
+// Ratings of 0, -1, 6, 99 or 3.5 on a 1-5 scale were averaged in (F 12.1 became 1.40).
 TEST(AnalyzeCli, RatingsOffTheScaleStopOrAreLeftOutAndCounted) {
   TempDir d, out;
   const std::string clean = read_text(fixture("analysis/strong.tsv"));
@@ -142,7 +142,7 @@ TEST(AnalyzeCli, RatingsOffTheScaleStopOrAreLeftOutAndCounted) {
   EXPECT_NE(r.output.find("--scale must be MIN,MAX with MIN < MAX"), std::string::npos) << r.output;
 }
 
-// Issue 13: the same file given twice doubled n; a duplicated column silently used the first.
+// The same file given twice doubled n; a duplicated column silently used the first.
 TEST(AnalyzeCli, DuplicateFilesColumnsAndTrialsAreErrors) {
   TempDir d, out;
   const std::string clean = read_text(fixture("analysis/strong.tsv"));
@@ -176,7 +176,7 @@ TEST(AnalyzeCli, DuplicateFilesColumnsAndTrialsAreErrors) {
       << r.output;
 }
 
-// Issue 13: a row torn by a kill rejected the whole file; it is left out and named.
+// A row torn by a kill rejected the whole file; it is left out and named.
 TEST(AnalyzeCli, IncompleteRowIsNamedAndLeftOut) {
   TempDir d, out;
   std::string text = read_text(fixture("analysis/strong.tsv"));
@@ -192,7 +192,7 @@ TEST(AnalyzeCli, IncompleteRowIsNamedAndLeftOut) {
   EXPECT_NE(r.output.find("90 ratings"), std::string::npos) << r.output;
 }
 
-// Issue 13: no variance within any level reported "no significant effect, F = inf".
+// No variance within any level reported "no significant effect, F = inf".
 TEST(AnalyzeCli, RatingsWithoutVarianceWithinLevelsAreDegenerate) {
   TempDir d, out;
   write(d / "flat.tsv",
@@ -205,7 +205,7 @@ TEST(AnalyzeCli, RatingsWithoutVarianceWithinLevelsAreDegenerate) {
   EXPECT_FALSE(std::filesystem::exists(out / "results.json"));
 }
 
-// Issue 13: 1,000 levels ran past 120 s and the figure failed in cairo after minutes of work.
+// 1,000 levels ran past 120 s and the figure failed in cairo after minutes of work.
 TEST(AnalyzeCli, ManyLevelsStayFastAndLeaveOutTheFigure) {
   TempDir d, out;
   std::string text = "participant\tstimulus\tcategory\trating\n";
@@ -318,7 +318,7 @@ TEST(StatsCli, PtukeyAndQtukey) {
   EXPECT_EQ(r.output.substr(0, 7), "1.52992");
   r = run_natlab("stats ptukey 1 1 10");
   EXPECT_EQ(r.exit_code, 1);
-  // Issue 13: 1e15 df ended in "unexpected error", 1e308 printed -nan, q = 1e5 gave 1.4e-6.
+  // 1e15 df ended in "unexpected error", 1e308 printed -nan, q = 1e5 gave 1.4e-6.
   EXPECT_EQ(run_natlab("stats ptukey 3.5 3 1e15").output, "0.9644429581\n");
   EXPECT_EQ(run_natlab("stats ptukey 3.5 3 1e308").output, "0.9644429581\n");
   EXPECT_EQ(run_natlab("stats ptukey 1e5 3 27").output, "1\n");
@@ -338,7 +338,7 @@ TEST(Format, PValuesNeverZero) {
 
 }  // namespace
 
-// Issue 13: outputs never destroy inputs.
+// Outputs never destroy inputs.
 TEST(AnalyzeCli, OutputNeverOverwritesAnInput) {
   TempDir d;
   write(d / "report.md", read_text(fixture("analysis/strong.tsv")));  // any name is read as TSV

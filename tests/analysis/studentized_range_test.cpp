@@ -107,7 +107,7 @@ TEST(Ptukey, TailsAddUpAndLimits) {
 }
 
 TEST(Ptukey, FarLowerTailIsOne) {
-  // Issue 13: ptukey(1e5, 3, 27) came out 1.4e-6. k = 2 is exact through Student's t; for k = 3
+  // ptukey(1e5, 3, 27) came out 1.4e-6. k = 2 is exact through Student's t; for k = 3
   // P(Q > q) <= 3 P(Q_2 > q) bounds the lower tail from below.
   for (double df : {3.0, 27.0, 1e4, infinite_df})
     for (double q : {50.0, 1e3, 3e4, 1e5, 1e9}) {

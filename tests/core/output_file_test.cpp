@@ -1,4 +1,4 @@
-// core/output_file: outputs never destroy inputs (issue 13, class 3).
+// core/output_file: outputs never destroy inputs.
 #include "core/output_file.hpp"
 
 #include <sys/stat.h>

@@ -1,4 +1,4 @@
-// core/toml_section: the one reader of natlab's TOML files (issue 10, "one protocol, read once").
+// core/toml_section: the one reader of natlab's TOML files ("one protocol, read once").
 #include "core/toml_section.hpp"
 
 #include <fstream>

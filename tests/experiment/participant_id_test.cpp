@@ -1,4 +1,4 @@
-// Issue 13 §5: a participant ID too long for a file name is a clear error (it used to end in
+// A participant ID too long for a file name is a clear error (it used to end in
 // "unexpected error" when the session file could not be created).
 #include <gtest/gtest.h>
 

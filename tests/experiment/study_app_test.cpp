@@ -229,7 +229,7 @@ TEST_F(StudyApp, FullDiskStopsTheSessionAndKeepsEveryEarlierRating) {
   auto rows = read_tsv(ratings("10"));
   EXPECT_GT(rows.size(), 0u);
   EXPECT_LT(rows.size(), 45u);
-  // Issue 13: the summary counts what is on disk, and the session JSON says why it stopped.
+  // The summary counts what is on disk, and the session JSON says why it stopped.
   EXPECT_NE(out.find("write-error, " + std::to_string(rows.size()) + " of 45 trials rated (" +
                      std::to_string(rows.size()) + " now)"),
             std::string::npos)
@@ -329,7 +329,7 @@ TEST_F(StudyApp, PresentsRenderedVideosDecodedBeforeEachTrial) {
   for (const auto& row : rows)
     EXPECT_EQ(row.at("frames_shown"), "240");  // one video frame per refresh
 
-  // Issue 13: frames are held compactly (Y'CbCr 4:2:0, or luma alone for a grey picture: at most
+  // Frames are held compactly (Y'CbCr 4:2:0, or luma alone for a grey picture: at most
   // 1.5 bytes a pixel, not RGBA's 4), and shown in the colours of the live drawing.
   natlab::DecodedVideo v =
       natlab::decode_video(dir / (small["stimuli"][0]["id"].get<std::string>() + ".mp4"));
@@ -366,7 +366,7 @@ TEST_F(StudyApp, PresentsRenderedVideosDecodedBeforeEachTrial) {
       << mismatched << " of " << ink << " ink pixels differ";
 }
 
-// ---- issue 13: nothing a researcher does by mistake corrupts a session ---------------------
+// ---- Nothing a researcher does by mistake corrupts a session ---------------------
 
 namespace {
 
@@ -552,7 +552,7 @@ TEST_F(StudyApp, TornRowsAndTornEventLinesAreRepairedAndTheTrialAskedAgain) {
 }
 
 TEST_F(StudyApp, TwoProcessesStartedTogetherForOneParticipantRunOneSession) {
-  // Issue 13: two `--resume` runs at once turned 240 trials into 403 rows, both "complete".
+  // Two `--resume` runs at once turned 240 trials into 403 rows, both "complete".
   const std::string cmd = std::string(NATLAB_BINARY) + " run " + short_protocol() + " --stimuli " +
                           stimuli_->path.string() + " --data " + data_.path.string() +
                           " --windowed --size 160x90 --simulate 6 --fast --participant 41";
@@ -565,7 +565,7 @@ TEST_F(StudyApp, TwoProcessesStartedTogetherForOneParticipantRunOneSession) {
   for (const auto& r : rows) EXPECT_TRUE(seen.insert(r.at("session") + "/" + r.at("trial")).second);
 }
 
-// ---- issue 13, class 6: the set is checked before the first trial; text fits the screen --------
+// ---- The set is checked before the first trial; text fits the screen --------
 
 TEST_F(StudyApp, SetThatIsNotTheProtocolsIsRefusedBeforeTheWindowOpens) {
   auto manifest = natlab::experiment::read_json(stimuli_->path.string() + "/manifest.json");

@@ -147,7 +147,7 @@ TEST_F(ModelCli, Errors) {
   EXPECT_NE(r.output.find("different dataset"), std::string::npos) << r.output;
 }
 
-// ---- issue 13: outputs never destroy inputs; seeds, steps and temporary files (class 3 and 8)
+// ---- Outputs never destroy inputs; seeds, steps and temporary files (class 3 and 8)
 
 // A PID that ran and has ended (a child that exited and was reaped).
 pid_t dead_pid() {

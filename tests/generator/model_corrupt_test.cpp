@@ -1,4 +1,4 @@
-// Issue 13 §4 and §5: a model file is checked before use. A tensor whose storage is shorter than
+// A model file is checked before use. A tensor whose storage is shorter than
 // its shape (sample used to segfault, evaluate to read out of bounds), weights that do not fit
 // the config, non-finite weights or statistics, and meta of the wrong type are natlab::Errors that
 // name the file and what is wrong; training settings out of range and a loss that becomes

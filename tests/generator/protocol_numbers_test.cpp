@@ -1,4 +1,4 @@
-// Issue 13 §4 and §8: protocol numbers must be finite (TOML has nan and inf), a protocol that is
+// Protocol numbers must be finite (TOML has nan and inf), a protocol that is
 // a folder is an error, and a count that turns out impossible later names FILE:LINE: KEY.
 #include <gtest/gtest.h>
 

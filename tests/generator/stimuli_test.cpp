@@ -129,7 +129,7 @@ TEST(Protocol, ErrorsNameFileLineAndKey) {
   EXPECT_EQ(error_of("stimuli = 3\n"), "study.toml:1: stimuli: expected a table [stimuli]");
   EXPECT_EQ(error_of("[render]\nshadow = 1\n"),
             "study.toml:2: render.shadow: expected true or false");
-  // The renderer's own range, with the protocol's line (issue 10: the two can no longer disagree).
+  // The renderer's own range, with the protocol's line (the two can no longer disagree).
   EXPECT_EQ(error_of("[render]\nwidth = 1280\nbone_width = 250\n"),
             "study.toml:3: render.bone_width: must be in (0, 200], not 250");
   EXPECT_EQ(error_of("[render]\ncrf = 60\n"), "study.toml:2: render.crf: must be 0..51, not 60");
@@ -419,7 +419,7 @@ TEST(StimulusSet, EveryStimulusGoesThroughTheSameStepsAndTheyAreRecorded) {
   for (const auto& s : mo["stimuli"]) EXPECT_FALSE(s.contains("steps"));
 }
 
-// ---- issue 13: outputs never destroy inputs
+// ---- Outputs never destroy inputs
 
 std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

@@ -163,7 +163,7 @@ TEST(Bvh, MissingFileIsAClearError) {
       Error);
 }
 
-// Issue 13 §4: a finite but absurd value (1e308) would overflow to inf in forward kinematics.
+// A finite but absurd value (1e308) would overflow to inf in forward kinematics.
 TEST(Bvh, RejectsAbsurdMagnitudesNamingJointAndChannel) {
   EXPECT_EQ(error_of(replace(kSmall, "1 2 3 0", "1 2 1e308 0")),
             "x.bvh:19: frame 1: Hips Zposition is 1e+308, out of range (|value| > 1e6)");
@@ -179,7 +179,7 @@ TEST(Bvh, RejectsAbsurdMagnitudesNamingJointAndChannel) {
   EXPECT_EQ(parse_bvh(replace(kSmall, "1 2 3 0", "1 2 1e6 0"), "x.bvh").frame(0)[2], 1e6);
 }
 
-// Issue 13 §8: lines ended by '\r' alone are lines (the error used to say line 0).
+// Lines ended by '\r' alone are lines (the error used to say line 0).
 TEST(Bvh, CountsLinesEndedByCarriageReturnOnly) {
   std::string text = kSmall;
   for (auto& c : text)

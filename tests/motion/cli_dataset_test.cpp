@@ -49,7 +49,7 @@ TEST(DatasetCli, BadInputExitsNonZeroWithTheFileAndLine) {
   EXPECT_NE(help.output.find("--joint-map"), std::string::npos);
 }
 
-// Issue 13: --out is never one of the inputs (a take, the joint map) and never a device, fifo or
+// --out is never one of the inputs (a take, the joint map) and never a device, fifo or
 // folder; refused before the import, the input untouched.
 TEST(DatasetCli, OutNeverReplacesAnInputOrANonRegularFile) {
   natlab::test::TempDir dir;
@@ -97,7 +97,7 @@ TEST(DatasetCli, OutNeverReplacesAnInputOrANonRegularFile) {
   EXPECT_TRUE(fs::is_directory(dir / "d.npz"));
 }
 
-// Issue 13: a seed is 0..2^64-1, parsed exactly; -1 and 2^64 are errors, not 2^64-1.
+// A seed is 0..2^64-1, parsed exactly; -1 and 2^64 are errors, not 2^64-1.
 TEST(DatasetCli, SeedIsAWholeNumberBelow2To64) {
   natlab::test::TempDir dir;
   const std::string fix = natlab::test::fixture("bvh/cmu-cc-rig");

@@ -1,4 +1,4 @@
-// Issue 13 §4 and §5: every reader of motion data checks that what it loads is finite, in
+// Every reader of motion data checks that what it loads is finite, in
 // range and of the right shape and type, and says where the bad value is, with a natlab::Error
 // (never another exception, which the tool reports as "unexpected error").
 #include <gtest/gtest.h>

@@ -224,7 +224,7 @@ TEST(DatasetCodes, NegativeZeroIndicesMustPointAtZeros) {
 TEST(DatasetCodes, ShippedDefaultDatasetIsCompactAndTheShippedModelsDataset) {
   const std::string root = std::string(NATLAB_TEST_DATA) + "/../..";
   const std::string path = root + "/data/bandai-namco.npz";
-  EXPECT_LT(fs::file_size(path), 20'000'000u) << "issue 2: the default dataset is compact";
+  EXPECT_LT(fs::file_size(path), 20'000'000u) << "the default dataset is compact";
   const Dataset ds = load_dataset(path);
   EXPECT_EQ(ds.file_version, 2);
   const npz::Archive model = npz::load(root + "/models/default.pt");

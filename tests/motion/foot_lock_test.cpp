@@ -85,7 +85,7 @@ double horizontal_step(const Motion& m, int f, int j) {  // m/s from frame f - 1
   return std::hypot(d.x, d.z) * m.fps;
 }
 
-// Planted-foot speed as issue 9 measures it: median horizontal speed (central differences) of
+// Planted-foot speed as the naturalness cue measures it: median horizontal speed (central differences) of
 // the ankle and toe joints over the frames in which each is within 2 cm of its lowest height.
 double planted_foot_speed(const Motion& m) {
   std::vector<double> v;

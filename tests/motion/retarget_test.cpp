@@ -93,7 +93,7 @@ TEST(Retarget, JointMapFileErrorsNameFileLineAndKey) {
   EXPECT_THROW_MSG(load_joint_map(path), path + ":1: sclae: unknown key (did you mean 'scale'?)");
   write(path, "scale = \"cm\"\n");
   EXPECT_THROW_MSG(load_joint_map(path), path + ":1: scale: expected a number");
-  // Issue 13 §4: non-finite and absurd scales (TOML has nan and inf).
+  // Non-finite and absurd scales (TOML has nan and inf).
   write(path, "scale = nan\n");
   EXPECT_THROW_MSG(load_joint_map(path), path + ":1: scale: must be a finite number, not nan");
   write(path, "scale = +inf\n");

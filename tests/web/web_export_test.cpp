@@ -1,4 +1,4 @@
-// The online study (issue 12): `natlab export web`, the lab app's schedule in JavaScript, and the
+// The online study: `natlab export web`, the lab app's schedule in JavaScript, and the
 // exported study played end to end in headless chromium with jsPsych's simulation mode.
 #include <fcntl.h>
 #include <gtest/gtest.h>
